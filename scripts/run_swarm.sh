@@ -6,7 +6,8 @@ set -euo pipefail
 usage() {
   cat <<'EOF'
 usage: scripts/run_swarm.sh [--robots N] [--config FILE] [--out DIR] [--seed S]
-                            [--set key=value ...] [--in-process] [--resume DIR]
+                            [--set key=value ...] [--engine ros|inprocess|batch]
+                            [--in-process] [--resume DIR]
                             [--world sim|hardware] [--robots-file FILE] [--deploy FILE]
                             [--domain-id ID]
 
@@ -21,7 +22,11 @@ neighbourhood; then the final test of the best controller (40 runs of 20 s).
   --seed S          run seed (default from the config)
   --set key=value   override one setting, e.g. --set optimiser.algorithm=pso_ocba
                     --set learning.iterations=10 (repeatable; keys as in configs/*.yaml)
-  --in-process      arena and all learners in one process, no DDS (fast sweeps)
+  --engine E        ros (default): the bridge and one learner process per robot over DDS;
+                    inprocess: the PyBullet arena and all learners in one process, no DDS;
+                    batch: the vectorised batch engine (numpy, no DDS, fastest), with
+                    the final test of the best controller in PyBullet
+  --in-process      the same as --engine inprocess
   --resume DIR      continue the run in DIR from its checkpoints (with --out: start a new
                     run folder from DIR's checkpoints, e.g. to hand over to --world hardware)
   --world W         sim (default) or hardware: one hw_bridge per robot from --robots-file
@@ -40,7 +45,7 @@ EOF
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 config="$root/configs/dimario_table2.yaml"
 out="" robots="" seed="" resume="" world="" robots_file="" deploy="" domain_id="${ROS_DOMAIN_ID:-}"
-in_process=0
+engine=ros
 sets=()
 while (($#)); do
   case "$1" in
@@ -49,7 +54,8 @@ while (($#)); do
     --out) out="$2"; shift 2 ;;
     --seed) seed="$2"; shift 2 ;;
     --set) sets+=("--set" "$2"); shift 2 ;;
-    --in-process) in_process=1; shift ;;
+    --engine) engine="$2"; shift 2 ;;
+    --in-process) engine=inprocess; shift ;;
     --resume) resume="$2"; shift 2 ;;
     --world) world="$2"; shift 2 ;;
     --robots-file) robots_file="$2"; shift 2 ;;
@@ -59,6 +65,15 @@ while (($#)); do
     *) echo "run_swarm.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
 done
+
+case "$engine" in
+  ros|inprocess|batch) ;;
+  *) echo "run_swarm.sh: unknown engine '$engine' (ros, inprocess or batch)" >&2; exit 2 ;;
+esac
+if [[ "$engine" == batch && ( -n "$resume" || -n "$deploy" ) ]]; then
+  echo "run_swarm.sh: the batch engine runs whole experiments; --resume and --deploy need --engine ros or inprocess" >&2
+  exit 2
+fi
 
 if [[ ! -f "$root/.venv/bin/activate" || ! -f "$root/ros2_ws/install/setup.bash" ]]; then
   echo "run_swarm.sh: first run, setting up (scripts/setup.sh) ..."
@@ -87,12 +102,12 @@ eval "$facts"   # ROBOTS WORLD ITERATIONS DIMENSION PARTICLES ALGORITHM
 echo "run: $ALGORITHM, $ROBOTS robots, D = $DIMENSION, $PARTICLES particles, $ITERATIONS iterations -> $out"
 
 start=$SECONDS
-if [[ -n "$deploy" ]] && ((in_process)); then
+if [[ -n "$deploy" && "$engine" == inprocess ]]; then
   echo "run_swarm.sh: --deploy runs the nodes; it does not combine with --in-process" >&2; exit 2
 fi
-if ((in_process)); then
-  [[ "$WORLD" == sim ]] || { echo "run_swarm.sh: --in-process needs --world sim" >&2; exit 2; }
-  ip=(python -m swarm_pso_node.tools.run inprocess "$out")
+if [[ "$engine" != ros ]]; then
+  [[ "$WORLD" == sim ]] || { echo "run_swarm.sh: --engine $engine simulates; --world $WORLD needs --engine ros" >&2; exit 2; }
+  ip=(python -m swarm_pso_node.tools.run "$engine" "$out")
   [[ -n "$resume" ]] && ip+=(--resume)
   exec "${ip[@]}"
 fi

@@ -84,11 +84,14 @@ def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
 
 def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
                side: float = 1.0, runs: int = 40, eval_s: float = 20.0, randomise_s: float = 3.0,
-               seed: int = 0) -> np.ndarray:
+               seed: int = 0, arena: ArenaConfig | None = None) -> np.ndarray:
     """F of ``runs`` evaluations (all robots run the run's controller at once, like the
     learners' final test: randomise the pose, then evaluate); returns (runs,) samples
-    taken round-robin from the robots."""
-    arena = Arena(ArenaConfig(n_robots=robots, profile=profile, side=side, seed=seed))
+    taken round-robin from the robots. ``arena`` (e.g. a run's own settings: noise,
+    slip, heterogeneity) replaces ``profile``, ``robots`` and ``side``."""
+    config = arena or ArenaConfig(n_robots=robots, profile=profile, side=side, seed=seed)
+    robots = config.n_robots
+    arena = Arena(config)
     rng = np.random.default_rng(seed)
     samples: list[float] = []
     try:

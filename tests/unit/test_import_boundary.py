@@ -22,6 +22,7 @@ import helpers
 LIBRARY_PARTS = [
     ('swarm_pso_node', 'swarm_pso_node.learning'),
     ('sim_bridge', 'sim_bridge.arena'),
+    ('sim_bridge', 'sim_bridge.batch'),
     ('hw_bridge', 'hw_bridge.protocol'),
 ]
 # Top-level modules that belong to ROS: the client library, its C layers and interface

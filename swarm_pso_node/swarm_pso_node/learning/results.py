@@ -167,6 +167,9 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         best_est = r.get('best_estimate', float('nan'))
         best_pos = r.get('best_position')
     samples = [s for f in sorted(finals, key=lambda r: r['robot']) for s in f['samples']]
+    # The batch engine also records its own final test beside the reference physics'.
+    batch_samples = [s for f in sorted(finals, key=lambda r: r['robot'])
+                     for s in f.get('batch_samples', [])]
     sim_time = max([float(r.get('sim_time', 0.0)) for recs in records.values() for r in recs],
                    default=0.0)
     summary = {
@@ -187,6 +190,7 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
             'mean': float(np.mean(samples)) if samples else None,
             'std': float(np.std(samples, ddof=1)) if len(samples) > 1 else None,
         },
+        'engine': 'batch' if any(r.get('engine') == 'batch' for r in iterations) else None,
         'sim_time_s': sim_time,
         'wall_time_s': wall_time_s,
         'real_time_factor': sim_time / wall_time_s if wall_time_s and wall_time_s > 0 else None,
@@ -194,6 +198,14 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'fitness_per_iteration': rows,
         'config': exp,
     }
+    if batch_samples:
+        summary['final_evaluation']['physics'] = finals[0].get('physics', 'pybullet')
+        summary['final_evaluation_batch'] = {
+            'runs': len(batch_samples), 'eval_s': exp['learning']['final_eval_s'],
+            'mean': float(np.mean(batch_samples)),
+            'std': float(np.std(batch_samples, ddof=1)) if len(batch_samples) > 1 else None}
+    if summary['engine'] is None:
+        del summary['engine']
     atomic_write_text(out / 'summary.json', json.dumps(summary, indent=2, default=_jsonable))
     if rows:
         plot_fitness(rows, out / 'fitness.png',

@@ -4,6 +4,7 @@
     python -m swarm_pso_node.tools.run monitor DIR --pids P0,P1,...
     python -m swarm_pso_node.tools.run collect DIR --wall SECONDS [--exit-codes FILE]
     python -m swarm_pso_node.tools.run inprocess DIR
+    python -m swarm_pso_node.tools.run batch DIR
 
 The shell script owns the processes (it starts them and kills them by PID); this
 module only writes and reads files, so it never imports rclpy.
@@ -191,6 +192,10 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
         print(f"final test of the best controller: {fe['runs']} runs of {fe['eval_s']:g} s, "
               f"fitness {fe['mean']:.3f}{std} (estimate during learning "
               f"{summary['best_fitness_estimate']:.3f})")
+    fb = summary.get('final_evaluation_batch')
+    if fb:
+        print(f"  (final test in {fe.get('physics', 'pybullet')}; the batch engine's own: "
+              f"{fb['runs']} runs, fitness {fb['mean']:.3f})")
     if summary['robots_failed']:
         print(f"robots failed: {', '.join(summary['robots_failed'])}")
     print(f'results in {out}/ (summary.json, fitness.png, best_controller.yaml, robot_<k>.jsonl)')
@@ -226,6 +231,36 @@ def inprocess(args: argparse.Namespace) -> int:
     return 0
 
 
+def batch(args: argparse.Namespace) -> int:
+    """Run a prepared experiment with the batch engine (final test in PyBullet)."""
+    from sim_bridge.batch import check_supported, run_batch
+    out = Path(args.dir)
+    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
+    for k in ('dimension', 'particles'):
+        exp.pop(k, None)
+    exp = experiment.validate(exp)
+    check_supported(exp)
+    n, iterations = exp['robots'], exp['learning']['iterations']
+    start = time.monotonic()
+    seen: dict[int, list[dict]] = {}
+
+    def on_iteration(_run: int, record: dict) -> None:
+        rows = seen.setdefault(record['iteration'], [])
+        rows.append(record)
+        if len(rows) == n:
+            from ..learning.results import iteration_table
+            row = iteration_table({r['robot']: [r] for r in rows})[0]
+            print(progress_line(row, iterations, time.monotonic() - start, n, n), flush=True)
+
+    for k in range(n):                        # a fresh run: no records of an earlier one
+        (out / f'robot_{k}.jsonl').unlink(missing_ok=True)
+    run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=on_iteration)
+    summary = collect(out, wall_time_s=time.monotonic() - start,
+                      profile=_profile_dict(load_profile(exp['arena']['profile'])))
+    print_summary(summary, out)
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='swarm_pso_node.tools.run', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -254,6 +289,9 @@ def main(argv: list[str] | None = None) -> int:
     i.add_argument('dir')
     i.add_argument('--resume', action='store_true', help='continue from the checkpoints in DIR')
     i.set_defaults(func=inprocess)
+    b = sub.add_parser('batch', help='run a prepared experiment with the batch engine')
+    b.add_argument('dir')
+    b.set_defaults(func=batch)
     args = ap.parse_args(argv)
     try:
         return args.func(args)

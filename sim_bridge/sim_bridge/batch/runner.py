@@ -1,0 +1,386 @@
+"""The batch engine's learning loop: many runs, the registry's agents, one vectorised step.
+
+``run_batch([(exp, seed), ...])`` runs experiments (resolved configs, see
+`swarm_pso_node.learning.experiment`) to the end and returns one `BatchResult` per
+run. Runs that share a profile, robot count and control period are advanced together
+in one `BatchWorld` / `BatchCycle`; the others form further groups.
+
+Per run the learning is synchronous rounds, like the in-process runner with no
+faults: every robot asks its agent for the round's evaluations (robots with fewer
+evaluations stand still until the round is over), then all robots share, each
+absorbs its neighbours' messages (ring, global, closest_k and radius from the run's
+poses at that moment), updates, and the next round begins. Exchanging costs
+``learning.exchange_s`` of simulated time with the robots standing still. Python runs
+once per evaluation and robot (ask/tell, random pose-randomisation speeds) and once
+per exchange; the control steps are numpy over all robots of all runs.
+
+After learning, every run re-tests the swarm's best (the highest personal-best mean
+in the robots' last messages, as `RobotLearner.swarm_best`) ``final_runs`` times in
+the batch engine and, by default, in the PyBullet arena (the reference physics; the
+numbers reported as the final test). Records and outputs are those of the other
+engines (robot_<k>.jsonl, then ``collect`` writes summary.json, fitness.png,
+best_controller.yaml).
+
+Determinism: a run draws only from generators derived from its own seed (agents and
+evaluation cycles as `RobotLearner`, world streams as `Arena`), and noise is drawn per
+run and evaluation, so its records do not depend on the other runs of the batch.
+"""
+from __future__ import annotations
+
+import time as wall_clock
+from functools import partial
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+import yaml
+
+from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.evaluation import steps_for
+from swarm_pso_node.learning.learner import robot_seeds
+from swarm_pso_node.learning.neighbourhood import robot_neighbours
+from swarm_pso_node.learning.optimisers import make_agent
+from swarm_pso_node.learning.protocol import ShareMessage
+from swarm_pso_node.learning.results import RecordWriter, atomic_write_text
+from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
+
+from .cycle import BatchCycle
+from .world import ArenaSpec, BatchWorld
+
+__all__ = ['BatchResult', 'run_batch', 'check_supported', 'BATCH_SUBSTEPS']
+
+BATCH_SUBSTEPS = 2            # motion/contact substeps per control period (see world.py)
+
+
+@dataclass
+class BatchResult:
+    """What one run produced (records as written to robot_<k>.jsonl)."""
+    seed: int
+    records: list[list[dict[str, Any]]]            # per robot: iteration records, then final
+    best_position: list[float]
+    best_estimate: float
+    final_samples_batch: list[float]
+    final_samples: list[float]                      # reference physics (PyBullet), or batch
+    final_physics: str
+    sim_time_s: float
+    wall_time_s: float = 0.0
+    error: str | None = None
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+def check_supported(exp: dict[str, Any]) -> None:
+    """ValueError (one line) for experiments the batch engine cannot run."""
+    if exp.get('world', 'sim') != 'sim':
+        raise ValueError(f"the batch engine simulates; world {exp['world']!r} needs --engine ros")
+    if exp['learning']['sync'] != 'barrier':
+        raise ValueError('the batch engine runs synchronous rounds: learning.sync must be barrier')
+    if exp['arena'].get('ir_backend', 'analytic') != 'analytic':
+        raise ValueError('the batch engine has only the analytic IR model')
+
+
+class _Run:
+    """One run's agents and schedule; Python only at evaluation boundaries."""
+
+    def __init__(self, exp: dict[str, Any], profile: RobotProfile,
+                 on_record: Callable[[int, dict], None] | None) -> None:
+        check_supported(exp)
+        self.exp = exp
+        self.n = n = exp['robots']
+        self.seed = exp['seed']
+        learn = exp['learning']
+        self.period = period = exp['arena']['control_period']
+        self.change = experiment.wheel_change_per_step(profile.max_acceleration,
+                                                       profile.max_speed, period)
+        self.configs = [experiment.learner_config(exp, k, profile.n_sensors,
+                                                  max_wheel_change=self.change)
+                        for k in range(n)]
+        self.agents = []
+        self.cycle_rngs = []
+        for k, seq in enumerate(robot_seeds(self.seed, n)):
+            self.configs[k].validate()
+            seq_agent, seq_cycle = seq.spawn(2)
+            self.agents.append(make_agent(self.configs[k].optimiser, k,
+                                          np.random.default_rng(seq_agent)))
+            self.cycle_rngs.append(np.random.default_rng(seq_cycle))
+        self.randomise_steps = steps_for(learn['randomise_s'], period)
+        self.eval_steps = max(1, steps_for(learn['eval_s'], period))
+        self.final_steps = max(1, steps_for(learn['final_eval_s'], period))
+        self.exchange_steps = steps_for(learn['exchange_s'], period)
+        self.iterations = learn['iterations']
+        self.model = self.configs[0].optimiser.neighbourhood
+        self.on_record = on_record
+        self.records: list[list[dict]] = [[] for _ in range(n)]
+        self.phase = 'learning'
+        self.round_done = [False] * n
+        self.tasks: list[Any] = [None] * n
+        self.samples: list[list[float]] = [[] for _ in range(n)]
+        self.last_msgs: dict[int, ShareMessage] = {}
+        self.steps = 0                      # control steps of simulated time so far
+        self.best: tuple[list[float], float] | None = None
+        self.final_left = [0] * n
+        self.final_batch: list[list[float]] = [[] for _ in range(n)]
+
+    @property
+    def sim_time(self) -> float:
+        return self.steps * self.period
+
+    def next_slot(self, positions: np.ndarray) -> list[tuple[int, np.ndarray, int]]:
+        """(robot, weights, eval steps) to evaluate next; [] when the run is done."""
+        while self.phase == 'learning':
+            slot = []
+            for k, agent in enumerate(self.agents):
+                if not self.round_done[k]:
+                    task = agent.next_task() if agent.iteration < self.iterations else None
+                    if task is None:
+                        self.round_done[k] = True
+                    else:
+                        self.tasks[k] = task
+                        slot.append((k, task.position, self.eval_steps))
+            if slot:
+                return slot
+            self._exchange(positions)
+        if self.phase == 'final':
+            slot = [(k, np.asarray(self.best[0]), self.final_steps)
+                    for k in range(self.n) if self.final_left[k] > 0]
+            if slot:
+                return slot
+            self.phase = 'done'
+        return []
+
+    def end_slot(self, fitness: dict[int, float], slot_steps: int) -> None:
+        self.steps += slot_steps
+        for k, f in fitness.items():
+            if self.phase == 'learning':
+                self.agents[k].tell(self.tasks[k], f)
+                self.samples[k].append(f)
+                self.tasks[k] = None
+            else:
+                self.final_batch[k].append(f)
+                self.final_left[k] -= 1
+
+    def _exchange(self, positions: np.ndarray) -> None:
+        self.steps += self.exchange_steps
+        msgs = {}
+        for k, agent in enumerate(self.agents):
+            msg = agent.share()
+            msg.epoch = 0
+            msgs[k] = msg
+        c0 = self.configs[0]
+        for k, agent in enumerate(self.agents):
+            neighbours = robot_neighbours(self.model, k, positions, n_robots=self.n,
+                                          k=c0.neighbourhood_k, radius=c0.neighbourhood_radius)
+            iteration = agent.iteration
+            if agent.absorb([msgs[j] for j in neighbours]):
+                self._record(k, iteration, neighbours)
+        self.last_msgs = msgs
+        self.round_done = [False] * self.n
+        if all(a.iteration >= self.iterations for a in self.agents):
+            self._start_final()
+
+    def _record(self, k: int, iteration: int, neighbours: list[int]) -> None:
+        agent = self.agents[k]
+        record = agent.record()
+        record.update({
+            'type': 'iteration', 'robot': f'robot_{k}', 'epoch': 0, 'iteration': iteration,
+            'step': self.steps, 'sim_time': self.sim_time, 'wall_time': wall_clock.time(),
+            'evaluations': agent.evaluations, 'fitness_samples': self.samples[k],
+            'neighbours': [f'robot_{j}' for j in neighbours], 'stale': [],
+            'messages_rejected': 0, 'engine': 'batch'})
+        _pos, best_est, best_n = agent.best()
+        record['best_estimate'] = best_est
+        record['best_samples'] = best_n
+        self.samples[k] = []
+        self.records[k].append(record)
+        if self.on_record is not None:
+            self.on_record(k, record)
+
+    def _start_final(self) -> None:
+        self.best = swarm_best(self.last_msgs, self.agents[0])
+        runs = self.exp['learning']['final_runs']
+        self.final_left = [sum(1 for r in range(runs) if r % self.n == k) for k in range(self.n)]
+        self.phase = 'final'
+
+
+def swarm_best(messages: dict[int, ShareMessage], fallback_agent) -> tuple[list[float], float]:
+    """The personal best with the highest mean in the robots' last messages.
+
+    The rule of `RobotLearner.swarm_best`: ties go to the older candidate, then the
+    lower robot index; the agent's own best when nobody shared personal bests.
+    """
+    best = None
+    for i, msg in sorted(messages.items()):
+        for rep in msg.reports:
+            if rep.is_pbest and rep.stats.n > 0:
+                key = (rep.stats.mean, -rep.id.born, -i)
+                if best is None or key > best[0]:
+                    best = (key, rep.position)
+    if best is None:
+        pos, est, _ = fallback_agent.best()
+        return [float(v) for v in pos], float(est)
+    return [float(v) for v in best[1]], float(best[0][0])
+
+
+def _group_key(exp: dict[str, Any]) -> tuple:
+    return (str(exp['arena']['profile']), exp['robots'], exp['arena']['control_period'])
+
+
+def _arena_spec(exp: dict[str, Any], profile: RobotProfile) -> ArenaSpec:
+    a = exp['arena']
+    return ArenaSpec(side=a['side'], seed=exp['seed'],
+                     sensor_noise=profile.ir_noise if a['sensor_noise'] is None else a['sensor_noise'],
+                     wheel_slip=profile.wheel_slip if a['wheel_slip'] is None else a['wheel_slip'],
+                     heterogeneity=a['heterogeneity'], heterogeneity_sigma=a['heterogeneity_sigma'])
+
+
+def _run_group(exps: list[dict[str, Any]], on_record: Callable[[int, int, dict], None],
+               substeps: int) -> list[_Run]:
+    """Advance runs of one shape (profile, robots, control period) together to the end."""
+    profile = load_profile(exps[0]['arena']['profile'])
+    n, s = exps[0]['robots'], profile.n_sensors
+    runs = [_Run(exp, profile, partial(on_record, j)) for j, exp in enumerate(exps)]
+    world = BatchWorld(profile, n, [_arena_spec(e, profile) for e in exps],
+                       exps[0]['arena']['control_period'], substeps)
+    cycle = BatchCycle(world.m, s, runs[0].change)
+    # Noise ring buffers indexed by the global step: a run writes its next evaluation's
+    # draws into its own rows when the evaluation starts, every step reads one slice.
+    ring = max(r.randomise_steps + max(r.eval_steps, r.final_steps) for r in runs)
+    ir_noise = np.zeros((ring, world.m, s))
+    slip = np.zeros((ring, world.m, 2))
+    ends = np.full(len(runs), np.iinfo(np.int64).max)     # global step each slot ends
+    begun = np.zeros(len(runs), dtype=np.int64)
+    slots: list[list[tuple[int, np.ndarray, int]]] = [[] for _ in runs]
+    step = 0
+
+    def begin(i: int) -> None:
+        run = runs[i]
+        rows = slice(i * n, (i + 1) * n)
+        centres = world.pos[rows]
+        slot = run.next_slot(np.column_stack([centres.real, centres.imag]))
+        slots[i] = slot
+        if not slot:
+            ends[i] = np.iinfo(np.int64).max
+            return
+        length = run.randomise_steps + max(e for _k, _w, e in slot)
+        at = (step + np.arange(length)) % ring
+        ir_noise[at, rows], slip[at, rows] = world.draw_noise(i, length)
+        begun[i], ends[i] = step, step + length
+        for k, weights, eval_steps in slot:
+            wheels = run.cycle_rngs[k].uniform(-1.0, 1.0, 2)    # as EvaluationCycle.start
+            cycle.start(i * n + k, weights, wheels, run.randomise_steps, eval_steps)
+
+    for i in range(len(runs)):
+        begin(i)
+    # Rays parallel to a wall and rays missing a disc give inf/nan that minima discard.
+    with np.errstate(divide='ignore', invalid='ignore'):
+        while (next_end := int(ends.min())) < np.iinfo(np.int64).max:
+            while step < next_end:
+                at = step % ring
+                measured, true = world.sense(ir_noise[at])
+                world.step(cycle.step(measured, true), slip[at])
+                step += 1
+            for i in np.flatnonzero(ends == step).tolist():
+                fitness = {k: cycle.fitness(i * n + k) for k, _w, _e in slots[i]}
+                runs[i].end_slot(fitness, step - int(begun[i]))
+                begin(i)
+    return runs
+
+
+def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = 'pybullet',
+              out_dirs: list[str | Path | None] | None = None, substeps: int = BATCH_SUBSTEPS,
+              on_iteration: Callable[[int, dict], None] | None = None) -> list[BatchResult]:
+    """Run every (resolved experiment, seed) to the end; one BatchResult each, in order.
+
+    ``final_physics``: 'pybullet' (default, reference physics) or 'batch' for the
+    reported final test; the batch engine's own final test is always recorded.
+    ``out_dirs``: per run a folder for the usual outputs (or None). ``on_iteration``:
+    called with (run index, record) for every robot's iteration record.
+    """
+    if final_physics not in ('pybullet', 'batch'):
+        raise ValueError(f"final_physics must be 'pybullet' or 'batch', got {final_physics!r}")
+    exps = []
+    for exp, seed in items:
+        e = experiment.validate({k: v for k, v in exp.items() if k not in ('dimension', 'particles')})
+        e['seed'] = experiment.PARAMETERS['']['seed'].check('seed', seed)
+        check_supported(e)
+        exps.append(e)
+    out_dirs = list(out_dirs) if out_dirs is not None else [None] * len(exps)
+    if len(out_dirs) != len(exps):
+        raise ValueError('out_dirs must have one entry per run')
+    writers: dict[tuple[int, int], RecordWriter] = {}
+    for i, (exp, out) in enumerate(zip(exps, out_dirs)):
+        if out is not None:
+            write_experiment(exp, Path(out))
+            for k in range(exp['robots']):
+                writers[i, k] = RecordWriter(Path(out) / f'robot_{k}.jsonl')
+
+    def on_record(i: int, k: int, record: dict) -> None:
+        if (i, k) in writers:
+            writers[i, k].write(record)
+        if on_iteration is not None:
+            on_iteration(i, record)
+
+    groups: dict[tuple, list[int]] = {}
+    for i, exp in enumerate(exps):
+        groups.setdefault(_group_key(exp), []).append(i)
+    results: list[BatchResult | None] = [None] * len(exps)
+    try:
+        for members in groups.values():
+            start = wall_clock.perf_counter()
+            runs = _run_group([exps[i] for i in members],
+                              lambda j, k, r: on_record(members[j], k, r), substeps)
+            learn_wall = (wall_clock.perf_counter() - start) / len(members)
+            for j, run in enumerate(runs):
+                i = members[j]
+                t0 = wall_clock.perf_counter()
+                results[i] = _finish(run, final_physics, writers, i)
+                results[i].wall_time_s = learn_wall + wall_clock.perf_counter() - t0
+    finally:
+        for w in writers.values():
+            w.close()
+    return results
+
+
+def _finish(run: _Run, final_physics: str, writers: dict, i: int) -> BatchResult:
+    exp = run.exp
+    n = run.n
+    # In final-run order: run r was robot r % n's (r // n)-th evaluation.
+    batch_samples = [run.final_batch[r % n][r // n] for r in range(exp['learning']['final_runs'])]
+    if final_physics == 'pybullet' and exp['learning']['final_runs'] > 0:
+        samples = reference_final_test(exp, run.best[0])
+    else:
+        samples = batch_samples
+    for k in range(n):
+        mine = [s for r, s in enumerate(samples) if r % n == k]
+        record = {'type': 'final', 'robot': f'robot_{k}', 'epoch': 0,
+                  'best_position': run.best[0], 'best_fitness_estimate': run.best[1],
+                  'samples': mine, 'eval_s': exp['learning']['final_eval_s'],
+                  'physics': final_physics, 'batch_samples': run.final_batch[k],
+                  'step': run.steps, 'sim_time': run.sim_time}
+        run.records[k].append(record)
+        if (i, k) in writers:
+            writers[i, k].write(record)
+    return BatchResult(seed=exp['seed'], records=run.records, best_position=run.best[0],
+                       best_estimate=run.best[1], final_samples_batch=batch_samples,
+                       final_samples=list(samples), final_physics=final_physics,
+                       sim_time_s=run.sim_time)
+
+
+def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[float]:
+    """The final test of ``weights`` in the PyBullet arena with the run's arena settings."""
+    from ..analyse import final_test
+    from ..inprocess import arena_config
+    learn = exp['learning']
+    samples = final_test(lambda run, rng: weights, arena=arena_config(exp),
+                         runs=learn['final_runs'], eval_s=learn['final_eval_s'],
+                         randomise_s=learn['randomise_s'], seed=exp['seed'])
+    return [float(s) for s in samples]
+
+
+def write_experiment(exp: dict[str, Any], out: Path) -> None:
+    """experiment.yaml of a run folder, with the derived sizes `collect` reports."""
+    profile = load_profile(exp['arena']['profile'])
+    cfg = experiment.learner_config(exp, 0, profile.n_sensors)
+    doc = dict(exp, dimension=cfg.dimension, particles=cfg.optimiser.particles_total)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / 'experiment.yaml', yaml.safe_dump(doc, sort_keys=False))
