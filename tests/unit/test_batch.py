@@ -1,0 +1,285 @@
+"""The batch engine: vectorised physics, sensing, evaluation cycle and learning loop."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import helpers
+
+from sim_bridge.arena import Arena, ArenaConfig
+from sim_bridge.batch import ArenaSpec, BatchCycle, BatchWorld, check_supported, run_batch
+from sim_bridge.batch.world import OVERLAP_TOLERANCE
+from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.evaluation import EvaluationCycle
+from swarm_pso_node.learning.robot_profile import load_profile
+
+KHEPERA = load_profile('khepera3')
+
+
+def world(n: int, side: float = 1.0, arenas: int = 1, noise: float = 0.0, slip: float = 0.0,
+          profile=KHEPERA, substeps: int = 2) -> BatchWorld:
+    specs = [ArenaSpec(side, seed, noise, slip) for seed in range(arenas)]
+    return BatchWorld(profile, n, specs, 0.128, substeps)
+
+
+def overlap_and_penetration(w: BatchWorld) -> tuple[float, float]:
+    r = w.profile.radius
+    d = np.abs(w.pos[:, None] - w.pos[None, :])
+    same = w.arena_of[:, None] == w.arena_of[None, :]
+    np.fill_diagonal(same, False)
+    overlap = float(np.max(np.where(same, 2 * r - d, -np.inf), initial=0.0))
+    outside = np.maximum(np.abs(w.pos.real), np.abs(w.pos.imag)) - w.limit
+    return overlap, float(outside.max())
+
+
+# ---------------------------------------------------------------- evaluation cycle
+def test_vectorised_cycle_equals_scalar_cycle() -> None:
+    """Same readings -> the same commands and fitness as EvaluationCycle (1e-12)."""
+    rng = np.random.default_rng(4)
+    rows, s, steps = 5, 9, 60
+    change = 0.5
+    batch = BatchCycle(rows, s, change)
+    scalars = []
+    for r in range(rows):
+        weights = rng.uniform(-20, 20, 2 * (s + 3))
+        cycle = EvaluationCycle(s, 0.128, 0.128 * 7, 0.128 * (steps - 7 - r),
+                                np.random.default_rng(r), change)
+        cycle.start(weights)
+        scalars.append(cycle)
+        batch.start(r, weights, np.asarray(cycle._random_wheels), 7, steps - 7 - r)
+    results: list[float | None] = [None] * rows
+    for _t in range(steps):
+        prox = rng.uniform(0, 1, (rows, s))
+        true = np.clip(prox + rng.normal(0, 0.1, prox.shape), 0, 1)
+        cmd = batch.step(prox, true)
+        for r, cycle in enumerate(scalars):
+            if cycle.active:
+                left, right, f = cycle.step(prox[r], true[r])
+                assert cmd[r] == pytest.approx((left, right), abs=1e-12)
+                if f is not None:
+                    results[r] = f
+                    assert not batch.active[r]
+                    assert batch.fitness(r) == pytest.approx(f, abs=1e-12)
+            else:
+                assert tuple(cmd[r]) == (0.0, 0.0)          # a finished row stands still
+    assert all(f is not None for f in results)
+
+
+def test_idle_row_keeps_its_motor_state() -> None:
+    batch = BatchCycle(2, 9, 0.25)
+    batch.start(0, np.full(24, 5.0), np.array([1.0, 1.0]), 3, 3)
+    for _ in range(6):
+        cmd = batch.step(np.zeros((2, 9)), np.zeros((2, 9)))
+        assert tuple(cmd[1]) == (0.0, 0.0)
+    assert not batch.active.any()
+    assert batch.motor[0, 0] > 0.5 and tuple(batch.motor[1]) == (0.0, 0.0)
+
+
+# ---------------------------------------------------------------- sensing
+@pytest.mark.parametrize('n, side, profile', [(4, 1.0, 'khepera3'), (6, 0.8, 'epuck'),
+                                              (30, 2.0, 'khepera3')])
+def test_sensing_equals_the_arena_analytic_model(n: int, side: float, profile: str) -> None:
+    """Same poses -> the same true activations as Arena's analytic IR (dense and grid)."""
+    arena = Arena(ArenaConfig(n_robots=n, profile=profile, side=side, seed=3))
+    try:
+        w = BatchWorld(arena.profile, n, [ArenaSpec(side, 3, 0.0, 0.0)], 0.128)
+        rng = np.random.default_rng(0)
+        for _ in range(20):
+            arena.reset()
+            poses = arena.sense().poses
+            poses[:, 2] = rng.uniform(-math.pi, math.pi, n)
+            arena.set_poses(poses)
+            w.set_poses(poses)
+            with np.errstate(divide='ignore', invalid='ignore'):
+                _measured, true = w.sense()
+            np.testing.assert_allclose(true, arena.sense().true_proximity, atol=1e-12)
+    finally:
+        arena.close()
+
+
+def test_placement_and_heterogeneity_match_the_arena() -> None:
+    cfg = ArenaConfig(n_robots=4, seed=11, heterogeneity='offset', heterogeneity_sigma=0.1)
+    arena = Arena(cfg)
+    try:
+        w = BatchWorld(KHEPERA, 4, [ArenaSpec(1.0, 11, 0.0, 0.0, 'offset', 0.1)], 0.128)
+        np.testing.assert_allclose(w.poses, arena.sense().poses, atol=1e-12)
+        np.testing.assert_allclose(w.offset, arena.sensor_offset)
+    finally:
+        arena.close()
+
+
+def test_noise_is_gaussian_and_measured_is_clipped() -> None:
+    w = world(1, side=4.0, noise=0.05)
+    z = np.random.default_rng(0).standard_normal((5000, 9))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        samples = np.array([w.sense(z[t:t + 1])[0][0] for t in range(5000)])
+    assert samples.min() >= 0.0
+    # A lone robot reads 0; half the noise is clipped, the other half is |N(0, 0.05)|.
+    assert np.mean(samples > 0) == pytest.approx(0.5, abs=0.03)
+    assert np.mean(samples[samples > 0]) == pytest.approx(0.05 * math.sqrt(2 / math.pi), rel=0.05)
+
+
+# ---------------------------------------------------------------- motion and contacts
+def test_straight_drive_and_arc_follow_differential_drive() -> None:
+    w = world(1, side=10.0)
+    w.set_poses(np.array([[0.0, 0.0, 0.3]]))
+    for _ in range(10):
+        w.step(np.array([[1.0, 1.0]]))
+    travelled = KHEPERA.max_speed * 1.28
+    assert w.poses[0, :2] == pytest.approx([travelled * math.cos(0.3), travelled * math.sin(0.3)])
+    w.set_poses(np.array([[0.0, 0.0, 0.0]]))
+    for _ in range(10):
+        w.step(np.array([[0.2, 0.6]]))
+    v, omega = 0.4 * KHEPERA.max_speed, 0.4 * KHEPERA.max_speed / KHEPERA.wheel_base
+    t = 1.28
+    expected = [v / omega * math.sin(omega * t), v / omega * (1 - math.cos(omega * t))]
+    assert w.poses[0, :2] == pytest.approx(expected, abs=1e-9)
+    assert w.poses[0, 2] == pytest.approx(math.remainder(omega * t, 2 * math.pi))
+
+
+def test_spin_in_place_stays_in_place() -> None:
+    w = world(1)
+    w.set_poses(np.array([[0.1, -0.2, 0.0]]))
+    for _ in range(100):
+        w.step(np.array([[-1.0, 1.0]]))
+    assert w.poses[0, :2] == pytest.approx([0.1, -0.2], abs=1e-12)
+
+
+@pytest.mark.parametrize('poses, wheels', [
+    # three in a row pushing into the right wall, and one into a corner
+    ([[0.1, 0.0, 0.0], [0.23, 0.0, 0.0], [0.36, 0.0, 0.0], [-0.3, -0.3, -2.356]], [[1, 1]] * 4),
+    # head-on, and two pushing into each other at an angle next to a wall
+    ([[-0.3, 0.0, 0.0], [0.3, 0.0, math.pi], [0.2, 0.4, 2.0], [0.0, 0.4, 0.5]], [[1, 1]] * 4),
+    # four spinning and driving into the same corner
+    ([[0.3, 0.3, 0.7], [0.15, 0.3, 0.6], [0.3, 0.15, 0.9], [0.1, 0.1, 0.8]], [[1, 0.8]] * 4),
+])
+def test_contacts_never_let_robots_into_walls_or_each_other(poses, wheels) -> None:
+    """30 s at full speed: no robot in a wall, overlaps below the tolerance."""
+    for substeps in (1, 2):
+        w = world(4, substeps=substeps)
+        w.set_poses(np.array(poses))
+        worst_overlap = worst_wall = -1.0
+        for _ in range(235):
+            w.step(np.array(wheels, dtype=float))
+            overlap, outside = overlap_and_penetration(w)
+            worst_overlap, worst_wall = max(worst_overlap, overlap), max(worst_wall, outside)
+        assert worst_wall <= 1e-12
+        assert worst_overlap <= 2 * OVERLAP_TOLERANCE
+
+
+def test_random_controllers_in_many_arenas_stay_valid() -> None:
+    w = world(4, arenas=16, noise=0.03, slip=0.1)
+    cycle = BatchCycle(w.m, 9, 0.5)
+    rng = np.random.default_rng(1)
+    for r in range(w.m):
+        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2), 10, 10**6)
+    worst = 0.0
+    with np.errstate(divide='ignore', invalid='ignore'):
+        for _ in range(400):
+            measured, true = w.sense(rng.standard_normal((w.m, 9)))
+            w.step(cycle.step(measured, true), rng.standard_normal((w.m, 2)))
+            overlap, outside = overlap_and_penetration(w)
+            worst = max(worst, overlap)
+            assert outside <= 1e-12
+    assert worst <= 2 * OVERLAP_TOLERANCE
+
+
+def test_large_arena_uses_the_grid_and_stays_valid() -> None:
+    w = world(200, side=math.sqrt(200 / 4))
+    assert not w.dense
+    cycle = BatchCycle(w.m, 9, 0.5)
+    rng = np.random.default_rng(2)
+    for r in range(w.m):
+        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2), 5, 10**6)
+    with np.errstate(divide='ignore', invalid='ignore'):
+        for _ in range(50):
+            measured, true = w.sense()
+            w.step(cycle.step(measured, true))
+    overlap, outside = overlap_and_penetration(w)
+    assert overlap <= 2 * OVERLAP_TOLERANCE and outside <= 1e-12
+
+
+# ---------------------------------------------------------------- learning loop
+def smoke(**sets) -> dict:
+    overrides = [f'{k}={v}' for k, v in sets.items()]
+    return experiment.load(helpers.REPO_ROOT / "configs" / "smoke.yaml", overrides)
+
+
+def strip_wall_time(records: list[list[dict]]) -> list[list[dict]]:
+    return [[{k: v for k, v in r.items() if k != 'wall_time'} for r in recs] for recs in records]
+
+
+def test_batch_size_invariance_and_repeatability() -> None:
+    """Run k of a batch of 64 gives the records it gives alone, every time."""
+    exp = smoke()
+    alone = run_batch([(exp, 5)], final_physics='batch')[0]
+    again = run_batch([(exp, 5)], final_physics='batch')[0]
+    batch = run_batch([(exp, s) for s in range(64)], final_physics='batch')
+    assert strip_wall_time(alone.records) == strip_wall_time(again.records)
+    assert strip_wall_time(batch[5].records) == strip_wall_time(alone.records)
+    assert batch[5].final_samples == alone.final_samples
+    assert len({r.best_estimate for r in batch}) > 32          # the seeds differ
+
+
+ALGORITHMS = ['pso', 'pso_nr', 'pso_rep', 'pso_ocba', 'ga_nr', 'ba', 'gwo']
+
+
+@pytest.mark.parametrize('algorithm', ALGORITHMS)
+def test_every_algorithm_runs(algorithm: str) -> None:
+    exp = smoke(**{'optimiser.algorithm': algorithm})
+    result = run_batch([(exp, 1)], final_physics='batch')[0]
+    iterations = [r for r in result.records[0] if r['type'] == 'iteration']
+    assert len(iterations) == exp['learning']['iterations']
+    assert result.records[0][-1]['type'] == 'final'
+    assert len(result.final_samples) == exp['learning']['final_runs']
+    assert all(0.0 <= f <= 1.0 for f in result.final_samples)
+
+
+@pytest.mark.parametrize('algorithm', ['pso', 'ga_nr'])
+def test_homogeneous_variants_evaluate_one_candidate(algorithm: str) -> None:
+    exp = smoke(**{'optimiser.algorithm': algorithm, 'optimiser.homogeneous': 'true'})
+    result = run_batch([(exp, 2)], final_physics='batch')[0]
+    first = [[r for r in recs if r['type'] == 'iteration'][0] for recs in result.records]
+    # Every robot's replica is the same optimiser: the same best after the same rounds.
+    assert len({f['best_estimate'] for f in first}) == 1
+
+
+@pytest.mark.parametrize('model, expect', [('ring', {1, 2}), ('global', {2}),
+                                           ('closest_k', {1}), ('radius', None)])
+def test_neighbourhoods_from_the_batch_poses(model: str, expect) -> None:
+    exp = smoke(**{'optimiser.neighbourhood': model, 'learning.neighbourhood_k': 1,
+                   'learning.neighbourhood_radius': 0.3})
+    result = run_batch([(exp, 3)], final_physics='batch')[0]
+    sizes = {len(r['neighbours']) for recs in result.records for r in recs
+             if r['type'] == 'iteration'}
+    if expect is None:
+        assert sizes <= {0, 1, 2}
+    else:
+        assert sizes <= expect
+
+
+def test_runs_of_different_shapes_are_grouped() -> None:
+    small = smoke()
+    larger = smoke(robots=5, **{'arena.side': 1.5})
+    results = run_batch([(small, 1), (larger, 1), (small, 2)], final_physics='batch')
+    assert [len(r.records) for r in results] == [3, 5, 3]
+    alone = run_batch([(larger, 1)], final_physics='batch')[0]
+    assert strip_wall_time(alone.records) == strip_wall_time(results[1].records)
+
+
+def test_final_test_in_pybullet_by_default() -> None:
+    result = run_batch([(smoke(), 1)])[0]
+    assert result.final_physics == 'pybullet'
+    assert len(result.final_samples) == len(result.final_samples_batch) == 3
+    assert result.final_samples != result.final_samples_batch
+
+
+def test_unsupported_experiments_are_one_line_errors() -> None:
+    with pytest.raises(ValueError, match='needs --engine ros'):
+        check_supported(smoke(world='hardware'))
+    with pytest.raises(ValueError, match='synchronous rounds'):
+        run_batch([(smoke(**{'learning.sync': 'async'}), 1)])
+    with pytest.raises(ValueError, match='final_physics'):
+        run_batch([(smoke(), 1)], final_physics='webots')
