@@ -233,12 +233,15 @@ def _arena_spec(exp: dict[str, Any], profile: RobotProfile) -> ArenaSpec:
                      heterogeneity=a['heterogeneity'], heterogeneity_sigma=a['heterogeneity_sigma'])
 
 
-def _run_group(exps: list[dict[str, Any]], on_record: Callable[[int, int, dict], None],
-               substeps: int) -> list[_Run]:
-    """Advance runs of one shape (profile, robots, control period) together to the end."""
+def _run_group(runs: list, substeps: int) -> None:
+    """Advance runs of one shape (profile, robots, control period) together to the end.
+
+    A run is a `_Run` (learning) or a `_TestRun` (fixed controllers): anything with
+    ``exp``, the step counts, ``change``, ``cycle_rngs``, ``next_slot`` and ``end_slot``.
+    """
+    exps = [r.exp for r in runs]
     profile = load_profile(exps[0]['arena']['profile'])
     n, s = exps[0]['robots'], profile.n_sensors
-    runs = [_Run(exp, profile, partial(on_record, j)) for j, exp in enumerate(exps)]
     world = BatchWorld(profile, n, [_arena_spec(e, profile) for e in exps],
                        exps[0]['arena']['control_period'], substeps)
     cycle = BatchCycle(world.m, s, runs[0].change)
@@ -283,7 +286,6 @@ def _run_group(exps: list[dict[str, Any]], on_record: Callable[[int, int, dict],
                 fitness = {k: cycle.fitness(i * n + k) for k, _w, _e in slots[i]}
                 runs[i].end_slot(fitness, step - int(begun[i]))
                 begin(i)
-    return runs
 
 
 def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = 'pybullet',
@@ -327,8 +329,9 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     try:
         for members in groups.values():
             start = wall_clock.perf_counter()
-            runs = _run_group([exps[i] for i in members],
-                              lambda j, k, r: on_record(members[j], k, r), substeps)
+            profile = load_profile(exps[members[0]]['arena']['profile'])
+            runs = [_Run(exps[i], profile, partial(on_record, i)) for i in members]
+            _run_group(runs, substeps)
             learn_wall = (wall_clock.perf_counter() - start) / len(members)
             for j, run in enumerate(runs):
                 i = members[j]
@@ -364,6 +367,49 @@ def _finish(run: _Run, final_physics: str, writers: dict, i: int) -> BatchResult
                        best_estimate=run.best[1], final_samples_batch=batch_samples,
                        final_samples=list(samples), final_physics=final_physics,
                        sim_time_s=run.sim_time)
+
+
+class _TestRun:
+    """A run that only tests a fixed controller: every robot runs it, ``runs`` times."""
+
+    def __init__(self, exp: dict[str, Any], weights: np.ndarray, runs: int, profile: RobotProfile):
+        self.exp = exp
+        self.n = exp['robots']
+        learn = exp['learning']
+        period = exp['arena']['control_period']
+        self.change = experiment.wheel_change_per_step(profile.max_acceleration,
+                                                       profile.max_speed, period)
+        self.randomise_steps = steps_for(learn['randomise_s'], period)
+        self.eval_steps = self.final_steps = max(1, steps_for(learn['final_eval_s'], period))
+        seqs = np.random.SeedSequence([exp['seed'], 0x7E57]).spawn(self.n)
+        self.cycle_rngs = [np.random.default_rng(q) for q in seqs]
+        self.weights = np.asarray(weights, dtype=float)
+        self.left = runs
+        self.samples: list[float] = []
+
+    def next_slot(self, _positions: np.ndarray) -> list[tuple[int, np.ndarray, int]]:
+        return [(k, self.weights, self.eval_steps) for k in range(min(self.n, self.left))]
+
+    def end_slot(self, fitness: dict[int, float], _steps: int) -> None:
+        self.samples.extend(fitness[k] for k in sorted(fitness))
+        self.left -= len(fitness)
+
+
+def evaluate_controllers(exp: dict[str, Any], controllers: list[np.ndarray], runs: int,
+                         seeds: list[int] | None = None,
+                         substeps: int = BATCH_SUBSTEPS) -> list[list[float]]:
+    """Fitness samples of each controller: ``runs`` evaluations in the batch engine.
+
+    Like the final test: all robots of an arena run the controller at once (pose
+    randomisation, then ``final_eval_s``); one arena per controller, seeded with
+    ``seeds[i]`` (default: the experiment's seed) for placement and noise.
+    """
+    profile = load_profile(exp['arena']['profile'])
+    seeds = seeds if seeds is not None else [exp['seed']] * len(controllers)
+    tests = [_TestRun(dict(exp, seed=seed), w, runs, profile)
+             for w, seed in zip(controllers, seeds)]
+    _run_group(tests, substeps)
+    return [t.samples for t in tests]
 
 
 def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[float]:
