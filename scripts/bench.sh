@@ -4,23 +4,25 @@
 #
 #   scripts/bench.sh [--quick] [--json FILE] [--rows arena,bridge_lockstep,...]
 #
-# Rows (DESIGN 11; RTF = simulated seconds per wall second):
+# Rows (RTF = simulated seconds per wall second):
 #   arena            the PyBullet arena alone          python -m sim_bridge.bench_arena
 #   bridge_lockstep  bridge + N trivial responders     python -m sim_bridge.bench_bridge
 #   swarm_lockstep   bridge + N learner processes      python -m sim_bridge.bench_swarm
 #   in_process       all learners + arena, one process python -m sim_bridge.bench_swarm
+#   batch            batch engine, arenas x robots     python -m sim_bridge.bench_batch
+#                    learning at once, Table II alone and x30, and an in_process row
 # A row whose module does not exist (yet) is skipped with a notice.
 # Every benchmark isolates itself (own ROS_DOMAIN_ID, LOCALHOST discovery) and stops
 # the processes it starts by PID.
 set -euo pipefail
 
 usage() {
-  sed -n '2,14p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
   cat <<'EOF'
 Options:
   --quick       short runs (seconds instead of minutes per row)
   --json FILE   write all rows as one JSON list (default: bench_results.json)
-  --rows LIST   comma-separated subset of rows (default: all four)
+  --rows LIST   comma-separated subset of rows (default: all five)
   --all         every row (the default; kept for older command lines)
   -h, --help    this help
 EOF
@@ -29,7 +31,7 @@ EOF
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 quick=()
 json_out="bench_results.json"
-rows="arena,bridge_lockstep,swarm_lockstep,in_process"
+rows="arena,bridge_lockstep,swarm_lockstep,in_process,batch"
 while (($#)); do
   case "$1" in
     --quick) quick=(--quick); shift ;;
@@ -37,7 +39,7 @@ while (($#)); do
             json_out="$2"; shift 2 ;;
     --rows) [[ $# -ge 2 ]] || { echo "bench.sh: --rows needs a list" >&2; exit 2; }
             rows="$2"; shift 2 ;;
-    --all) rows="arena,bridge_lockstep,swarm_lockstep,in_process"; shift ;;
+    --all) rows="arena,bridge_lockstep,swarm_lockstep,in_process,batch"; shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "bench.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -75,6 +77,7 @@ row_module() {
     arena)           echo "sim_bridge.bench_arena" ;;
     bridge_lockstep) echo "sim_bridge.bench_bridge" ;;
     swarm_lockstep|in_process) echo "sim_bridge.bench_swarm" ;;
+    batch)           echo "sim_bridge.bench_batch" ;;
     *) return 1 ;;
   esac
 }
@@ -84,6 +87,7 @@ row_args() {
     bridge_lockstep) echo "--robots 1,4,10,20" ;;
     swarm_lockstep)  echo "--rows swarm_lockstep --robots 1,4,10,20" ;;
     in_process)      echo "--rows in_process --robots 1,4,10,20" ;;
+    batch)           echo "" ;;                       # its own shapes and in_process row
   esac
 }
 # -------------------------------------------------------------------------------------
@@ -126,9 +130,10 @@ def num(row, *keys):
             return row[k]
     return float('nan')
 
-print(f"{'row':<26}{'robots':>7}{'rtf':>10}{'ms/step':>10}")
+print(f"{'row':<26}{'arenas':>7}{'robots':>7}{'rtf':>10}{'ms/step':>10}{'robot-s/s':>12}")
 for row in rows:
-    print(f"{row['name']:<26}{row.get('robots', ''):>7}{num(row, 'rtf'):>10.1f}"
-          f"{num(row, 'ms_per_step'):>10.3f}")
+    print(f"{row['name']:<26}{row.get('arenas', ''):>7}{row.get('robots', ''):>7}"
+          f"{num(row, 'rtf'):>10.1f}{num(row, 'ms_per_step'):>10.3f}"
+          f"{num(row, 'robot_s_per_s'):>12.0f}")
 print(f'{len(rows)} rows -> {out}')
 EOF

@@ -15,7 +15,7 @@ evaluation), and compared:
   they keep.
 
     python -m sim_bridge.crosscheck [--config configs/dimario_table2.yaml] [--runs 100]
-        [--learned FILE] [--transfer-seeds 10] [--json FILE] [--quick]
+        [--learned FILE] [--transfer-seeds 10] [--substeps 2] [--json FILE] [--quick]
 
 Targets (issue 8): |difference| <= 0.03 for every class, Spearman >= 0.9, transfer >= 90 %.
 """
@@ -38,7 +38,7 @@ from swarm_pso_node.learning.results import load_controller
 from swarm_pso_node.learning.robot_profile import load_profile
 
 from .analyse import final_test, straight_weights
-from .batch.runner import evaluate_controllers, run_batch
+from .batch.runner import BATCH_SUBSTEPS, evaluate_controllers, run_batch
 from .inprocess import arena_config, run_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -89,7 +89,8 @@ def learned_in_pybullet(exp: dict[str, Any]) -> np.ndarray:
 
 
 def crosscheck(exp: dict[str, Any], runs: int, learned: np.ndarray | None,
-               transfer_seeds: int, n_random: int = 20, log=print) -> dict[str, Any]:
+               transfer_seeds: int, n_random: int = 20, substeps: int = BATCH_SUBSTEPS,
+               log=print) -> dict[str, Any]:
     profile = load_profile(exp['arena']['profile'])
     bearings = np.asarray(profile.ir_bearings)
     o = exp['optimiser']
@@ -105,7 +106,7 @@ def crosscheck(exp: dict[str, Any], runs: int, learned: np.ndarray | None,
     names = list(controllers) + [f'random {i}' for i in range(n_random)]
     weights = list(controllers.values()) + randoms
     t0 = time.perf_counter()
-    batch = evaluate_controllers(exp, weights, runs)
+    batch = evaluate_controllers(exp, weights, runs, substeps=substeps)
     t_batch = time.perf_counter() - t0
     t0 = time.perf_counter()
     reference = []
@@ -122,13 +123,14 @@ def crosscheck(exp: dict[str, Any], runs: int, learned: np.ndarray | None,
     classes = {k: rows[k] for k in controllers}
     classes['random (20, pooled)'] = pooled
     result: dict[str, Any] = {
-        'config': exp.get('name'), 'runs_per_controller': runs, 'classes': classes,
+        'config': exp.get('name'), 'runs_per_controller': runs, 'substeps': substeps,
+        'classes': classes,
         'random': random_rows, 'spearman_random': float(spearman.statistic),
         'spearman_p': float(spearman.pvalue), 'wall_s': {'batch': t_batch, 'pybullet': t_ref}}
     if transfer_seeds:
         log(f'learning {transfer_seeds} runs in the batch engine, testing them in PyBullet ...')
         t0 = time.perf_counter()
-        res = run_batch([(exp, seed) for seed in range(1, transfer_seeds + 1)])
+        res = run_batch([(exp, seed) for seed in range(1, transfer_seeds + 1)], substeps=substeps)
         kept = [float(np.mean(r.final_samples) / np.mean(r.final_samples_batch)) for r in res]
         result['transfer'] = {
             'seeds': transfer_seeds, 'wall_s': time.perf_counter() - t0,
@@ -178,6 +180,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--learned', help='best_controller.yaml learned in PyBullet (default: learn one)')
     ap.add_argument('--transfer-seeds', type=int, default=10)
     ap.add_argument('--quick', action='store_true', help='20 runs, 3 transfer seeds of 5 iterations')
+    ap.add_argument('--substeps', type=int, default=BATCH_SUBSTEPS,
+                    help=f'batch engine motion substeps per control period (default {BATCH_SUBSTEPS})')
     ap.add_argument('--json', help='write the full result here')
     args = ap.parse_args(argv)
     try:
@@ -193,7 +197,7 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f'crosscheck: {exc}', file=sys.stderr)
         return 2
-    result = crosscheck(exp, args.runs, learned, args.transfer_seeds,
+    result = crosscheck(exp, args.runs, learned, args.transfer_seeds, substeps=args.substeps,
                         log=lambda *a, **k: print(*a, **k, file=sys.stderr, flush=True))
     print(table(result))
     if args.json:

@@ -41,6 +41,7 @@ OVERLAP_TOLERANCE = 1e-5     # m, robot-robot overlap left after contact resolut
 _MAX_PUSHES = 64             # relaxation passes over the robots in contact
 _CONTACT_SLACK = 0.02        # m, pairs this close to touching are relaxed together
 _CONTACT_ROUNDS = 4          # new contacts made by the pushes are resolved again
+_VERLET_SKIN = 0.1           # m, extra cut-off of the grid arenas' candidate pairs
 _COMPRESS_ABOVE = 4096       # dense pairs x rays above which far pairs are dropped first
 DENSE_MAX_ROBOTS = 8         # up to this many robots per arena: test every pair
 _PLACEMENT, _NOISE, _SLIP, _HETERO, _RAB = range(5)   # as sim_bridge.arena.arena
@@ -113,6 +114,8 @@ class BatchWorld:
         self.pos = np.zeros(m, dtype=complex)
         self.head = np.ones(m, dtype=complex)
         self._rel: np.ndarray | None = None       # C_j - C_a of the dense pairs, if current
+        self._verlet: tuple[np.ndarray, np.ndarray] | None = None   # grid candidate pairs
+        self._verlet_pos = self.pos
         self.stats = {'contact_rounds': 0, 'contact_passes': 0}   # for profiling
         for k in range(a):
             self.place(k)
@@ -129,7 +132,7 @@ class BatchWorld:
             raise ValueError(f'poses must be finite with shape ({self.m}, 3), got {q.shape}')
         self.pos = q[:, 0] + 1j * q[:, 1]
         self.head = np.exp(1j * q[:, 2])
-        self._rel = None
+        self._rel = self._verlet = None
 
     # ------------------------------------------------------------------ set-up
     def _precompute_rays(self) -> None:
@@ -168,7 +171,7 @@ class BatchWorld:
         rows = slice(k * self.n, (k + 1) * self.n)
         self.pos[rows] = q[:, 0] + 1j * q[:, 1]
         self.head[rows] = np.exp(1j * q[:, 2])
-        self._rel = None
+        self._rel = self._verlet = None
 
     def draw_noise(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Standard-normal IR noise (steps, N, S) and slip (steps, N, 2) for arena k."""
@@ -180,17 +183,22 @@ class BatchWorld:
     def _pairs(self, within: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Ordered pairs (a, j) of robots of one arena, sorted by a, and C_j - C_a.
 
-        Dense arenas: every pair (the caller filters by distance). Larger arenas:
-        only pairs in neighbouring grid cells of side ``within``, then those closer
-        than ``within``, so the cost grows with the close pairs, not with N squared.
+        Dense arenas: every pair (the caller filters by distance). Larger arenas: the
+        pairs closer than ``within`` (<= reach), from a Verlet list (grid cells,
+        cut-off reach + skin, rebuilt once a robot has moved half the skin), so the
+        cost grows with the close pairs, not with N squared.
         """
         if self.dense:
             if self._rel is None:
                 self._rel = self.pos[self.pair_j] - self.pos[self.pair_a]
             return self.pair_a, self.pair_j, self._rel
-        a, j = self._grid_pairs(within)
+        if (self._verlet is None
+                or np.abs(self.pos - self._verlet_pos).max() > 0.5 * _VERLET_SKIN):
+            self._verlet = self._grid_pairs(self.reach + _VERLET_SKIN)
+            self._verlet_pos = self.pos.copy()
+        a, j = self._verlet
         rel = self.pos[j] - self.pos[a]
-        close = rel.real * rel.real + rel.imag * rel.imag <= within * within
+        close = np.flatnonzero(rel.real * rel.real + rel.imag * rel.imag <= within * within)
         return a[close], j[close], rel[close]
 
     def _grid_pairs(self, within: float) -> tuple[np.ndarray, np.ndarray]:

@@ -73,7 +73,7 @@ _OPT = OptimiserConfig()
 
 PARAMETERS: dict[str, dict[str, Param]] = {
     '': {
-        'robots': Param(4, 'number of robots in the swarm', 1, 200),
+        'robots': Param(4, 'number of robots in the swarm (ros and inprocess: up to a few tens)', 1, 1000),
         'seed': Param(1, 'run seed; every robot and the arena derive their generators from it', 0, 2**31 - 1),
         'world': Param('sim', 'sim: PyBullet bridge; hardware: one hw_bridge per robot',
                        choices=('sim', 'hardware')),
@@ -107,7 +107,7 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'barrier_timeout_s': Param(60.0, 'give up on silent neighbours after (robot seconds)', 0.001, 36000.0),
         'final_runs': Param(40, 'runs of the best solution in the final test', 0, 100000),
         'final_eval_s': Param(20.0, 'duration of each final-test run (s)', 0.01, 3600.0),
-        'neighbourhood_k': Param(2, 'k of the closest_k neighbourhood (Model A)', 1, 200),
+        'neighbourhood_k': Param(2, 'k of the closest_k neighbourhood (Model A)', 1, 1000),
         'neighbourhood_radius': Param(0.8, 'r of the radius neighbourhood (Model B, m)', 0.001, 100.0),
     },
     'optimiser': {
