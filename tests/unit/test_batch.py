@@ -283,3 +283,12 @@ def test_unsupported_experiments_are_one_line_errors() -> None:
         run_batch([(smoke(**{'learning.sync': 'async'}), 1)])
     with pytest.raises(ValueError, match='final_physics'):
         run_batch([(smoke(), 1)], final_physics='webots')
+
+
+def test_worker_processes_give_the_same_records() -> None:
+    items = [(smoke(), s) for s in range(6)]
+    one = run_batch(items, final_physics='batch')
+    two = run_batch(items, final_physics='batch', workers=2)
+    assert [strip_wall_time(r.records) for r in one] == [strip_wall_time(r.records) for r in two]
+    with pytest.raises(ValueError, match='workers'):
+        run_batch(items, workers=0)

@@ -27,7 +27,9 @@ run and evaluation, so its records do not depend on the other runs of the batch.
 """
 from __future__ import annotations
 
+import multiprocessing
 import time as wall_clock
+from concurrent.futures import ProcessPoolExecutor
 from functools import partial
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -290,16 +292,22 @@ def _run_group(runs: list, substeps: int) -> None:
 
 def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = 'pybullet',
               out_dirs: list[str | Path | None] | None = None, substeps: int = BATCH_SUBSTEPS,
-              on_iteration: Callable[[int, dict], None] | None = None) -> list[BatchResult]:
+              on_iteration: Callable[[int, dict], None] | None = None,
+              workers: int = 1) -> list[BatchResult]:
     """Run every (resolved experiment, seed) to the end; one BatchResult each, in order.
 
     ``final_physics``: 'pybullet' (default, reference physics) or 'batch' for the
     reported final test; the batch engine's own final test is always recorded.
     ``out_dirs``: per run a folder for the usual outputs (or None). ``on_iteration``:
-    called with (run index, record) for every robot's iteration record.
+    called with (run index, record) for every robot's iteration record (with
+    ``workers`` > 1: in this process, once a worker's share of the runs is done).
+    ``workers``: processes to spread the runs over (each advances its share as one
+    batch); the records do not depend on it.
     """
     if final_physics not in ('pybullet', 'batch'):
         raise ValueError(f"final_physics must be 'pybullet' or 'batch', got {final_physics!r}")
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ValueError(f'workers must be an integer >= 1, got {workers!r}')
     exps = []
     for exp, seed in items:
         e = experiment.validate({k: v for k, v in exp.items() if k not in ('dimension', 'particles')})
@@ -309,6 +317,8 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     out_dirs = list(out_dirs) if out_dirs is not None else [None] * len(exps)
     if len(out_dirs) != len(exps):
         raise ValueError('out_dirs must have one entry per run')
+    if workers > 1 and len(exps) > 1:
+        return _run_parallel(exps, out_dirs, final_physics, substeps, on_iteration, workers)
     writers: dict[tuple[int, int], RecordWriter] = {}
     for i, (exp, out) in enumerate(zip(exps, out_dirs)):
         if out is not None:
@@ -341,6 +351,31 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     finally:
         for w in writers.values():
             w.close()
+    return results
+
+
+def _run_parallel(exps: list[dict[str, Any]], out_dirs: list, final_physics: str,
+                  substeps: int, on_iteration, workers: int) -> list[BatchResult]:
+    """Split the runs (grouped by shape) into contiguous shares, one batch per process."""
+    order = [i for key in dict.fromkeys(_group_key(e) for e in exps)
+             for i in range(len(exps)) if _group_key(exps[i]) == key]
+    shares = [order[w::workers] for w in range(workers)]
+    shares = [sorted(sh) for sh in shares if sh]
+    # fork: workers inherit the imported modules (the batch engine runs no threads).
+    context = multiprocessing.get_context('fork')
+    results: list[BatchResult | None] = [None] * len(exps)
+    with ProcessPoolExecutor(max_workers=len(shares), mp_context=context) as pool:
+        futures = [pool.submit(run_batch, [(exps[i], exps[i]['seed']) for i in sh],
+                               final_physics=final_physics, substeps=substeps,
+                               out_dirs=[out_dirs[i] for i in sh]) for sh in shares]
+        for sh, future in zip(shares, futures):
+            for i, result in zip(sh, future.result()):
+                results[i] = result
+                if on_iteration is not None:
+                    for records in result.records:
+                        for record in records:
+                            if record['type'] == 'iteration':
+                                on_iteration(i, record)
     return results
 
 
