@@ -260,13 +260,14 @@ def test_neighbourhoods_from_the_batch_poses(model: str, expect) -> None:
         assert sizes <= expect
 
 
-def test_runs_of_different_shapes_are_grouped() -> None:
-    small = smoke()
+def test_arena_sizes_share_a_batch_and_robot_counts_are_grouped() -> None:
+    small, wide = smoke(), smoke(**{'arena.side': 1.6, 'learning.eval_s': 3.0})
     larger = smoke(robots=5, **{'arena.side': 1.5})
-    results = run_batch([(small, 1), (larger, 1), (small, 2)], final_physics='batch')
+    results = run_batch([(small, 1), (larger, 1), (wide, 2)], final_physics='batch')
     assert [len(r.records) for r in results] == [3, 5, 3]
-    alone = run_batch([(larger, 1)], final_physics='batch')[0]
-    assert strip_wall_time(alone.records) == strip_wall_time(results[1].records)
+    for exp, seed, result in ((larger, 1, results[1]), (wide, 2, results[2])):
+        alone = run_batch([(exp, seed)], final_physics='batch')[0]
+        assert strip_wall_time(alone.records) == strip_wall_time(result.records)
 
 
 def test_final_test_in_pybullet_by_default() -> None:

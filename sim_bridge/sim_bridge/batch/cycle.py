@@ -82,8 +82,9 @@ class BatchCycle:
         cmd = np.where(active[:, None], cmd, 0.0)
         self.motor = np.where(active[:, None], cmd, self.motor)
         # Obstacle-avoidance fitness V (1 - sqrt(dv)) (1 - i), as learning.fitness.
-        v = np.abs(cmd).sum(axis=1) / 2.0
-        dv = np.abs(cmd[:, 0] - cmd[:, 1]) / 2.0
+        left, right = cmd[:, 0], cmd[:, 1]
+        v = (np.abs(left) + np.abs(right)) / 2.0
+        dv = np.abs(left - right) / 2.0
         i = np.minimum(np.maximum(true_proximity.max(axis=1), 0.0), 1.0)
         self.total += np.where(evaluating, v * (1.0 - np.sqrt(dv)) * (1.0 - i), 0.0)
         self.t += active

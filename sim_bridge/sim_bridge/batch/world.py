@@ -310,10 +310,11 @@ class BatchWorld:
             if not hit.any():
                 return
             # Relax the close pairs of the arenas with a contact, on local copies of
-            # the robots involved (small arrays). Each robot of an overlapping pair
-            # moves half the overlap away from the other; a robot held by a wall does
-            # not move and its partner takes the whole overlap. A push that makes a
-            # new contact outside this set is caught by the next round.
+            # the robots involved (small arrays): each robot of an overlapping pair
+            # moves half the overlap away from the other (more if the other is held
+            # by a wall), then back inside the walls; repeated until the overlaps are
+            # below the tolerance. A push that makes a new contact outside this set is
+            # caught by the next round.
             touched = np.zeros(self.a, dtype=bool)
             touched[self.arena_of[a[hit]]] = True
             sub = np.flatnonzero(touched[self.arena_of[a]]
@@ -328,27 +329,32 @@ class BatchWorld:
                 self.stats['contact_passes'] += 1
                 rel = pos[lj] - pos[la]
                 dist = np.abs(rel)
-                overlap = diameter - dist
+                overlap = np.maximum(diameter - dist, 0.0)
                 if overlap.max() <= OVERLAP_TOLERANCE:
                     break
-                unit = np.where(dist > 1e-12, rel / np.maximum(dist, 1e-12), 1.0)
-                # Robot a moves along -unit, j along +unit; at a wall, the part of a
-                # move into the wall is undone by the clamp, so each robot's mobility
-                # is the fraction of its move that still separates the pair. Both move
-                # the same distance, chosen so that the separations add up to the overlap.
-                wall_x = np.where(np.abs(pos.real) >= lim, np.sign(pos.real), 0.0)
-                wall_y = np.where(np.abs(pos.imag) >= lim, np.sign(pos.imag), 0.0)
-                mobility = (2.0 - np.maximum(-unit.real * wall_x[la], 0.0) ** 2
-                            - np.maximum(-unit.imag * wall_y[la], 0.0) ** 2
-                            - np.maximum(unit.real * wall_x[lj], 0.0) ** 2
-                            - np.maximum(unit.imag * wall_y[lj], 0.0) ** 2)
-                move = np.minimum(np.maximum(overlap, 0.0) / np.maximum(mobility, 1e-6),
-                                  np.maximum(overlap, 0.0))
-                push = -(move + np.where(overlap > 0.0, 0.5 * OVERLAP_TOLERANCE, 0.0)) * unit
+                # Coincident centres (probability zero): a fixed direction, not 0 / 0.
+                unit = np.where(dist > 0.0, rel / np.maximum(dist, 1e-300), 1.0)
+                edge = np.maximum(np.abs(pos.real), np.abs(pos.imag)) >= lim
+                if edge.any():
+                    # Robot a moves along -unit, j along +unit. At a wall the part of a
+                    # move into the wall is undone by the clamp, so a robot's mobility is
+                    # the fraction of its move that still separates the pair; both move
+                    # the same distance, so that the separations add up to the overlap.
+                    wall_x = np.where(np.abs(pos.real) >= lim, np.sign(pos.real), 0.0)
+                    wall_y = np.where(np.abs(pos.imag) >= lim, np.sign(pos.imag), 0.0)
+                    mobility = (2.0 - np.maximum(-unit.real * wall_x[la], 0.0) ** 2
+                                - np.maximum(-unit.imag * wall_y[la], 0.0) ** 2
+                                - np.maximum(unit.real * wall_x[lj], 0.0) ** 2
+                                - np.maximum(unit.imag * wall_y[lj], 0.0) ** 2)
+                    move = np.minimum(overlap / np.maximum(mobility, 1e-6), overlap)
+                else:
+                    move = 0.5 * overlap
+                push = -(move + (overlap > 0.0) * (0.5 * OVERLAP_TOLERANCE)) * unit
                 pos = (pos + np.bincount(la, weights=push.real, minlength=robots.size)
                        + 1j * np.bincount(la, weights=push.imag, minlength=robots.size))
-                pos = (np.minimum(np.maximum(pos.real, -lim), lim)
-                       + 1j * np.minimum(np.maximum(pos.imag, -lim), lim))
+                if (np.maximum(np.abs(pos.real), np.abs(pos.imag)) > lim).any():
+                    pos = (np.minimum(np.maximum(pos.real, -lim), lim)
+                           + 1j * np.minimum(np.maximum(pos.imag, -lim), lim))
             self.pos[robots] = pos
             self._rel = None
 
