@@ -38,19 +38,21 @@ def overlap_and_penetration(w: BatchWorld) -> tuple[float, float]:
 def test_vectorised_cycle_equals_scalar_cycle() -> None:
     """Same readings -> the same commands and fitness as EvaluationCycle (1e-12)."""
     rng = np.random.default_rng(4)
-    rows, s, steps = 5, 9, 60
+    rows, s, steps, randomise = 5, 9, 60, 7
     change = 0.5
     batch = BatchCycle(rows, s, change)
     scalars = []
     for r in range(rows):
         weights = rng.uniform(-20, 20, 2 * (s + 3))
-        cycle = EvaluationCycle(s, 0.128, 0.128 * 7, 0.128 * (steps - 7 - r),
+        cycle = EvaluationCycle(s, 0.128, 0.128 * randomise, 0.128 * (steps - randomise - r),
                                 np.random.default_rng(r), change)
         cycle.start(weights)
         scalars.append(cycle)
-        batch.start(r, weights, np.asarray(cycle._random_wheels), 7, steps - 7 - r)
+        batch.start(r, weights, np.asarray(cycle._random_wheels))
     results: list[float | None] = [None] * rows
-    for _t in range(steps):
+    for t in range(steps):
+        if t == randomise:
+            batch.score(list(range(rows)))
         prox = rng.uniform(0, 1, (rows, s))
         true = np.clip(prox + rng.normal(0, 0.1, prox.shape), 0, 1)
         cmd = batch.step(prox, true)
@@ -58,22 +60,25 @@ def test_vectorised_cycle_equals_scalar_cycle() -> None:
             if cycle.active:
                 left, right, f = cycle.step(prox[r], true[r])
                 assert cmd[r] == pytest.approx((left, right), abs=1e-12)
-                if f is not None:
+                if f is not None:            # the scalar cycle ends: so does the row
                     results[r] = f
-                    assert not batch.active[r]
                     assert batch.fitness(r) == pytest.approx(f, abs=1e-12)
+                    batch.stop([r])
             else:
-                assert tuple(cmd[r]) == (0.0, 0.0)          # a finished row stands still
+                assert tuple(cmd[r]) == (0.0, 0.0)          # a stopped row stands still
     assert all(f is not None for f in results)
 
 
-def test_idle_row_keeps_its_motor_state() -> None:
+def test_stopped_row_keeps_its_motor_state() -> None:
     batch = BatchCycle(2, 9, 0.25)
-    batch.start(0, np.full(24, 5.0), np.array([1.0, 1.0]), 3, 3)
-    for _ in range(6):
+    batch.start(0, np.full(24, 5.0), np.array([1.0, 1.0]))
+    for t in range(6):
+        if t == 3:
+            batch.score([0])
         cmd = batch.step(np.zeros((2, 9)), np.zeros((2, 9)))
         assert tuple(cmd[1]) == (0.0, 0.0)
-    assert not batch.active.any()
+    batch.stop([0])
+    assert tuple(batch.step(np.zeros((2, 9)), np.zeros((2, 9)))[0]) == (0.0, 0.0)
     assert batch.motor[0, 0] > 0.5 and tuple(batch.motor[1]) == (0.0, 0.0)
 
 
@@ -111,10 +116,11 @@ def test_placement_and_heterogeneity_match_the_arena() -> None:
 
 
 def test_noise_is_gaussian_and_measured_is_clipped() -> None:
-    w = world(1, side=4.0, noise=0.05)
-    z = np.random.default_rng(0).standard_normal((5000, 9))
+    w = world(1, side=4.0, noise=0.05, slip=0.1)
+    ir, slip = w.draw_noise(0, 5000)
+    assert slip.std() == pytest.approx(0.1, rel=0.05) and slip.mean() == pytest.approx(1, abs=0.01)
     with np.errstate(divide='ignore', invalid='ignore'):
-        samples = np.array([w.sense(z[t:t + 1])[0][0] for t in range(5000)])
+        samples = np.array([w.sense(ir[t])[0][0] for t in range(5000)])
     assert samples.min() >= 0.0
     # A lone robot reads 0; half the noise is clipped, the other half is |N(0, 0.05)|.
     assert np.mean(samples > 0) == pytest.approx(0.5, abs=0.03)
@@ -174,12 +180,14 @@ def test_random_controllers_in_many_arenas_stay_valid() -> None:
     cycle = BatchCycle(w.m, 9, 0.5)
     rng = np.random.default_rng(1)
     for r in range(w.m):
-        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2), 10, 10**6)
+        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2))
     worst = 0.0
     with np.errstate(divide='ignore', invalid='ignore'):
-        for _ in range(400):
-            measured, true = w.sense(rng.standard_normal((w.m, 9)))
-            w.step(cycle.step(measured, true), rng.standard_normal((w.m, 2)))
+        for t in range(400):
+            if t == 10:
+                cycle.score(list(range(w.m)))
+            measured, true = w.sense(0.03 * rng.standard_normal((w.m, 9)))
+            w.step(cycle.step(measured, true), rng.normal(1.0, 0.1, (w.m, 2)))
             overlap, outside = overlap_and_penetration(w)
             worst = max(worst, overlap)
             assert outside <= 1e-12
@@ -192,7 +200,8 @@ def test_large_arena_uses_the_grid_and_stays_valid() -> None:
     cycle = BatchCycle(w.m, 9, 0.5)
     rng = np.random.default_rng(2)
     for r in range(w.m):
-        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2), 5, 10**6)
+        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2))
+    cycle.score(list(range(w.m)))
     with np.errstate(divide='ignore', invalid='ignore'):
         for _ in range(50):
             measured, true = w.sense()

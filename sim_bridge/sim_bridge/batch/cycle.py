@@ -2,14 +2,15 @@
 
 Row m of every array is one robot of the batch. Per row the semantics are exactly
 those of `EvaluationCycle` + `NeuralController` + the obstacle-avoidance fitness:
-``randomise`` steps of the row's random wheel speeds (not scored), then ``evaluate``
-steps of the recurrent two-neuron controller, commands rate-limited against the
-row's motor state, F = mean over the evaluation of V (1 - sqrt(dv)) (1 - i). A row
-that is not started (an idle robot) commands 0 and leaves its motor state alone, as
-a waiting `RobotLearner` does. With the same readings, a row gives the same fitness
+steps of the row's random wheel speeds (not scored), then steps of the recurrent
+two-neuron controller, commands rate-limited against the row's motor state, F = mean
+over the scored steps of V (1 - sqrt(dv)) (1 - i). A stopped row (an idle robot)
+commands 0 and keeps its motor state, as a waiting `RobotLearner` does. With the same readings, a row gives the same fitness
 as the scalar cycle (tests/unit/test_batch.py checks 1e-12).
 """
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -19,7 +20,14 @@ __all__ = ['BatchCycle']
 
 
 class BatchCycle:
-    def __init__(self, rows: int, n_sensors: int, max_wheel_change: np.ndarray | float) -> None:
+    """Rows of evaluation cycles; the caller schedules the phases (Python per evaluation).
+
+    ``start`` begins a row's pose randomisation, ``score`` switches it to the candidate
+    controller (the recurrent state starts at rest), ``stop`` ends it: the caller knows
+    when, since every step of an evaluation is one call of ``step``.
+    """
+
+    def __init__(self, rows: int, n_sensors: int, max_wheel_change: float) -> None:
         self.rows = rows
         self.n_sensors = s = n_sensors
         self.dim = controller_dimension(n_sensors)
@@ -30,20 +38,18 @@ class BatchCycle:
         self.inputs[:, s] = 1.0
         self.motor = np.zeros((rows, 2))            # last command (the motors' state)
         self.random_wheels = np.zeros((rows, 2))
-        change = np.broadcast_to(np.asarray(max_wheel_change, dtype=float), (rows,))
-        self.change = change[:, None].copy()
-        self.limited = bool((change > 0.0).all())
-        if (change > 0.0).any() and not self.limited:
-            raise ValueError('max_wheel_change must be > 0 for all rows or for none')
+        if not (math.isfinite(max_wheel_change) and max_wheel_change >= 0.0):
+            raise ValueError(f'max_wheel_change must be >= 0, got {max_wheel_change!r}')
+        self.change = float(max_wheel_change)       # 0: unlimited
         self.total = np.zeros(rows)
-        self.t = np.zeros(rows, dtype=np.int64)
-        self.randomise = np.zeros(rows, dtype=np.int64)
-        self.length = np.zeros(rows, dtype=np.int64)
-        self.active = np.zeros(rows, dtype=bool)
+        self.scored_steps = np.zeros(rows)          # float: one add per step, exact
+        self.randomising = np.zeros((rows, 1), dtype=bool)
+        self.active = np.zeros((rows, 1), dtype=bool)
+        self.active_gain = np.zeros((rows, 1))      # 1.0 for active rows, else 0.0
+        self.scoring = np.zeros(rows)               # 1.0 while the fitness is averaged
 
-    def start(self, row: int, weights: np.ndarray, random_wheels: np.ndarray,
-              randomise_steps: int, eval_steps: int) -> None:
-        """Begin an evaluation of ``weights`` on ``row`` (Python once per evaluation)."""
+    def start(self, row: int, weights: np.ndarray, random_wheels: np.ndarray) -> None:
+        """Begin an evaluation of ``weights`` on ``row`` with its random wheel speeds."""
         w = np.asarray(weights, dtype=float)
         s = self.n_sensors
         if w.shape != (self.dim,) or not np.isfinite(w).all():
@@ -52,41 +58,46 @@ class BatchCycle:
         self.weights[row, :, :s + 1] = neurons[:, :s + 1]
         self.weights[row, 0, s + 1:] = neurons[0, s + 1], neurons[0, s + 2]
         self.weights[row, 1, s + 1:] = neurons[1, s + 2], neurons[1, s + 1]
-        self.inputs[row, s + 1:] = 0.0             # the recurrent state starts at rest
         self.random_wheels[row] = random_wheels
         self.total[row] = 0.0
-        self.t[row] = 0
-        self.randomise[row] = randomise_steps
-        self.length[row] = randomise_steps + max(1, eval_steps)
+        self.scored_steps[row] = 0
+        self.randomising[row] = True
         self.active[row] = True
+        self.active_gain[row] = 1.0
+
+    def score(self, rows) -> None:
+        """From the next step on, ``rows`` run their controller and are scored."""
+        self.inputs[rows, self.n_sensors + 1:] = 0.0    # the recurrent state starts at rest
+        self.randomising[rows] = False
+        self.scoring[rows] = 1.0
+
+    def stop(self, rows) -> None:
+        """``rows`` stand still (and keep their motor state) until started again."""
+        self.active[rows] = False
+        self.active_gain[rows] = 0.0
+        self.scoring[rows] = 0.0
 
     def fitness(self, row: int) -> float:
-        """F of the row's finished evaluation."""
-        return float(self.total[row] / (self.length[row] - self.randomise[row]))
+        """F of the row's evaluation: the mean of its scored steps."""
+        return float(self.total[row] / self.scored_steps[row])
 
     def step(self, proximity: np.ndarray, true_proximity: np.ndarray) -> np.ndarray:
-        """(rows, 2) wheel commands for these readings (rows done with ``t == length``)."""
+        """(rows, 2) wheel commands for these readings (true ones in [0, 1])."""
         s = self.n_sensors
-        active = self.active
-        randomising = self.t < self.randomise
-        evaluating = active & ~randomising
         x = self.inputs
         x[:, :s] = proximity
-        a = np.einsum('mki,mi->mk', self.weights, x, optimize=False)
         # Sigmoid mapped to [-1, 1]: 2 / (1 + e^-a) - 1 == tanh(a / 2).
-        speeds = np.tanh(0.5 * a)
-        x[:, s + 1:] = np.where(evaluating[:, None], speeds, x[:, s + 1:])
-        cmd = np.where(randomising[:, None], self.random_wheels, speeds)
-        if self.limited:
+        speeds = np.tanh(0.5 * np.einsum('mki,mi->mk', self.weights, x, optimize=False))
+        x[:, s + 1:] = speeds               # reset to 0 by `score` at the first scored step
+        cmd = np.where(self.randomising, self.random_wheels, speeds)
+        if self.change > 0.0:
             cmd = np.minimum(self.motor + self.change, np.maximum(self.motor - self.change, cmd))
-        cmd = np.where(active[:, None], cmd, 0.0)
-        self.motor = np.where(active[:, None], cmd, self.motor)
+        cmd = cmd * self.active_gain
+        np.copyto(self.motor, cmd, where=self.active)
         # Obstacle-avoidance fitness V (1 - sqrt(dv)) (1 - i), as learning.fitness.
         left, right = cmd[:, 0], cmd[:, 1]
         v = (np.abs(left) + np.abs(right)) / 2.0
         dv = np.abs(left - right) / 2.0
-        i = np.minimum(np.maximum(true_proximity.max(axis=1), 0.0), 1.0)
-        self.total += np.where(evaluating, v * (1.0 - np.sqrt(dv)) * (1.0 - i), 0.0)
-        self.t += active
-        self.active = active & (self.t < self.length)
+        self.total += v * (1.0 - np.sqrt(dv)) * (1.0 - true_proximity.max(axis=1)) * self.scoring
+        self.scored_steps += self.scoring
         return cmd

@@ -52,7 +52,8 @@ from .world import ArenaSpec, BatchWorld
 
 __all__ = ['BatchResult', 'run_batch', 'check_supported', 'BATCH_SUBSTEPS']
 
-BATCH_SUBSTEPS = 2            # motion/contact substeps per control period (see world.py)
+BATCH_SUBSTEPS = 1            # motion/contact substeps per control period (see world.py; the
+                              # cross-check agrees as well with 1 as with 2)
 
 
 @dataclass
@@ -127,8 +128,8 @@ class _Run:
     def sim_time(self) -> float:
         return self.steps * self.period
 
-    def next_slot(self, positions: np.ndarray) -> list[tuple[int, np.ndarray, int]]:
-        """(robot, weights, eval steps) to evaluate next; [] when the run is done."""
+    def next_slot(self, positions: np.ndarray) -> tuple[int, list[tuple[int, np.ndarray]]]:
+        """(evaluation steps, [(robot, weights), ...]) to evaluate next; no robots: done."""
         while self.phase == 'learning':
             slot = []
             for k, agent in enumerate(self.agents):
@@ -138,17 +139,16 @@ class _Run:
                         self.round_done[k] = True
                     else:
                         self.tasks[k] = task
-                        slot.append((k, task.position, self.eval_steps))
+                        slot.append((k, task.position))
             if slot:
-                return slot
+                return self.eval_steps, slot
             self._exchange(positions)
         if self.phase == 'final':
-            slot = [(k, np.asarray(self.best[0]), self.final_steps)
-                    for k in range(self.n) if self.final_left[k] > 0]
+            slot = [(k, np.asarray(self.best[0])) for k in range(self.n) if self.final_left[k] > 0]
             if slot:
-                return slot
+                return self.final_steps, slot
             self.phase = 'done'
-        return []
+        return 0, []
 
     def end_slot(self, fitness: dict[int, float], slot_steps: int) -> None:
         self.steps += slot_steps
@@ -251,43 +251,59 @@ def _run_group(runs: list, substeps: int) -> None:
     # draws into its own rows when the evaluation starts, every step reads one slice.
     ring = max(r.randomise_steps + max(r.eval_steps, r.final_steps) for r in runs)
     ir_noise = np.zeros((ring, world.m, s))
-    slip = np.zeros((ring, world.m, 2))
-    ends = np.full(len(runs), np.iinfo(np.int64).max)     # global step each slot ends
+    slip = np.ones((ring, world.m, 2))
+    never = np.iinfo(np.int64).max
+    event = np.full(len(runs), never)          # global step of each run's next phase change
+    scoring_at = np.zeros(len(runs), dtype=np.int64)
+    ends_at = np.zeros(len(runs), dtype=np.int64)
     begun = np.zeros(len(runs), dtype=np.int64)
-    slots: list[list[tuple[int, np.ndarray, int]]] = [[] for _ in runs]
+    slot_rows: list[list[int]] = [[] for _ in runs]
     step = 0
 
     def begin(i: int) -> None:
         run = runs[i]
         rows = slice(i * n, (i + 1) * n)
         centres = world.pos[rows]
-        slot = run.next_slot(np.column_stack([centres.real, centres.imag]))
-        slots[i] = slot
-        if not slot:
-            ends[i] = np.iinfo(np.int64).max
+        eval_steps, tasks = run.next_slot(np.column_stack([centres.real, centres.imag]))
+        slot_rows[i] = [i * n + k for k, _w in tasks]
+        if not tasks:
+            event[i] = never
             return
-        length = run.randomise_steps + max(e for _k, _w, e in slot)
+        length = run.randomise_steps + eval_steps
         at = (step + np.arange(length)) % ring
         ir_noise[at, rows], slip[at, rows] = world.draw_noise(i, length)
-        begun[i], ends[i] = step, step + length
-        for k, weights, eval_steps in slot:
+        for k, weights in tasks:
             wheels = run.cycle_rngs[k].uniform(-1.0, 1.0, 2)    # as EvaluationCycle.start
-            cycle.start(i * n + k, weights, wheels, run.randomise_steps, eval_steps)
+            cycle.start(i * n + k, weights, wheels)
+        begun[i], scoring_at[i], ends_at[i] = step, step + run.randomise_steps, step + length
+        event[i] = scoring_at[i]
+        if run.randomise_steps == 0:
+            phase(i)
+
+    def phase(i: int) -> None:
+        """The run's next phase change: randomisation -> scoring, or evaluation done."""
+        rows = slot_rows[i]
+        if event[i] == scoring_at[i]:
+            cycle.score(rows)
+            event[i] = ends_at[i]
+            return
+        fitness = {row - i * n: cycle.fitness(row) for row in rows}
+        cycle.stop(rows)
+        runs[i].end_slot(fitness, step - int(begun[i]))
+        begin(i)
 
     for i in range(len(runs)):
         begin(i)
     # Rays parallel to a wall and rays missing a disc give inf/nan that minima discard.
     with np.errstate(divide='ignore', invalid='ignore'):
-        while (next_end := int(ends.min())) < np.iinfo(np.int64).max:
-            while step < next_end:
+        while (next_event := int(event.min())) < never:
+            while step < next_event:
                 at = step % ring
                 measured, true = world.sense(ir_noise[at])
                 world.step(cycle.step(measured, true), slip[at])
                 step += 1
-            for i in np.flatnonzero(ends == step).tolist():
-                fitness = {k: cycle.fitness(i * n + k) for k, _w, _e in slots[i]}
-                runs[i].end_slot(fitness, step - int(begun[i]))
-                begin(i)
+            for i in np.flatnonzero(event == step).tolist():
+                phase(i)
 
 
 def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = 'pybullet',
@@ -422,8 +438,8 @@ class _TestRun:
         self.left = runs
         self.samples: list[float] = []
 
-    def next_slot(self, _positions: np.ndarray) -> list[tuple[int, np.ndarray, int]]:
-        return [(k, self.weights, self.eval_steps) for k in range(min(self.n, self.left))]
+    def next_slot(self, _positions: np.ndarray) -> tuple[int, list[tuple[int, np.ndarray]]]:
+        return self.eval_steps, [(k, self.weights) for k in range(min(self.n, self.left))]
 
     def end_slot(self, fitness: dict[int, float], _steps: int) -> None:
         self.samples.extend(fitness[k] for k in sorted(fitness))

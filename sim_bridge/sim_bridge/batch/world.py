@@ -66,7 +66,7 @@ class BatchWorld:
     """A arenas of N robots each (same profile and N), stepped together."""
 
     def __init__(self, profile: RobotProfile, n_robots: int, arenas: list[ArenaSpec],
-                 control_period: float, substeps: int = 2) -> None:
+                 control_period: float, substeps: int = 1) -> None:
         if not arenas:
             raise ValueError('a batch needs at least one arena')
         if substeps < 1:
@@ -92,8 +92,6 @@ class BatchWorld:
         dt = control_period / substeps
         self.dist_per_speed = 0.5 * p.max_speed * dt      # (vl + vr) -> chord length
         self.half_turn_per_speed = 0.5 * p.max_speed / p.wheel_base * dt
-        self.noise_std = np.repeat([s.sensor_noise for s in arenas], n)[:, None]   # (M, 1)
-        self.slip_std = np.repeat([s.wheel_slip for s in arenas], n)[:, None]
         # Heterogeneity, fixed per run (drawn like Arena: always, so streams align).
         self.offset = np.zeros((m, self.n_sensors))
         self.scale = np.ones((m, self.n_sensors))
@@ -117,6 +115,7 @@ class BatchWorld:
         self._verlet: tuple[np.ndarray, np.ndarray] | None = None   # grid candidate pairs
         self._verlet_pos = self.pos
         self.stats = {'contact_rounds': 0, 'contact_passes': 0}   # for profiling
+        self._steps = 0
         for k in range(a):
             self.place(k)
 
@@ -174,9 +173,11 @@ class BatchWorld:
         self._rel = self._verlet = None
 
     def draw_noise(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
-        """Standard-normal IR noise (steps, N, S) and slip (steps, N, 2) for arena k."""
-        ir = self.rng_noise[k].standard_normal((steps, self.n, self.n_sensors))
-        slip = self.rng_slip[k].standard_normal((steps, self.n, 2))
+        """Arena k's next ``steps`` of additive IR noise (steps, N, S) and of wheel-slip
+        factors N(1, wheel_slip) (steps, N, 2), from its own streams."""
+        spec = self.specs[k]
+        ir = spec.sensor_noise * self.rng_noise[k].standard_normal((steps, self.n, self.n_sensors))
+        slip = 1.0 + spec.wheel_slip * self.rng_slip[k].standard_normal((steps, self.n, 2))
         return ir, slip
 
     # ------------------------------------------------------------------ pairs
@@ -228,7 +229,7 @@ class BatchWorld:
 
     # ------------------------------------------------------------------ sensing
     def sense(self, ir_noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
-        """(measured, true) activations (M, S); ``ir_noise`` (M, S) standard normals.
+        """(measured, true) activations (M, S); ``ir_noise``: (M, S) additive noise.
 
         Call inside ``np.errstate(divide='ignore', invalid='ignore')``: rays parallel
         to a wall and rays missing a disc produce inf/nan that the minimum discards.
@@ -272,16 +273,16 @@ class BatchWorld:
         if self.biased:
             measured = self.scale * true + self.offset
         if ir_noise is not None:
-            measured = measured + self.noise_std * ir_noise
+            measured = measured + ir_noise
         return np.minimum(np.maximum(measured, 0.0), 1.0), true
 
     # ------------------------------------------------------------------ motion
     def step(self, wheels: np.ndarray, slip: np.ndarray | None = None) -> None:
         """Advance one control period with (M, 2) normalised wheel speeds in [-1, 1].
 
-        ``slip`` (M, 2): standard normals, scaled by each arena's wheel_slip.
+        ``slip`` (M, 2): wheel-slip factors (see ``draw_noise``).
         """
-        w = wheels if slip is None else wheels * (1.0 + self.slip_std * slip)
+        w = wheels if slip is None else wheels * slip
         vl, vr = w[:, 0], w[:, 1]
         half_turn = (vr - vl) * self.half_turn_per_speed          # per substep, halved
         # Exact arc: chord = v dt sin(h) / h along the mid-arc heading e^{i h}.
@@ -294,7 +295,9 @@ class BatchWorld:
             self.head = self.head * rot
             self._rel = None
             self._resolve_contacts()
-        self.head = self.head / np.abs(self.head)                 # no drift of |e^{i theta}|
+        self._steps += 1
+        if self._steps % 64 == 0:
+            self.head = self.head / np.abs(self.head)             # no drift of |e^{i theta}|
 
     def _resolve_contacts(self) -> None:
         """Push overlapping robots apart, keep everyone inside the walls."""
