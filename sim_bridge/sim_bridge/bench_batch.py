@@ -4,12 +4,13 @@
 evaluations, like the in_process row; arena area grows with N: side = sqrt(N / 4) m,
 at least 1 m). RTF is simulated seconds per wall second of one arena during learning;
 ``robot_s_per_s`` is the aggregate robot-seconds per wall second (arenas x robots x RTF).
+Multi-arena rows run once in one process and once spread over ``--workers`` processes.
 ``batch_table2`` rows: the Di Mario Table II experiment (configs/dimario_table2.yaml)
 alone and as 30 seeds together, wall seconds for learning plus the batch engine's own
 final test, and with the PyBullet final test.
 
     python -m sim_bridge.bench_batch [--quick] [--json FILE] [--shapes 1x4,64x4,...]
-        [--no-table2] [--no-in-process]
+        [--workers 2] [--no-table2] [--no-in-process]
 """
 from __future__ import annotations
 
@@ -41,14 +42,16 @@ def _experiment(robots: int, sim_s: float) -> dict[str, Any]:
                                   f'arena.side={side}', 'seed=3'])
 
 
-def bench_batch(arenas: int, robots: int, sim_s: float) -> dict[str, Any]:
+def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1) -> dict[str, Any]:
     exp = _experiment(robots, sim_s)
     t0 = time.perf_counter()
-    results = run_batch([(exp, seed) for seed in range(arenas)], final_physics='batch')
+    results = run_batch([(exp, seed) for seed in range(arenas)], final_physics='batch',
+                        workers=workers)
     wall = time.perf_counter() - t0
     sim = sum(r.sim_time_s for r in results) / arenas
-    return {'name': 'batch', 'arenas': arenas, 'robots': robots, 'rtf': sim / wall,
-            'robot_s_per_s': arenas * robots * sim / wall, 'sim_s': sim, 'wall_s': wall}
+    return {'name': 'batch', 'arenas': arenas, 'robots': robots, 'workers': workers,
+            'rtf': sim / wall, 'robot_s_per_s': arenas * robots * sim / wall, 'sim_s': sim,
+            'wall_s': wall}
 
 
 def bench_table2(arenas: int) -> dict[str, Any]:
@@ -74,6 +77,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--quick', action='store_true', help='shorter runs (~60 s simulated per arena)')
     ap.add_argument('--json', help='write the rows to this file')
     ap.add_argument('--shapes', default=SHAPES, help='comma-separated ARENASxROBOTS')
+    ap.add_argument('--workers', type=int, default=2,
+                    help='also run the multi-arena rows on this many processes (1: no)')
     ap.add_argument('--no-table2', action='store_true', help='skip the Table II rows')
     ap.add_argument('--no-in-process', action='store_true', help='skip the in_process row')
     args = ap.parse_args(argv)
@@ -85,7 +90,8 @@ def main(argv: list[str] | None = None) -> int:
         extra = (f"  wall {row['wall_s']:.1f} s (with PyBullet final test "
                  f"{row['wall_s_with_pybullet_final']:.1f} s)"
                  if 'wall_s_with_pybullet_final' in row else '')
-        print(f"{row['name']:<14} {row.get('arenas', 1):>3} x {row['robots']:<5} rtf/arena "
+        workers = f" ({row['workers']} processes)" if row.get('workers', 1) > 1 else ''
+        print(f"{row['name']:<14} {row.get('arenas', 1):>3} x {row['robots']:<5}{workers} rtf/arena "
               f"{row['rtf']:9.1f}x  robot-s/s {row['robot_s_per_s']:10.0f}{extra}", flush=True)
 
     for shape in args.shapes.split(','):
@@ -96,6 +102,8 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         # The 1000-robot arena is slow per arena: one short learning iteration suffices.
         show(bench_batch(arenas, robots, sim_s if robots < 500 else min(sim_s, 30.0)))
+        if arenas > 1 and args.workers > 1:
+            show(bench_batch(arenas, robots, sim_s, args.workers))
     if not args.no_table2:
         show(bench_table2(1))
         show(bench_table2(30 if not args.quick else 8))
@@ -104,11 +112,10 @@ def main(argv: list[str] | None = None) -> int:
         row = bench_in_process(4, sim_s)
         row['robot_s_per_s'] = row['robots'] * row['rtf']
         show(row)
-        batch_rows = [r for r in rows if r['name'] == 'batch' and r['robots'] == 4
-                      and r['arenas'] == 64]
-        if batch_rows:
-            print(f"batch 64x4 / in_process 4: {batch_rows[0]['robot_s_per_s'] / row['robot_s_per_s']:.1f}x "
-                  'robot-seconds per second')
+        for b in rows:
+            if b['name'] == 'batch' and (b['arenas'], b['robots']) == (64, 4):
+                print(f"batch 64x4 ({b['workers']} process(es)) / in_process 4: "
+                      f"{b['robot_s_per_s'] / row['robot_s_per_s']:.1f}x robot-seconds per second")
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
     return 0
