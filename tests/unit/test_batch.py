@@ -48,7 +48,7 @@ def test_vectorised_cycle_equals_scalar_cycle() -> None:
                                 np.random.default_rng(r), change)
         cycle.start(weights)
         scalars.append(cycle)
-        batch.start(r, weights, np.asarray(cycle._random_wheels))
+        batch.start([r], weights, np.asarray(cycle._random_wheels))
     results: list[float | None] = [None] * rows
     for t in range(steps):
         if t == randomise:
@@ -71,7 +71,7 @@ def test_vectorised_cycle_equals_scalar_cycle() -> None:
 
 def test_stopped_row_keeps_its_motor_state() -> None:
     batch = BatchCycle(2, 9, 0.25)
-    batch.start(0, np.full(24, 5.0), np.array([1.0, 1.0]))
+    batch.start([0], np.full(24, 5.0), np.array([1.0, 1.0]))
     for t in range(6):
         if t == 3:
             batch.score([0])
@@ -179,8 +179,7 @@ def test_random_controllers_in_many_arenas_stay_valid() -> None:
     w = world(4, arenas=16, noise=0.03, slip=0.1)
     cycle = BatchCycle(w.m, 9, 0.5)
     rng = np.random.default_rng(1)
-    for r in range(w.m):
-        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2))
+    cycle.start(list(range(w.m)), rng.uniform(-20, 20, (w.m, 24)), rng.uniform(-1, 1, (w.m, 2)))
     worst = 0.0
     with np.errstate(divide='ignore', invalid='ignore'):
         for t in range(400):
@@ -199,8 +198,7 @@ def test_large_arena_uses_the_grid_and_stays_valid() -> None:
     assert not w.dense
     cycle = BatchCycle(w.m, 9, 0.5)
     rng = np.random.default_rng(2)
-    for r in range(w.m):
-        cycle.start(r, rng.uniform(-20, 20, 24), rng.uniform(-1, 1, 2))
+    cycle.start(list(range(w.m)), rng.uniform(-20, 20, (w.m, 24)), rng.uniform(-1, 1, (w.m, 2)))
     cycle.score(list(range(w.m)))
     with np.errstate(divide='ignore', invalid='ignore'):
         for _ in range(50):

@@ -48,22 +48,23 @@ class BatchCycle:
         self.active_gain = np.zeros((rows, 1))      # 1.0 for active rows, else 0.0
         self.scoring = np.zeros(rows)               # 1.0 while the fitness is averaged
 
-    def start(self, row: int, weights: np.ndarray, random_wheels: np.ndarray) -> None:
-        """Begin an evaluation of ``weights`` on ``row`` with its random wheel speeds."""
-        w = np.asarray(weights, dtype=float)
+    def start(self, rows: list[int], weights: np.ndarray, random_wheels: np.ndarray) -> None:
+        """Begin evaluations: row rows[i] runs weights[i] after its random wheel speeds."""
+        w = np.asarray(weights, dtype=float).reshape(len(rows), -1)
         s = self.n_sensors
-        if w.shape != (self.dim,) or not np.isfinite(w).all():
-            raise ValueError(f'expected {self.dim} finite weights, got shape {w.shape}')
-        neurons = w.reshape(2, s + 3)
-        self.weights[row, :, :s + 1] = neurons[:, :s + 1]
-        self.weights[row, 0, s + 1:] = neurons[0, s + 1], neurons[0, s + 2]
-        self.weights[row, 1, s + 1:] = neurons[1, s + 2], neurons[1, s + 1]
-        self.random_wheels[row] = random_wheels
-        self.total[row] = 0.0
-        self.scored_steps[row] = 0
-        self.randomising[row] = True
-        self.active[row] = True
-        self.active_gain[row] = 1.0
+        if w.shape[1] != self.dim or not np.isfinite(w).all():
+            raise ValueError(f'expected {self.dim} finite weights per row, got shape {w.shape}')
+        neurons = w.reshape(len(rows), 2, s + 3)
+        self.weights[rows, :, :s + 1] = neurons[:, :, :s + 1]
+        self.weights[rows, 0, s + 1:] = neurons[:, 0, s + 1:]
+        self.weights[rows, 1, s + 1] = neurons[:, 1, s + 2]
+        self.weights[rows, 1, s + 2] = neurons[:, 1, s + 1]
+        self.random_wheels[rows] = random_wheels
+        self.total[rows] = 0.0
+        self.scored_steps[rows] = 0.0
+        self.randomising[rows] = True
+        self.active[rows] = True
+        self.active_gain[rows] = 1.0
 
     def score(self, rows) -> None:
         """From the next step on, ``rows`` run their controller and are scored."""

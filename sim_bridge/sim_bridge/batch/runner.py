@@ -272,9 +272,9 @@ def _run_group(runs: list, substeps: int) -> None:
         length = run.randomise_steps + eval_steps
         at = (step + np.arange(length)) % ring
         ir_noise[at, rows], slip[at, rows] = world.draw_noise(i, length)
-        for k, weights in tasks:
-            wheels = run.cycle_rngs[k].uniform(-1.0, 1.0, 2)    # as EvaluationCycle.start
-            cycle.start(i * n + k, weights, wheels)
+        # The random wheel speeds from each robot's own generator, as EvaluationCycle.start.
+        wheels = [run.cycle_rngs[k].uniform(-1.0, 1.0, 2) for k, _w in tasks]
+        cycle.start(slot_rows[i], np.array([w for _k, w in tasks]), np.array(wheels))
         begun[i], scoring_at[i], ends_at[i] = step, step + run.randomise_steps, step + length
         event[i] = scoring_at[i]
         if run.randomise_steps == 0:

@@ -306,10 +306,11 @@ class BatchWorld:
             return
         diameter = 2.0 * self.profile.radius
         for _ in range(_CONTACT_ROUNDS):
-            a, j, rel = self._pairs(diameter)
+            a, j, rel = self._pairs(diameter + _CONTACT_SLACK)
             if a.size == 0:
                 return
-            hit = np.abs(rel) < diameter - OVERLAP_TOLERANCE
+            dist = np.abs(rel)
+            hit = dist < diameter - OVERLAP_TOLERANCE
             if not hit.any():
                 return
             # Relax the close pairs of the arenas with a contact, on local copies of
@@ -320,8 +321,7 @@ class BatchWorld:
             # caught by the next round.
             touched = np.zeros(self.a, dtype=bool)
             touched[self.arena_of[a[hit]]] = True
-            sub = np.flatnonzero(touched[self.arena_of[a]]
-                                 & (np.abs(rel) < diameter + _CONTACT_SLACK))
+            sub = np.flatnonzero(touched[self.arena_of[a]] & (dist < diameter + _CONTACT_SLACK))
             robots = np.unique(a[sub])
             la = np.searchsorted(robots, a[sub])
             lj = np.searchsorted(robots, j[sub])
