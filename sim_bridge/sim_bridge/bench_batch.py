@@ -1,8 +1,9 @@
 """Benchmark rows of the batch engine, with the in-process row of the same run for the ratio.
 
-``batch`` rows: arenas x robots learning at once (pso_nr with Table II parameters, 5 s
-evaluations, like the in_process row; arena area grows with N: side = sqrt(N / 4) m,
-at least 1 m). RTF is simulated seconds per wall second of one arena during learning;
+``batch`` rows: arenas x robots learning at once, the Table II workload (pso_nr,
+N_p = max(24, N), 3 s randomisation + 20 s evaluations; arena area grows with N: side =
+sqrt(N / 4) m, at least 1 m); the ``in_process`` row runs the same workload (4 robots)
+in the PyBullet in-process runner. RTF is simulated seconds per wall second of one arena during learning;
 ``robot_s_per_s`` is the aggregate robot-seconds per wall second (arenas x robots x RTF).
 Multi-arena rows run once in one process and once spread over ``--workers`` processes.
 ``batch_table2`` rows: the Di Mario Table II experiment (configs/dimario_table2.yaml)
@@ -24,22 +25,36 @@ from typing import Any
 
 from swarm_pso_node.learning import experiment
 
-from .batch.runner import run_batch
+from .batch.runner import reference_final_test, run_batch
+from .inprocess import run_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 SHAPES = '1x4,64x4,16x10,8x20,1x100,1x1000'
 
 
 def _experiment(robots: int, sim_s: float) -> dict[str, Any]:
+    """Table II learning (pso_nr, t_e = 20 s after 3 s of randomisation), N_p = max(24, N),
+    enough iterations for about ``sim_s`` of simulated time, no final test."""
     pop = max(24, robots)
     ppr = -(-pop // robots)
-    per_iter = (ppr * 2) * (5.0 + 1.0) + 0.6
+    per_iter = (ppr * 2) * (20.0 + 3.0) + 0.6
     iters = max(2, int(sim_s / per_iter) + 1)
     side = max(1.0, math.sqrt(robots / 4.0))
-    return experiment.load(None, [f'robots={robots}', f'optimiser.population={pop}',
-                                  f'learning.iterations={iters}', 'learning.eval_s=5.0',
-                                  'learning.randomise_s=1.0', 'learning.final_runs=0',
-                                  f'arena.side={side}', 'seed=3'])
+    return experiment.load(ROOT / 'configs' / 'dimario_table2.yaml',
+                           [f'robots={robots}', f'optimiser.population={pop}',
+                            f'learning.iterations={iters}', 'learning.final_runs=0',
+                            f'arena.side={side}', 'seed=3'])
+
+
+def bench_in_process(robots: int, sim_s: float) -> dict[str, Any]:
+    """The in-process PyBullet runner on the same workload as the batch rows."""
+    exp = _experiment(robots, sim_s)
+    t0 = time.perf_counter()
+    learners = run_in_process(exp)
+    wall = time.perf_counter() - t0
+    sim = max(lr.time for lr in learners)
+    return {'name': 'in_process', 'arenas': 1, 'robots': robots, 'rtf': sim / wall,
+            'robot_s_per_s': robots * sim / wall, 'sim_s': sim, 'wall_s': wall}
 
 
 def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1) -> dict[str, Any]:
@@ -61,7 +76,6 @@ def bench_table2(arenas: int) -> dict[str, Any]:
     results = run_batch(items, final_physics='batch')
     own = time.perf_counter() - t0
     t0 = time.perf_counter()
-    from .batch.runner import reference_final_test
     for r in results:
         reference_final_test(dict(exp, seed=r.seed), r.best_position)
     reference = time.perf_counter() - t0
@@ -74,7 +88,7 @@ def bench_table2(arenas: int) -> dict[str, Any]:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument('--quick', action='store_true', help='shorter runs (~60 s simulated per arena)')
+    ap.add_argument('--quick', action='store_true', help='fewer Table II seeds (8 instead of 30)')
     ap.add_argument('--json', help='write the rows to this file')
     ap.add_argument('--shapes', default=SHAPES, help='comma-separated ARENASxROBOTS')
     ap.add_argument('--workers', type=int, default=2,
@@ -108,9 +122,7 @@ def main(argv: list[str] | None = None) -> int:
         show(bench_table2(1))
         show(bench_table2(30 if not args.quick else 8))
     if not args.no_in_process:
-        from .bench_swarm import bench_in_process
         row = bench_in_process(4, sim_s)
-        row['robot_s_per_s'] = row['robots'] * row['rtf']
         show(row)
         for b in rows:
             if b['name'] == 'batch' and (b['arenas'], b['robots']) == (64, 4):

@@ -193,6 +193,29 @@ def test_random_controllers_in_many_arenas_stay_valid() -> None:
     assert worst <= 2 * OVERLAP_TOLERANCE
 
 
+def drive(specs: list[ArenaSpec], n: int, steps: int) -> np.ndarray:
+    """Poses after ``steps`` of random controllers in these arenas (one batch)."""
+    w = BatchWorld(KHEPERA, n, specs, 0.128)
+    cycle = BatchCycle(w.m, 9, 0.5)
+    weights = np.concatenate([np.random.default_rng(s.seed).uniform(-20, 20, (n, 24)) for s in specs])
+    cycle.start(list(range(w.m)), weights, np.zeros((w.m, 2)))
+    cycle.score(list(range(w.m)))
+    with np.errstate(divide='ignore', invalid='ignore'):
+        for _ in range(steps):
+            measured, true = w.sense()
+            w.step(cycle.step(measured, true))
+    return w.poses
+
+
+def test_an_arena_moves_the_same_alone_and_in_a_batch() -> None:
+    """Contacts of other arenas (more passes, more rounds) never touch this one."""
+    specs = [ArenaSpec(0.8 + 0.05 * k, k, 0.0, 0.0) for k in range(12)]
+    together = drive(specs, 5, 300)
+    for k in (0, 3, 7, 11):
+        alone = drive([specs[k]], 5, 300)
+        assert np.array_equal(together[5 * k:5 * k + 5], alone), k
+
+
 def test_large_arena_uses_the_grid_and_stays_valid() -> None:
     w = world(200, side=math.sqrt(200 / 4))
     assert not w.dense
@@ -220,13 +243,14 @@ def strip_wall_time(records: list[list[dict]]) -> list[list[dict]]:
 
 def test_batch_size_invariance_and_repeatability() -> None:
     """Run k of a batch of 64 gives the records it gives alone, every time."""
-    exp = smoke()
-    alone = run_batch([(exp, 5)], final_physics='batch')[0]
-    again = run_batch([(exp, 5)], final_physics='batch')[0]
+    exp = smoke(**{'learning.iterations': 4})
     batch = run_batch([(exp, s) for s in range(64)], final_physics='batch')
-    assert strip_wall_time(alone.records) == strip_wall_time(again.records)
-    assert strip_wall_time(batch[5].records) == strip_wall_time(alone.records)
-    assert batch[5].final_samples == alone.final_samples
+    for k in (0, 5, 17, 42, 63):
+        alone = run_batch([(exp, k)], final_physics='batch')[0]
+        assert strip_wall_time(batch[k].records) == strip_wall_time(alone.records), k
+        assert batch[k].final_samples == alone.final_samples
+    again = run_batch([(exp, 63)], final_physics='batch')[0]
+    assert strip_wall_time(again.records) == strip_wall_time(alone.records)
     assert len({r.best_estimate for r in batch}) > 32          # the seeds differ
 
 

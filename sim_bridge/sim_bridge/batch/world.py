@@ -328,31 +328,20 @@ class BatchWorld:
             pos = self.pos[robots]
             lim = self.limit[robots]
             self.stats['contact_rounds'] += 1
+            mobility = self._mobility(pos, lim, la, lj)
             for _ in range(_MAX_PUSHES):
                 self.stats['contact_passes'] += 1
                 rel = pos[lj] - pos[la]
                 dist = np.abs(rel)
-                overlap = np.maximum(diameter - dist, 0.0)
+                overlap = diameter - dist
                 if overlap.max() <= OVERLAP_TOLERANCE:
                     break
+                # Only pairs still overlapping move (what a run's robots do must not
+                # depend on how long other runs of the batch take to converge).
+                move = np.where(overlap > OVERLAP_TOLERANCE,
+                                overlap / mobility + 0.5 * OVERLAP_TOLERANCE, 0.0)
                 # Coincident centres (probability zero): a fixed direction, not 0 / 0.
-                unit = np.where(dist > 0.0, rel / np.maximum(dist, 1e-300), 1.0)
-                edge = np.maximum(np.abs(pos.real), np.abs(pos.imag)) >= lim
-                if edge.any():
-                    # Robot a moves along -unit, j along +unit. At a wall the part of a
-                    # move into the wall is undone by the clamp, so a robot's mobility is
-                    # the fraction of its move that still separates the pair; both move
-                    # the same distance, so that the separations add up to the overlap.
-                    wall_x = np.where(np.abs(pos.real) >= lim, np.sign(pos.real), 0.0)
-                    wall_y = np.where(np.abs(pos.imag) >= lim, np.sign(pos.imag), 0.0)
-                    mobility = (2.0 - np.maximum(-unit.real * wall_x[la], 0.0) ** 2
-                                - np.maximum(-unit.imag * wall_y[la], 0.0) ** 2
-                                - np.maximum(unit.real * wall_x[lj], 0.0) ** 2
-                                - np.maximum(unit.imag * wall_y[lj], 0.0) ** 2)
-                    move = np.minimum(overlap / np.maximum(mobility, 1e-6), overlap)
-                else:
-                    move = 0.5 * overlap
-                push = -(move + (overlap > 0.0) * (0.5 * OVERLAP_TOLERANCE)) * unit
+                push = -move * np.where(dist > 0.0, rel / np.maximum(dist, 1e-300), 1.0)
                 pos = (pos + np.bincount(la, weights=push.real, minlength=robots.size)
                        + 1j * np.bincount(la, weights=push.imag, minlength=robots.size))
                 if (np.maximum(np.abs(pos.real), np.abs(pos.imag)) > lim).any():
@@ -360,6 +349,28 @@ class BatchWorld:
                            + 1j * np.minimum(np.maximum(pos.imag, -lim), lim))
             self.pos[robots] = pos
             self._rel = None
+
+    @staticmethod
+    def _mobility(pos: np.ndarray, lim: np.ndarray, la: np.ndarray, lj: np.ndarray) -> np.ndarray:
+        """Per pair, the sum of both robots' mobility along their separation (1 each when free).
+
+        Robot a moves along -unit, j along +unit. At a wall the part of a move into
+        the wall is undone by the clamp, so a robot's mobility is the fraction of its
+        move that still separates the pair; both move the same distance, overlap /
+        mobility, so that the separations add up to the overlap. Taken at the start of
+        a round (the directions change little while the round relaxes the overlaps).
+        """
+        wall_x = np.where(np.abs(pos.real) >= lim, np.sign(pos.real), 0.0)
+        wall_y = np.where(np.abs(pos.imag) >= lim, np.sign(pos.imag), 0.0)
+        if not (wall_x.any() or wall_y.any()):
+            return np.full(la.size, 2.0)
+        rel = pos[lj] - pos[la]
+        unit = rel / np.maximum(np.abs(rel), 1e-300)
+        mobility = (2.0 - np.maximum(-unit.real * wall_x[la], 0.0) ** 2
+                    - np.maximum(-unit.imag * wall_y[la], 0.0) ** 2
+                    - np.maximum(unit.real * wall_x[lj], 0.0) ** 2
+                    - np.maximum(unit.imag * wall_y[lj], 0.0) ** 2)
+        return np.maximum(mobility, 1.0)    # each robot moves at most the whole overlap
 
     def _clamp_walls(self) -> None:
         x, y = self.pos.real, self.pos.imag
