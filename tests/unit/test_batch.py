@@ -216,19 +216,26 @@ def test_an_arena_moves_the_same_alone_and_in_a_batch() -> None:
         assert np.array_equal(together[5 * k:5 * k + 5], alone), k
 
 
-def test_large_arena_uses_the_grid_and_stays_valid() -> None:
-    w = world(200, side=math.sqrt(200 / 4))
+@pytest.mark.parametrize('n', [200, 1000])
+def test_large_arena_uses_the_grid_and_stays_valid(n: int) -> None:
+    w = world(n, side=math.sqrt(n / 4))
     assert not w.dense
     cycle = BatchCycle(w.m, 9, 0.5)
     rng = np.random.default_rng(2)
     cycle.start(list(range(w.m)), rng.uniform(-20, 20, (w.m, 24)), rng.uniform(-1, 1, (w.m, 2)))
     cycle.score(list(range(w.m)))
     with np.errstate(divide='ignore', invalid='ignore'):
-        for _ in range(50):
+        for _ in range(50 if n < 500 else 10):
             measured, true = w.sense()
             w.step(cycle.step(measured, true))
     overlap, outside = overlap_and_penetration(w)
     assert overlap <= 2 * OVERLAP_TOLERANCE and outside <= 1e-12
+    if n <= 200:
+        # The grid's candidate pairs give exactly the readings of testing every pair.
+        with np.errstate(divide='ignore', invalid='ignore'):
+            grid = w.sense()[1]
+            w.dense, (w.pair_a, w.pair_j) = True, np.nonzero(~np.eye(n, dtype=bool))
+            assert np.array_equal(w.sense()[1], grid)
 
 
 # ---------------------------------------------------------------- learning loop
