@@ -100,12 +100,13 @@ _MAX_BATCH_RAYS = 16384  # pybullet's limit per rayTestBatch call
 _DENSE_PAIRS = 30
 _REACH_SLACK = 0.01      # m, culling margin (covers the tests' inflated radius)
 
-# Stream ids for SeedSequence(seed, spawn_key=(id,)).
-_PLACEMENT, _NOISE, _SLIP, _HETERO, _RAB = range(5)
+# Stream ids for SeedSequence(seed, spawn_key=(id,)); the batch engine uses the same.
+STREAM_PLACEMENT, STREAM_NOISE, STREAM_SLIP, STREAM_HETERO, STREAM_RAB = range(5)
 
-
-def _rng(seed: int, stream: int) -> np.random.Generator:
+def stream_rng(seed: int, stream: int) -> np.random.Generator:
+    """The generator of one of a run's world streams (placement, noise, ...)."""
     return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(stream,)))
+
 
 
 class Arena:
@@ -139,7 +140,7 @@ class Arena:
 
         # Heterogeneity: fixed for the lifetime of the arena (a robot's sensors do not
         # change between episodes); drawn whatever the sigma so streams stay aligned.
-        hetero = _rng(config.seed, _HETERO)
+        hetero = stream_rng(config.seed, STREAM_HETERO)
         draws = hetero.standard_normal((self.n, self.n_sensors))
         sigma = config.heterogeneity_sigma
         self._offset = np.zeros((self.n, self.n_sensors))
@@ -312,10 +313,10 @@ class Arena:
             if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
                 raise ValueError(f'reset seed must be a non-negative integer, got {seed!r}')
             seed = int(seed)
-            self._rng_place = _rng(seed, _PLACEMENT)
-            self._rng_noise = _rng(seed, _NOISE)
-            self._rng_slip = _rng(seed, _SLIP)
-            self._rng_rab = _rng(seed, _RAB)
+            self._rng_place = stream_rng(seed, STREAM_PLACEMENT)
+            self._rng_noise = stream_rng(seed, STREAM_NOISE)
+            self._rng_slip = stream_rng(seed, STREAM_SLIP)
+            self._rng_rab = stream_rng(seed, STREAM_RAB)
         poses = random_poses(self._rng_place, self.n, self.profile.radius, self.side,
                              PLACEMENT_GAP, WALL_MARGIN)
         self._apply_poses(poses)

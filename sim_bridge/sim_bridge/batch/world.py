@@ -9,13 +9,16 @@ ray-disc intersections, the profile's bearings, rays per sensor, aperture, range
 linear response), offset/scale heterogeneity and Gaussian sensor noise, seeded
 non-overlapping placement.
 
-Motion and contacts (the one deliberate difference to PyBullet): each control period
-is split into ``substeps`` exact arcs; after each, overlapping robots are pushed apart
-along the line between their centres (each by half the overlap, repeated until the
-largest overlap is below ``OVERLAP_TOLERANCE``) and robots are projected back inside
-the walls. A robot driving into a wall therefore slides along it without friction,
-and a robot can push a stopped one, as in PyBullet's velocity-driven bodies; a robot
-never ends a substep inside a wall and overlaps stay below the tolerance (tested).
+Motion and contacts (the one deliberate difference to PyBullet, which solves contacts
+with impulses): each control period is ``substeps`` exact arcs (default 1; the
+cross-check agrees as well as with 2); after each, robots are projected back inside
+the walls and overlapping robots are pushed apart along the line between their centres
+(half the overlap each, more for the free one when the other is held by a wall),
+repeated until every overlap is below ``OVERLAP_TOLERANCE``. A robot driving into a
+wall therefore slides along it without friction, and a robot can push a stopped one,
+as PyBullet's velocity-driven bodies do; a robot never ends a step inside a wall
+(tested). Only overlapping pairs move, so how long another run's contacts take to
+resolve never changes this run's trajectory.
 
 Randomness: each arena draws from its own generators, seeded exactly like
 `sim_bridge.arena.Arena` (SeedSequence(seed, spawn_key=(stream,))), so a run gets the
@@ -32,7 +35,8 @@ import numpy as np
 
 from swarm_pso_node.learning.robot_profile import RobotProfile
 
-from ..arena.arena import PLACEMENT_GAP, RAY_INSET, WALL_MARGIN
+from ..arena.arena import (PLACEMENT_GAP, RAY_INSET, STREAM_HETERO, STREAM_NOISE,
+                           STREAM_PLACEMENT, STREAM_SLIP, WALL_MARGIN, stream_rng)
 from ..arena.placement import check_fits, random_poses
 
 __all__ = ['BatchWorld', 'ArenaSpec', 'OVERLAP_TOLERANCE', 'DENSE_MAX_ROBOTS']
@@ -44,12 +48,6 @@ _CONTACT_ROUNDS = 4          # new contacts made by the pushes are resolved agai
 _VERLET_SKIN = 0.1           # m, extra cut-off of the grid arenas' candidate pairs
 _COMPRESS_ABOVE = 4096       # dense pairs x rays above which far pairs are dropped first
 DENSE_MAX_ROBOTS = 8         # up to this many robots per arena: test every pair
-_PLACEMENT, _NOISE, _SLIP, _HETERO, _RAB = range(5)   # as sim_bridge.arena.arena
-
-
-def _rng(seed: int, stream: int) -> np.random.Generator:
-    return np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(stream,)))
-
 
 @dataclass(frozen=True)
 class ArenaSpec:
@@ -96,16 +94,16 @@ class BatchWorld:
         self.offset = np.zeros((m, self.n_sensors))
         self.scale = np.ones((m, self.n_sensors))
         for k, spec in enumerate(arenas):
-            draws = _rng(spec.seed, _HETERO).standard_normal((n, self.n_sensors))
+            draws = stream_rng(spec.seed, STREAM_HETERO).standard_normal((n, self.n_sensors))
             rows = slice(k * n, (k + 1) * n)
             if spec.heterogeneity == 'offset':
                 self.offset[rows] = spec.heterogeneity_sigma * draws
             elif spec.heterogeneity == 'scale':
                 self.scale[rows] = 1.0 + spec.heterogeneity_sigma * draws
         self.biased = bool((self.offset != 0).any() or (self.scale != 1).any())
-        self.rng_place = [_rng(s.seed, _PLACEMENT) for s in arenas]
-        self.rng_noise = [_rng(s.seed, _NOISE) for s in arenas]
-        self.rng_slip = [_rng(s.seed, _SLIP) for s in arenas]
+        self.rng_place = [stream_rng(s.seed, STREAM_PLACEMENT) for s in arenas]
+        self.rng_noise = [stream_rng(s.seed, STREAM_NOISE) for s in arenas]
+        self.rng_slip = [stream_rng(s.seed, STREAM_SLIP) for s in arenas]
         self._precompute_rays()
         self._precompute_pairs()
         # State: centres as complex x + iy, headings as unit complex e^{i theta}.
