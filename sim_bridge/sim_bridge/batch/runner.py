@@ -31,7 +31,7 @@ import multiprocessing
 import time as wall_clock
 from concurrent.futures import ProcessPoolExecutor
 from functools import partial
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable
 
@@ -68,8 +68,6 @@ class BatchResult:
     final_physics: str
     sim_time_s: float
     wall_time_s: float = 0.0
-    error: str | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 def check_supported(exp: dict[str, Any]) -> None:
@@ -78,8 +76,6 @@ def check_supported(exp: dict[str, Any]) -> None:
         raise ValueError(f"the batch engine simulates; world {exp['world']!r} needs --engine ros")
     if exp['learning']['sync'] != 'barrier':
         raise ValueError('the batch engine runs synchronous rounds: learning.sync must be barrier')
-    if exp['arena'].get('ir_backend', 'analytic') != 'analytic':
-        raise ValueError('the batch engine has only the analytic IR model')
 
 
 class _Run:

@@ -232,7 +232,6 @@ class BatchWorld:
         Call inside ``np.errstate(divide='ignore', invalid='ignore')``: rays parallel
         to a wall and rays missing a disc produce inf/nan that the minimum discards.
         """
-        p = self.profile
         head = self.head
         start = self.pos[:, None] + head[:, None] * self.ray_origin       # (M, R)
         direction = head[:, None] * self.ray_dir
