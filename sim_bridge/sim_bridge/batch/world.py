@@ -326,6 +326,7 @@ class BatchWorld:
             lim = self.limit[robots]
             self.stats['contact_rounds'] += 1
             mobility = self._mobility(pos, lim, la, lj)
+            last_dist = last_move = None
             for _ in range(_MAX_PUSHES):
                 self.stats['contact_passes'] += 1
                 rel = pos[lj] - pos[la]
@@ -333,10 +334,16 @@ class BatchWorld:
                 overlap = diameter - dist
                 if overlap.max() <= OVERLAP_TOLERANCE:
                     break
+                if last_move is not None:
+                    # Secant step: the separation the last move of a pair really gained
+                    # (walls, chains) tells how far to move it now.
+                    mobility = np.where(last_move > 0.0, np.clip(
+                        (dist - last_dist) / np.maximum(last_move, 1e-300), 0.25, 2.0), mobility)
                 # Only pairs still overlapping move (what a run's robots do must not
                 # depend on how long other runs of the batch take to converge).
                 move = np.where(overlap > OVERLAP_TOLERANCE,
                                 overlap / mobility + 0.5 * OVERLAP_TOLERANCE, 0.0)
+                last_dist, last_move = dist, move
                 # Coincident centres (probability zero): a fixed direction, not 0 / 0.
                 push = -move * np.where(dist > 0.0, rel / np.maximum(dist, 1e-300), 1.0)
                 pos = (pos + np.bincount(la, weights=push.real, minlength=robots.size)
