@@ -1,0 +1,253 @@
+"""The report of a sweep: results.csv, statistics, figures and report.md.
+
+    scripts/report DIR [--metric final_mean] [--title TEXT]
+
+Reads DIR/sweep.json and DIR/runs/*/result.json (written by scripts/sweep) and writes:
+
+* ``results.csv``: one row per run (configuration values, seed, status, metrics);
+* ``report.md``: per configuration n, mean, std, min, max and the 95 % confidence
+  interval of the mean (Student t) of ``--metric``; every pair of configurations
+  compared with Welch's t-test (as Fan et al. 2017) and the Mann-Whitney U test, both
+  Holm-corrected over the pairs, with the Vargha-Delaney effect size A12;
+* ``learning_curves.png``: best personal-best estimate per iteration, mean over the
+  seeds with its 95 % confidence band, one line per configuration;
+* ``final_boxplot.png``: box plots of the metric per configuration (as Fan et al.'s
+  Figs. 3-11).
+
+Metrics (per run): ``final_mean`` (the final test of the swarm's best, reference
+physics), ``final_batch_mean`` (the batch engine's own final test), ``best_estimate``
+(the in-run estimate of the best), ``iterations``, ``evaluations``, ``sim_time_s``,
+``wall_time_s``.
+"""
+from __future__ import annotations
+
+import argparse
+import csv
+import itertools
+import json
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from ..learning.results import atomic_write_text
+
+METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'iterations', 'evaluations',
+           'sim_time_s', 'wall_time_s')
+
+
+def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+    """(sweep.json, every run's result) of a sweep folder; ValueError if it is none."""
+    try:
+        meta = json.loads((out / 'sweep.json').read_text())
+    except (OSError, ValueError):
+        raise ValueError(f'{out}: not a sweep folder (no readable sweep.json)') from None
+    results = []
+    for path in sorted((out / 'runs').glob('*/result.json')):
+        try:
+            results.append(json.loads(path.read_text()))
+        except ValueError:
+            continue                                  # a run being written
+    grid = meta['spec']['grid']
+
+    def order(r: dict[str, Any]) -> tuple:            # the spec's grid order, then the seed
+        return (tuple(grid[k].index(v) if v in grid.get(k, []) else len(grid.get(k, []))
+                      for k, v in r['config'].items()), r['seed'])
+    return meta, sorted(results, key=order)
+
+
+def label(config: dict[str, Any]) -> str:
+    return ', '.join(f'{k}={v}' for k, v in config.items()) or 'base'
+
+
+def groups(results: list[dict[str, Any]], metric: str) -> dict[str, np.ndarray]:
+    """Metric values of the finished runs per configuration, in first-seen order."""
+    out: dict[str, list[float]] = {}
+    for r in results:
+        if r.get('status') == 'ok' and r['metrics'].get(metric) is not None:
+            out.setdefault(label(r['config']), []).append(float(r['metrics'][metric]))
+    return {k: np.asarray(v) for k, v in out.items()}
+
+
+def describe(x: np.ndarray) -> dict[str, float]:
+    """n, mean, std, min, max and the 95 % t confidence interval of the mean."""
+    n = x.size
+    mean = float(x.mean())
+    std = float(x.std(ddof=1)) if n > 1 else float('nan')
+    if n > 1 and std > 0:
+        low, high = stats.t.interval(0.95, n - 1, loc=mean, scale=std / math.sqrt(n))
+    else:
+        low = high = mean
+    return {'n': n, 'mean': mean, 'std': std, 'min': float(x.min()), 'max': float(x.max()),
+            'ci_low': float(low), 'ci_high': float(high)}
+
+
+def holm(pvalues: list[float]) -> list[float]:
+    """Holm's step-down adjustment (scipy has none): p_(i) * (m - i), kept monotone."""
+    m = len(pvalues)
+    order = sorted(range(m), key=lambda i: pvalues[i])
+    adjusted = [0.0] * m
+    running = 0.0
+    for rank, i in enumerate(order):
+        running = max(running, min(1.0, (m - rank) * pvalues[i]))
+        adjusted[i] = running
+    return adjusted
+
+
+def compare(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
+    """Welch's t-test, Mann-Whitney U (two-sided) and Vargha-Delaney A12 = P(a > b) + P(a = b) / 2."""
+    welch = stats.ttest_ind(a, b, equal_var=False)
+    mwu = stats.mannwhitneyu(a, b, alternative='two-sided')
+    return {'welch_t': float(welch.statistic), 'welch_p': float(welch.pvalue),
+            'mwu_u': float(mwu.statistic), 'mwu_p': float(mwu.pvalue),
+            'a12': float(mwu.statistic) / (a.size * b.size)}
+
+
+def pairwise(data: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    rows = []
+    for (na, a), (nb, b) in itertools.combinations(data.items(), 2):
+        if a.size > 1 and b.size > 1:
+            rows.append({'a': na, 'b': nb, **compare(a, b)})
+    for key in ('welch_p', 'mwu_p'):
+        for row, adj in zip(rows, holm([r[key] for r in rows])):
+            row[key + '_holm'] = adj
+    return rows
+
+
+def write_csv(results: list[dict[str, Any]], path: Path) -> None:
+    keys = list(dict.fromkeys(k for r in results for k in r['config']))
+    header = ['key', *keys, 'seed', 'status', *METRICS, 'error']
+    lines = []
+    for r in results:
+        m = r.get('metrics', {})
+        lines.append([r['key'], *(r['config'].get(k, '') for k in keys), r['seed'], r['status'],
+                      *(m.get(k, '') for k in METRICS), r.get('error', '')])
+    import io
+    buf = io.StringIO()
+    writer = csv.writer(buf)
+    writer.writerow(header)
+    writer.writerows(lines)
+    atomic_write_text(path, buf.getvalue())
+
+
+def plot_curves(results: list[dict[str, Any]], path: Path, title: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    curves: dict[str, list[list[float]]] = {}
+    for r in results:
+        if r.get('status') == 'ok' and r.get('curve'):
+            curves.setdefault(label(r['config']), []).append([c['best'] for c in r['curve']])
+    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=100)
+    for name, runs in curves.items():
+        length = min(len(c) for c in runs)
+        y = np.array([c[:length] for c in runs])
+        mean = y.mean(axis=0)
+        it = np.arange(1, length + 1)
+        ax.plot(it, mean, label=f'{name} (n={len(runs)})')
+        if len(runs) > 1:
+            half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
+            ax.fill_between(it, mean - half, mean + half, alpha=0.2)
+    from matplotlib.ticker import MaxNLocator
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlabel('iteration')
+    ax.set_ylabel('best personal-best estimate')
+    ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc='lower right')
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_box(data: dict[str, np.ndarray], path: Path, metric: str, title: str) -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    fig, ax = plt.subplots(figsize=(max(5, 1.2 * len(data) + 2), 4.2), dpi=100)
+    ax.boxplot(list(data.values()))
+    ax.set_xticks(range(1, len(data) + 1), list(data), rotation=20, ha='right', fontsize=7)
+    ax.set_ylabel(metric)
+    ax.set_title(title)
+    ax.grid(alpha=0.3, axis='y')
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _fmt(x: Any, digits: int = 3) -> str:
+    if isinstance(x, float):
+        if math.isnan(x):
+            return '-'
+        return f'{x:.2g}' if abs(x) < 10 ** -digits and x != 0 else f'{x:.{digits}f}'
+    return str(x)
+
+
+def report(out: Path, metric: str = 'final_mean', title: str | None = None) -> dict[str, Any]:
+    """Write results.csv, report.md and the figures; return the statistics."""
+    if metric not in METRICS:
+        raise ValueError(f'unknown metric {metric!r} (one of {", ".join(METRICS)})')
+    meta, results = load_results(out)
+    spec = meta['spec']
+    title = title or spec.get('name', out.name)
+    data = groups(results, metric)
+    table = {name: describe(x) for name, x in data.items()}
+    pairs = pairwise(data)
+    write_csv(results, out / 'results.csv')
+    plot_curves(results, out / 'learning_curves.png', title)
+    if data:
+        plot_box(data, out / 'final_boxplot.png', metric, title)
+    failed = [r for r in results if r.get('status') != 'ok']
+    lines = [f'# {title}', '']
+    if spec.get('description'):
+        lines += [spec['description'], '']
+    lines += [f"Sweep `{spec.get('spec_file', '')}` on the `{spec['engine']}` engine, "
+              f"{len(spec['seeds'])} seeds per configuration; commit {meta.get('git_commit')}"
+              f"{' (uncommitted changes)' if meta.get('git_dirty') else ''}; "
+              f"{sum(1 for r in results if r.get('status') == 'ok')} runs finished, "
+              f"{len(failed)} failed.", '',
+              f'## {metric} per configuration', '',
+              '| configuration | n | mean | std | min | max | 95 % CI |', '|---|---|---|---|---|---|---|']
+    for name, d in table.items():
+        lines.append(f"| {name} | {d['n']} | {_fmt(d['mean'])} | {_fmt(d['std'])} | "
+                     f"{_fmt(d['min'])} | {_fmt(d['max'])} | [{_fmt(d['ci_low'])}, {_fmt(d['ci_high'])}] |")
+    if pairs:
+        lines += ['', '## Pairwise comparisons', '',
+                  'Welch\'s t-test and Mann-Whitney U (two-sided), p-values Holm-corrected over '
+                  'the pairs; A12 = P(a > b) (0.5: no effect; 0.56 / 0.64 / 0.71: small / medium '
+                  '/ large).', '',
+                  '| a | b | Welch t | p (Holm) | U | p (Holm) | A12 |', '|---|---|---|---|---|---|---|']
+        for p in pairs:
+            lines.append(f"| {p['a']} | {p['b']} | {p['welch_t']:.2f} | {_fmt(p['welch_p_holm'])} | "
+                         f"{p['mwu_u']:.0f} | {_fmt(p['mwu_p_holm'])} | {p['a12']:.2f} |")
+    lines += ['', '![learning curves](learning_curves.png)', '']
+    if data:
+        lines += [f'![{metric}](final_boxplot.png)', '']
+    if failed:
+        lines += ['## Failed runs', ''] + [f"- {label(r['config'])}, seed {r['seed']}: {r.get('error')}"
+                                          for r in failed] + ['']
+    atomic_write_text(out / 'report.md', '\n'.join(lines))
+    return {'table': table, 'pairs': pairs, 'failed': len(failed)}
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='scripts/report', description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('dir', help='a sweep folder (scripts/sweep --out DIR)')
+    ap.add_argument('--metric', default='final_mean', choices=METRICS)
+    ap.add_argument('--title', help='report title (default: the spec name)')
+    args = ap.parse_args(argv)
+    try:
+        result = report(Path(args.dir), args.metric, args.title)
+    except ValueError as exc:
+        print(f'report: {exc}', file=sys.stderr)
+        return 2
+    print(f"report: {len(result['table'])} configurations -> {Path(args.dir) / 'report.md'}")
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,440 @@
+"""Sweeps: a grid of configurations x seeds, run by an engine on a local pool or on Ray.
+
+    scripts/sweep SPEC.yaml --out DIR [--engine batch|inprocess|ros] [--workers N]
+                 [--ray [ADDRESS]] [--resume] [--seeds N] [--quick]
+
+A spec (YAML) names a base experiment, fixed overrides, a grid of overrides and the
+seeds; every key is an experiment key as for ``--set`` (validated the same way)::
+
+    name: pso_vs_gwo
+    base: configs/fan2017_pso.yaml       # relative to the repository (or the spec's folder)
+    set: [learning.iterations=20]        # applied to every run
+    grid:                                # every combination is one configuration
+      optimiser.algorithm: [pso, gwo]
+      robots: [4, 10]
+    seeds: 30                            # 30 seeds 1..30, or a list of seeds
+    quick: {set: [learning.iterations=2, learning.final_runs=4], seeds: 2}   # --quick
+    engine: batch                        # default engine (--engine overrides)
+
+Each run lives in DIR/runs/<key>/, key = hash of its resolved configuration and seed,
+with the engine's usual outputs (summary.json, robot_<k>.jsonl, fitness.png,
+best_controller.yaml) and ``result.json`` (status, metrics, the grid values). A run's
+folder is written under a temporary name and renamed when complete, so a sweep killed
+at any point and started again with ``--resume`` skips finished runs and redoes the
+rest; a failed run is recorded with its error (status 'failed') and retried on resume.
+DIR/sweep.json holds the resolved spec, the git commit and the package versions.
+
+Executors: a local process pool (``--workers``, default the number of cores) or Ray
+tasks (``--ray``: a local Ray instance started and stopped here; ``--ray HOST:PORT`` or
+``RAY_ADDRESS``: an existing cluster from ``ray start --head``). The records do not
+depend on the executor (the engines are deterministic); wall times do.
+"""
+from __future__ import annotations
+
+import argparse
+import hashlib
+import importlib.metadata
+import itertools
+import json
+import math
+import os
+import shutil
+import subprocess
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Callable
+
+import yaml
+
+from ..learning import experiment
+from ..learning.results import atomic_write_text, collect, read_records
+
+ROOT = Path(__file__).resolve().parents[3]      # the repository (packages are symlinked)
+ENGINES = ('batch', 'inprocess', 'ros')
+SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'grid', 'seeds', 'quick', 'engine',
+             'chunk'}
+PACKAGES = ('numpy', 'scipy', 'pybullet', 'ray', 'matplotlib', 'PyYAML', 'ros-jazzy-rclpy')
+
+
+class SpecError(ValueError):
+    pass
+
+
+@dataclass
+class Run:
+    key: str
+    config: dict[str, Any]          # the grid values of this run's configuration
+    label: str                      # e.g. "optimiser.algorithm=pso robots=4"
+    exp: dict[str, Any]             # the resolved experiment (seed included)
+    seed: int
+
+
+# ---------------------------------------------------------------------- the spec
+def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False,
+              engine: str | None = None) -> dict[str, Any]:
+    """Read and check a spec; the resolved copy (seeds a list, quick applied)."""
+    path = Path(path)
+    try:
+        spec = yaml.safe_load(path.read_text())
+    except OSError as exc:
+        raise SpecError(f'cannot read spec {path}: {exc.strerror}') from None
+    except yaml.YAMLError as exc:
+        raise SpecError(f'{path}: not valid YAML: {exc}') from None
+    if not isinstance(spec, dict):
+        raise SpecError(f'{path}: expected a mapping at the top level')
+    unknown = set(spec) - SPEC_KEYS
+    if unknown:
+        raise SpecError(f'{path}: unknown key(s) {sorted(unknown)} (known: {sorted(SPEC_KEYS)})')
+    if 'base' not in spec:
+        raise SpecError(f'{path}: no base experiment (base: configs/....yaml)')
+    base = Path(spec['base'])
+    for candidate in (base, path.parent / base, ROOT / base):
+        if candidate.is_file():
+            base = candidate.resolve()
+            break
+    else:
+        raise SpecError(f"{path}: base experiment {spec['base']} not found")
+    grid = spec.get('grid', {}) or {}
+    if not isinstance(grid, dict) or not grid:
+        raise SpecError(f'{path}: the grid is empty (grid: {{key: [values, ...]}})')
+    for key, values in grid.items():
+        if not isinstance(values, list) or not values:
+            raise SpecError(f'{path}: grid.{key} must be a non-empty list of values')
+    fixed = list(spec.get('set', []) or [])
+    q = spec.get('quick', {}) or {}
+    if quick:
+        if set(q) - {'set', 'seeds', 'grid'}:
+            raise SpecError(f"{path}: quick may only hold set, seeds and grid")
+        fixed += list(q.get('set', []) or [])
+        grid = {**grid, **(q.get('grid') or {})}
+    n_seeds = seeds if seeds is not None else (q.get('seeds') if quick and 'seeds' in q
+                                               else spec.get('seeds', 10))
+    if isinstance(n_seeds, list):
+        seed_list = [int(s) for s in n_seeds]
+    elif isinstance(n_seeds, int) and not isinstance(n_seeds, bool) and n_seeds >= 1:
+        seed_list = list(range(1, n_seeds + 1))
+    else:
+        raise SpecError(f'{path}: seeds must be a count >= 1 or a list of seeds, got {n_seeds!r}')
+    engine = engine or spec.get('engine', 'batch')
+    if engine not in ENGINES:
+        raise SpecError(f'unknown engine {engine!r} (one of {", ".join(ENGINES)})')
+    resolved = {'name': spec.get('name', path.stem), 'description': spec.get('description', ''),
+                'paper': spec.get('paper', ''), 'base': str(base), 'set': fixed, 'grid': grid,
+                'seeds': seed_list, 'engine': engine, 'quick': quick,
+                'chunk': int(spec.get('chunk', 16)), 'spec_file': str(path.resolve())}
+    expand(resolved)                          # every key and value checked now
+    return resolved
+
+
+def run_key(exp: dict[str, Any]) -> str:
+    text = json.dumps(exp, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def expand(spec: dict[str, Any]) -> list[Run]:
+    """Every (configuration, seed) of the spec, in grid order then seed order."""
+    keys = list(spec['grid'])
+    runs = []
+    for values in itertools.product(*(spec['grid'][k] for k in keys)):
+        overrides = list(spec['set']) + [f'{k}={_yaml_scalar(v)}' for k, v in zip(keys, values)]
+        try:
+            base = experiment.load(spec['base'], overrides)
+        except ValueError as exc:
+            raise SpecError(f"{spec['name']}: {exc}") from None
+        config = dict(zip(keys, values))
+        label = ' '.join(f'{k}={v}' for k, v in config.items())
+        for seed in spec['seeds']:
+            exp = experiment.validate({**base, 'seed': seed})
+            runs.append(Run(run_key(exp), config, label, exp, seed))
+    return runs
+
+
+def _yaml_scalar(v: Any) -> str:
+    return yaml.safe_dump(v, default_flow_style=True).strip().removesuffix('...').strip()
+
+
+# ---------------------------------------------------------------------- one chunk
+def run_chunk(engine: str, runs: list[tuple[str, dict, dict, int]], out: str) -> list[dict]:
+    """Run (key, config, exp, seed) items with one engine; write their folders; results.
+
+    Runs in a worker (pool or Ray). A batch-engine chunk is one batch; if it fails,
+    its runs are retried one by one so that one bad run does not take the others.
+    """
+    root = Path(out) / 'runs'
+    root.mkdir(parents=True, exist_ok=True)
+    if engine == 'batch' and len(runs) > 1:
+        try:
+            return _run_batch_chunk(runs, root)
+        except Exception:                                  # isolate the failing run
+            pass
+    results = []
+    for item in runs:
+        try:
+            if engine == 'batch':
+                results.extend(_run_batch_chunk([item], root))
+            else:
+                results.append(_run_single(engine, item, root))
+        except Exception as exc:
+            results.append(_write_failure(root, item, exc))
+    return results
+
+
+def _tmp_dir(root: Path, key: str) -> Path:
+    tmp = root / f'.{key}.tmp'
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    return tmp
+
+
+def _run_batch_chunk(items: list[tuple[str, dict, dict, int]], root: Path) -> list[dict]:
+    from sim_bridge.batch import run_batch
+    tmps = [_tmp_dir(root, key) for key, _c, _e, _s in items]
+    start = time.monotonic()
+    run_batch([(exp, seed) for _k, _c, exp, seed in items], out_dirs=tmps)
+    wall = (time.monotonic() - start) / len(items)
+    return [_finish(root, tmp, item, wall, 'batch') for tmp, item in zip(tmps, items)]
+
+
+def _run_single(engine: str, item: tuple[str, dict, dict, int], root: Path) -> dict:
+    key, _config, exp, _seed = item
+    tmp = _tmp_dir(root, key)
+    start = time.monotonic()
+    if engine == 'inprocess':
+        from sim_bridge.batch.runner import write_experiment
+        from sim_bridge.inprocess import run_in_process
+        write_experiment(exp, tmp)
+        run_in_process(exp, tmp)
+    else:                                      # ros: the real processes, via the launcher
+        config = tmp / 'config.yaml'
+        atomic_write_text(config, yaml.safe_dump(exp, sort_keys=False))
+        env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        env.pop('ROS_DOMAIN_ID', None)         # the launcher claims a free domain per run
+        res = subprocess.run(['bash', str(ROOT / 'scripts' / 'run_swarm.sh'), '--config',
+                              str(config), '--out', str(tmp)], env=env, capture_output=True,
+                             text=True, stdin=subprocess.DEVNULL)
+        if res.returncode != 0:
+            tail = (res.stderr or res.stdout).strip().splitlines()[-3:]
+            raise RuntimeError(f'run_swarm.sh exited {res.returncode}: ' + ' | '.join(tail))
+    return _finish(root, tmp, item, time.monotonic() - start, engine)
+
+
+def _finish(root: Path, tmp: Path, item: tuple[str, dict, dict, int], wall: float,
+            engine: str) -> dict:
+    from .run import _profile_dict
+    from ..learning.robot_profile import load_profile
+    key, config, exp, seed = item
+    summary_path = tmp / 'summary.json'
+    if summary_path.is_file():                 # the ros engine's launcher wrote it
+        summary = json.loads(summary_path.read_text())
+    else:
+        summary = collect(tmp, wall_time_s=wall,
+                          profile=_profile_dict(load_profile(exp['arena']['profile'])))
+    records = {f'robot_{k}': read_records(tmp / f'robot_{k}.jsonl') for k in range(exp['robots'])}
+    result = {'status': 'ok', 'key': key, 'config': config, 'seed': seed, 'engine': engine,
+              'metrics': metrics(summary), 'curve': [
+                  {'iteration': r['iteration'], 'best': r['best'], 'mean': r['mean']}
+                  for r in summary['fitness_per_iteration']],
+              'robots_with_records': sum(1 for v in records.values() if v)}
+    atomic_write_text(tmp / 'result.json', json.dumps(result, indent=2))
+    final = root / key
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(tmp, final)                     # the run appears complete or not at all
+    return result
+
+
+def _write_failure(root: Path, item: tuple[str, dict, dict, int], exc: Exception) -> dict:
+    key, config, _exp, seed = item
+    shutil.rmtree(root / f'.{key}.tmp', ignore_errors=True)
+    message = ''.join(traceback.format_exception_only(type(exc), exc)).strip()
+    result = {'status': 'failed', 'key': key, 'config': config, 'seed': seed, 'error': message}
+    folder = root / key
+    folder.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(folder / 'result.json', json.dumps(result, indent=2))
+    return result
+
+
+def metrics(summary: dict[str, Any]) -> dict[str, Any]:
+    """The numbers a report compares, from a run's summary.json."""
+    fe = summary['final_evaluation']
+    fb = summary.get('final_evaluation_batch') or {}
+    return {'final_mean': fe['mean'], 'final_std': fe['std'], 'final_runs': fe['runs'],
+            'final_batch_mean': fb.get('mean'), 'best_estimate': summary['best_fitness_estimate'],
+            'iterations': summary['iterations_completed'], 'evaluations': summary['evaluations'],
+            'sim_time_s': summary['sim_time_s'], 'wall_time_s': summary['wall_time_s']}
+
+
+# ---------------------------------------------------------------------- the sweep
+def pending(spec: dict[str, Any], out: Path, resume: bool) -> tuple[list[Run], list[Run]]:
+    """(all runs, runs still to do); without ``resume`` an existing sweep is an error."""
+    runs = expand(spec)
+    root = out / 'runs'
+    if not resume and root.is_dir() and any(root.iterdir()):
+        raise SpecError(f'{out} already holds a sweep; use --resume to continue it')
+    for tmp in root.glob('.*.tmp') if root.is_dir() else []:
+        shutil.rmtree(tmp, ignore_errors=True)            # half-written runs: redone
+    todo = []
+    for run in runs:
+        result = root / run.key / 'result.json'
+        try:
+            done = json.loads(result.read_text()).get('status') == 'ok'
+        except (OSError, ValueError):
+            done = False
+        if not done:
+            todo.append(run)
+    return runs, todo
+
+
+def chunks(spec: dict[str, Any], runs: list[Run], workers: int) -> list[list[Run]]:
+    """Work units: batch-engine runs of one shape in groups; other engines one run each."""
+    if spec['engine'] != 'batch':
+        return [[r] for r in runs]
+    by_shape: dict[tuple, list[Run]] = {}
+    for r in runs:
+        shape = (str(r.exp['arena']['profile']), r.exp['robots'], r.exp['arena']['control_period'])
+        by_shape.setdefault(shape, []).append(r)
+    out = []
+    for group in by_shape.values():
+        size = max(1, min(spec['chunk'], math.ceil(len(group) / max(1, workers))))
+        out += [group[i:i + size] for i in range(0, len(group), size)]
+    return out
+
+
+def provenance(spec: dict[str, Any]) -> dict[str, Any]:
+    try:
+        commit = subprocess.run(['git', '-C', str(ROOT), 'rev-parse', 'HEAD'], capture_output=True,
+                                text=True, timeout=10).stdout.strip() or None
+        dirty = bool(subprocess.run(['git', '-C', str(ROOT), 'status', '--porcelain'],
+                                    capture_output=True, text=True, timeout=10).stdout.strip())
+    except (OSError, subprocess.SubprocessError):
+        commit, dirty = None, None
+    versions = {}
+    for name in PACKAGES:
+        try:
+            versions[name] = importlib.metadata.version(name)
+        except importlib.metadata.PackageNotFoundError:
+            versions[name] = None
+    return {'spec': spec, 'git_commit': commit, 'git_dirty': dirty, 'python': sys.version.split()[0],
+            'packages': versions}
+
+
+def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | None = None,
+          use_ray: bool = False, resume: bool = False, progress: bool = True,
+          log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run what is left of a sweep; returns counts {'runs', 'done', 'failed', 'skipped'}."""
+    out = Path(out)
+    runs, todo = pending(spec, out, resume)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / 'sweep.json', json.dumps(provenance(spec), indent=2))
+    units = chunks(spec, todo, workers)
+    args = [(spec['engine'], [(r.key, r.config, r.exp, r.seed) for r in unit], str(out))
+            for unit in units]
+    counts = {'runs': len(runs), 'done': 0, 'failed': 0, 'skipped': len(runs) - len(todo)}
+    bar = _progress(len(todo), progress, spec['name'])
+
+    def account(results: list[dict]) -> None:
+        for r in results:
+            counts['done' if r['status'] == 'ok' else 'failed'] += 1
+            if r['status'] != 'ok':
+                log(f"run {r['key']} ({r['config']}, seed {r['seed']}) failed: {r['error']}")
+        bar.update(len(results))
+        bar.set_postfix(done=counts['done'], failed=counts['failed'])
+
+    if not args:
+        bar.close()
+        return counts
+    try:
+        if use_ray or ray_address:
+            _run_on_ray(args, spec, ray_address, workers, account)
+        else:
+            _run_on_pool(args, workers, account)
+    finally:
+        bar.close()
+    return counts
+
+
+def _progress(total: int, enabled: bool, name: str):
+    from tqdm import tqdm
+    return tqdm(total=total, desc=name, unit='run', disable=not enabled, dynamic_ncols=True)
+
+
+def _run_on_pool(args: list[tuple], workers: int, account: Callable[[list[dict]], None]) -> None:
+    if workers <= 1:
+        for a in args:
+            account(run_chunk(*a))
+        return
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    # fork: workers inherit the imported modules; the sweep runs no threads of its own.
+    with ProcessPoolExecutor(max_workers=workers,
+                             mp_context=multiprocessing.get_context('fork')) as pool:
+        for future in as_completed([pool.submit(run_chunk, *a) for a in args]):
+            account(future.result())
+
+
+def task_cpus(engine: str, exp: dict[str, Any]) -> int:
+    """CPUs one run of this engine keeps busy (a ros run: the bridge and every learner)."""
+    return exp['robots'] + 1 if engine == 'ros' else 1
+
+
+def _run_on_ray(args: list[tuple], spec: dict[str, Any], address: str | None, workers: int,
+                account: Callable[[list[dict]], None]) -> None:
+    import ray
+    started = not address
+    if started:
+        # A private local instance on the loopback interface, stopped at the end.
+        ray.init(num_cpus=workers, include_dashboard=False, _node_ip_address='127.0.0.1',
+                 log_to_driver=False, configure_logging=False)
+    else:
+        ray.init(address=address, log_to_driver=False, configure_logging=False)
+    try:
+        remote = ray.remote(run_chunk)
+        pending_refs = []
+        for a in args:
+            cpus = max(task_cpus(spec['engine'], exp) for _k, _c, exp, _s in a[1])
+            pending_refs.append(remote.options(num_cpus=cpus).remote(*a))
+        while pending_refs:
+            ready, pending_refs = ray.wait(pending_refs, num_returns=1)
+            account(ray.get(ready[0]))
+    finally:
+        ray.shutdown()
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='scripts/sweep', description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('spec', help='sweep spec (YAML), e.g. experiments/fan2017.yaml')
+    ap.add_argument('--out', required=True, help='sweep folder')
+    ap.add_argument('--engine', choices=ENGINES, help='engine (default: the spec\'s, else batch)')
+    ap.add_argument('--workers', type=int, default=os.cpu_count() or 1,
+                    help='local processes (default: the number of cores); with --ray: the '
+                         'local Ray instance\'s CPUs')
+    ap.add_argument('--ray', nargs='?', const='', default=None, metavar='ADDRESS',
+                    help='run on Ray: a local instance, or the cluster at HOST:PORT '
+                         '(default RAY_ADDRESS if set)')
+    ap.add_argument('--resume', action='store_true', help='continue a sweep in --out')
+    ap.add_argument('--seeds', type=int, help='number of seeds (overrides the spec)')
+    ap.add_argument('--quick', action='store_true', help="the spec's quick settings (smoke size)")
+    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    args = ap.parse_args(argv)
+    try:
+        if args.workers < 1:
+            raise SpecError('--workers must be >= 1')
+        spec = load_spec(args.spec, seeds=args.seeds, quick=args.quick, engine=args.engine)
+        use_ray = args.ray is not None
+        address = (args.ray or os.environ.get('RAY_ADDRESS') or None) if use_ray else None
+        counts = sweep(spec, Path(args.out), workers=args.workers, ray_address=address,
+                       use_ray=use_ray, resume=args.resume, progress=not args.no_progress,
+                       log=lambda m: print(m, file=sys.stderr))
+    except SpecError as exc:
+        print(f'sweep: {exc}', file=sys.stderr)
+        return 2
+    print(f"sweep {spec['name']}: {counts['runs']} runs, {counts['done']} done now, "
+          f"{counts['skipped']} already done, {counts['failed']} failed -> {args.out}")
+    return 1 if counts['failed'] else 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

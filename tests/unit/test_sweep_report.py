@@ -1,0 +1,118 @@
+"""Sweep specs and the report's statistics (no runs: the system tests run sweeps)."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from scipy import stats
+
+import helpers
+from swarm_pso_node.tools import report, sweep
+
+SMOKE_SPEC = helpers.TESTS_DIR / 'data' / 'sweep_smoke.yaml'
+
+
+def write_spec(tmp_path: Path, **spec) -> Path:
+    path = tmp_path / 'spec.yaml'
+    path.write_text(yaml.safe_dump({'base': 'configs/smoke.yaml', 'grid': {'robots': [3]}, **spec}))
+    return path
+
+
+def test_spec_expands_into_keyed_runs() -> None:
+    spec = sweep.load_spec(SMOKE_SPEC)
+    runs = sweep.expand(spec)
+    assert len(runs) == 6 and spec['seeds'] == [1, 2, 3]
+    assert len({r.key for r in runs}) == 6
+    assert [r.config['optimiser.algorithm'] for r in runs] == ['pso'] * 3 + ['pso_nr'] * 3
+    assert all(r.exp['learning']['iterations'] == 2 and r.exp['seed'] == r.seed for r in runs)
+    again = sweep.expand(sweep.load_spec(SMOKE_SPEC))
+    assert [r.key for r in again] == [r.key for r in runs]          # keys are stable
+    assert len(sweep.expand(sweep.load_spec(SMOKE_SPEC, seeds=5))) == 10
+
+
+@pytest.mark.parametrize('spec, message', [
+    ({'grid': {}}, 'the grid is empty'),
+    ({'grid': {'optimiser.algoritm': ['pso']}}, "unknown key 'optimiser.algoritm'"),
+    ({'grid': {'robots': [0]}}, 'robots: must be >= 1'),
+    ({'grid': {'robots': 3}}, 'must be a non-empty list'),
+    ({'seeds': 0}, 'seeds must be'),
+    ({'engine': 'warp'}, "unknown engine 'warp'"),
+    ({'colour': 'red'}, "unknown key(s) ['colour']"),
+    ({'base': 'configs/nothing.yaml'}, 'not found'),
+])
+def test_bad_specs_are_one_line_errors(tmp_path: Path, spec: dict, message: str) -> None:
+    with pytest.raises(sweep.SpecError) as err:
+        sweep.load_spec(write_spec(tmp_path, **spec))
+    assert message in str(err.value) and '\n' not in str(err.value)
+
+
+def test_quick_settings_apply_only_with_quick(tmp_path: Path) -> None:
+    path = write_spec(tmp_path, seeds=30, quick={'set': ['learning.iterations=1'], 'seeds': 2})
+    assert len(sweep.load_spec(path)['seeds']) == 30
+    quick = sweep.load_spec(path, quick=True)
+    assert quick['seeds'] == [1, 2]
+    assert sweep.expand(quick)[0].exp['learning']['iterations'] == 1
+
+
+def test_holm_matches_its_definition() -> None:
+    p = [0.01, 0.04, 0.03, 0.20]
+    # sorted: 0.01*4, 0.03*3, 0.04*2, 0.20*1 -> 0.04, 0.09, 0.09 (monotone), 0.20
+    assert report.holm(p) == pytest.approx([0.04, 0.09, 0.09, 0.20])
+    assert report.holm([0.5, 0.6]) == pytest.approx([1.0, 1.0])
+
+
+def fake_sweep(tmp_path: Path, values: dict[str, list[float]]) -> Path:
+    """A sweep folder whose runs have these final_mean values per algorithm."""
+    out = tmp_path / 'sweep'
+    spec = {'name': 'fixed', 'engine': 'batch', 'grid': {'optimiser.algorithm': list(values)},
+            'seeds': list(range(1, 1 + max(map(len, values.values()))))}
+    (out / 'runs').mkdir(parents=True)
+    (out / 'sweep.json').write_text(json.dumps({'spec': spec, 'git_commit': 'abc'}))
+    for algorithm, xs in values.items():
+        for seed, x in enumerate(xs, 1):
+            key = f'{algorithm}-{seed}'
+            (out / 'runs' / key).mkdir()
+            (out / 'runs' / key / 'result.json').write_text(json.dumps({
+                'status': 'ok', 'key': key, 'seed': seed, 'config': {'optimiser.algorithm': algorithm},
+                'metrics': {'final_mean': x, 'best_estimate': x + 0.1},
+                'curve': [{'iteration': 0, 'best': x / 2, 'mean': x / 3},
+                          {'iteration': 1, 'best': x, 'mean': x / 2}]}))
+    return out
+
+
+def test_report_statistics_agree_with_scipy(tmp_path: Path) -> None:
+    rng = np.random.default_rng(3)
+    values = {'pso': list(rng.normal(0.40, 0.05, 12)), 'ba': list(rng.normal(0.33, 0.06, 12)),
+              'gwo': list(rng.normal(0.41, 0.04, 10))}
+    out = fake_sweep(tmp_path, values)
+    result = report.report(out)
+    for name, xs in values.items():
+        row = result['table'][f'optimiser.algorithm={name}']
+        x = np.asarray(xs)
+        ci = stats.t.interval(0.95, x.size - 1, loc=x.mean(), scale=stats.sem(x))
+        assert (row['n'], row['mean'], row['std']) == pytest.approx((x.size, x.mean(), x.std(ddof=1)))
+        assert (row['ci_low'], row['ci_high']) == pytest.approx(ci)
+    pairs = {(p['a'], p['b']): p for p in result['pairs']}
+    assert len(pairs) == 3
+    a, b = np.asarray(values['pso']), np.asarray(values['ba'])
+    p = pairs[('optimiser.algorithm=pso', 'optimiser.algorithm=ba')]
+    assert p['welch_p'] == pytest.approx(stats.ttest_ind(a, b, equal_var=False).pvalue)
+    u = stats.mannwhitneyu(a, b, alternative='two-sided')
+    assert p['mwu_p'] == pytest.approx(u.pvalue)
+    assert p['a12'] == pytest.approx(np.mean([(x > y) + 0.5 * (x == y) for x in a for y in b]))
+    raw = [q['welch_p'] for q in result['pairs']]
+    assert [q['welch_p_holm'] for q in result['pairs']] == pytest.approx(report.holm(raw))
+    for name in ('report.md', 'results.csv', 'learning_curves.png', 'final_boxplot.png'):
+        assert (out / name).is_file(), name
+    lines = (out / 'results.csv').read_text().splitlines()
+    assert len(lines) == 1 + 34 and lines[0].startswith('key,optimiser.algorithm,seed,status')
+    text = (out / 'report.md').read_text()
+    assert text.index('algorithm=pso |') < text.index('algorithm=ba |') < text.index('algorithm=gwo |')
+
+
+def test_report_of_a_folder_that_is_no_sweep(tmp_path: Path) -> None:
+    with pytest.raises(ValueError, match='not a sweep folder'):
+        report.report(tmp_path)
