@@ -51,7 +51,7 @@ def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
             results.append(json.loads(path.read_text()))
         except ValueError:
             continue                                  # a run being written
-    grid = meta['spec']['grid']
+    grid = {'variant': list(meta['spec'].get('variants') or []), **meta['spec']['grid']}
 
     def order(r: dict[str, Any]) -> tuple:            # the spec's grid order, then the seed
         return (tuple(grid[k].index(v) if v in grid.get(k, []) else len(grid.get(k, []))

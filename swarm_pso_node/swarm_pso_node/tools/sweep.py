@@ -9,9 +9,11 @@ seeds; every key is an experiment key as for ``--set`` (validated the same way):
     name: pso_vs_gwo
     base: configs/fan2017_pso.yaml       # relative to the repository (or the spec's folder)
     set: [learning.iterations=20]        # applied to every run
-    grid:                                # every combination is one configuration
-      optimiser.algorithm: [pso, gwo]
-      robots: [4, 10]
+    variants:                            # optional: named sets of overrides
+      nr: [optimiser.algorithm=pso_nr]
+      doubled_iterations: [optimiser.algorithm=pso, learning.iterations=60]
+    grid:                                # every variant x grid combination is one
+      robots: [4, 10]                    # configuration
     seeds: 30                            # 30 seeds 1..30, or a list of seeds
     quick: {set: [learning.iterations=2, learning.final_runs=4], seeds: 2}   # --quick
     engine: batch                        # default engine (--engine overrides)
@@ -54,8 +56,8 @@ from ..learning.results import atomic_write_text, collect, read_records
 
 ROOT = Path(__file__).resolve().parents[3]      # the repository (packages are symlinked)
 ENGINES = ('batch', 'inprocess', 'ros')
-SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'grid', 'seeds', 'quick', 'engine',
-             'chunk'}
+SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 'seeds', 'quick',
+             'engine', 'chunk', 'claims'}
 PACKAGES = ('numpy', 'scipy', 'pybullet', 'ray', 'matplotlib', 'PyYAML', 'ros-jazzy-rclpy')
 
 
@@ -98,7 +100,10 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
     else:
         raise SpecError(f"{path}: base experiment {spec['base']} not found")
     grid = spec.get('grid', {}) or {}
-    if not isinstance(grid, dict) or not grid:
+    variants = spec.get('variants', {}) or {}
+    if not isinstance(variants, dict) or not all(isinstance(v, list) for v in variants.values()):
+        raise SpecError(f'{path}: variants must map names to lists of key=value overrides')
+    if not isinstance(grid, dict) or not (grid or variants):
         raise SpecError(f'{path}: the grid is empty (grid: {{key: [values, ...]}})')
     for key, values in grid.items():
         if not isinstance(values, list) or not values:
@@ -122,7 +127,8 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
     if engine not in ENGINES:
         raise SpecError(f'unknown engine {engine!r} (one of {", ".join(ENGINES)})')
     resolved = {'name': spec.get('name', path.stem), 'description': spec.get('description', ''),
-                'paper': spec.get('paper', ''), 'base': str(base), 'set': fixed, 'grid': grid,
+                'paper': spec.get('paper', ''), 'base': str(base), 'set': fixed,
+                'variants': variants, 'grid': grid, 'claims': spec.get('claims', []) or [],
                 'seeds': seed_list, 'engine': engine, 'quick': quick,
                 'chunk': int(spec.get('chunk', 16)), 'spec_file': str(path.resolve())}
     expand(resolved)                          # every key and value checked now
@@ -135,16 +141,18 @@ def run_key(exp: dict[str, Any]) -> str:
 
 
 def expand(spec: dict[str, Any]) -> list[Run]:
-    """Every (configuration, seed) of the spec, in grid order then seed order."""
+    """Every (configuration, seed) of the spec: variants x grid order, then seed order."""
     keys = list(spec['grid'])
+    variants = spec.get('variants') or {None: []}
     runs = []
-    for values in itertools.product(*(spec['grid'][k] for k in keys)):
-        overrides = list(spec['set']) + [f'{k}={_yaml_scalar(v)}' for k, v in zip(keys, values)]
+    for variant, values in itertools.product(variants, itertools.product(*(spec['grid'][k] for k in keys))):
+        overrides = (list(spec['set']) + list(variants[variant])
+                     + [f'{k}={_yaml_scalar(v)}' for k, v in zip(keys, values)])
         try:
             base = experiment.load(spec['base'], overrides)
         except ValueError as exc:
             raise SpecError(f"{spec['name']}: {exc}") from None
-        config = dict(zip(keys, values))
+        config = ({'variant': variant} if variant is not None else {}) | dict(zip(keys, values))
         label = ' '.join(f'{k}={v}' for k, v in config.items())
         for seed in spec['seeds']:
             exp = experiment.validate({**base, 'seed': seed})

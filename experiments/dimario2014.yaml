@@ -1,0 +1,60 @@
+# Di Mario & Martinoli (Robotica 2014), Fig. 6 at Table II scale: does re-evaluating the
+# personal bests (noise-resistant PSO) pay off against spending the same evaluation time
+# on standard PSO with doubled iterations, doubled evaluation span or doubled population?
+# Table II parameters (Np 24, Ni 30, t_e 20 s, N_re 1, w 0.8, pw = nw = 2, Vmax 20), 1, 2,
+# 4 and 8 robots, 100 runs per bar as in the paper; the measure is the final test of the
+# best solution (40 runs of 20 s, in PyBullet). The paper's Fig. 6 claims are from
+# section 4.6; its numbers are only in the figure, so the claims are the significance
+# statements of the text (Welch's t-test, alpha 0.05).
+name: dimario2014
+paper: Di Mario & Martinoli 2014, Fig. 6 (section 4.6) at Table II scale
+description: >-
+  Noise-resistant PSO (re-evaluations) vs standard PSO with the same evaluation time spent
+  on doubled iterations, doubled evaluation span or doubled population, for 1, 2, 4 and 8
+  robots (Table II budget).
+base: configs/dimario_table2.yaml
+variants:
+  nr: [optimiser.algorithm=pso_nr, optimiser.reevaluations=1]
+  doubled_iterations: [optimiser.algorithm=pso, learning.iterations=60]
+  doubled_span: [optimiser.algorithm=pso, learning.eval_s=40.0]
+  doubled_population: [optimiser.algorithm=pso, optimiser.population=48]
+grid:
+  robots: [1, 2, 4, 8]
+seeds: 100
+quick:
+  set: [learning.iterations=2, learning.final_runs=4, learning.eval_s=2.0, learning.final_eval_s=2.0]
+  grid: {robots: [2, 4]}
+  seeds: 3
+claims:
+  - {id: F6a, kind: compare, text: "1 robot: noise-resistant PSO significantly worse than doubled iterations",
+     a: {variant: nr, robots: 1}, b: {variant: doubled_iterations, robots: 1}, expect: less}
+  - {id: F6b, kind: compare, text: "1 robot: noise-resistant PSO significantly worse than doubled population",
+     a: {variant: nr, robots: 1}, b: {variant: doubled_population, robots: 1}, expect: less}
+  - {id: F6c, kind: compare, text: "2 robots: no significant difference to doubled iterations",
+     a: {variant: nr, robots: 2}, b: {variant: doubled_iterations, robots: 2}, expect: equal}
+  - {id: F6d, kind: compare, text: "2 robots: no significant difference to doubled population",
+     a: {variant: nr, robots: 2}, b: {variant: doubled_population, robots: 2}, expect: equal}
+  - {id: F6e, kind: compare, text: "4 robots: noise-resistant PSO significantly better than doubled iterations",
+     a: {variant: nr, robots: 4}, b: {variant: doubled_iterations, robots: 4}, expect: greater}
+  - {id: F6f, kind: compare, text: "4 robots: noise-resistant PSO significantly better than doubled population",
+     a: {variant: nr, robots: 4}, b: {variant: doubled_population, robots: 4}, expect: greater}
+  - {id: F6g, kind: compare, text: "8 robots: noise-resistant PSO significantly better than doubled iterations",
+     a: {variant: nr, robots: 8}, b: {variant: doubled_iterations, robots: 8}, expect: greater}
+  - {id: F6h, kind: compare, text: "8 robots: noise-resistant PSO significantly better than doubled population",
+     a: {variant: nr, robots: 8}, b: {variant: doubled_population, robots: 8}, expect: greater}
+  - {id: F6i, kind: compare, text: "1 robot: doubled population and doubled iterations do not differ",
+     a: {variant: doubled_population, robots: 1}, b: {variant: doubled_iterations, robots: 1}, expect: equal}
+  - {id: F6j, kind: compare, text: "2 robots: doubled population and doubled iterations do not differ",
+     a: {variant: doubled_population, robots: 2}, b: {variant: doubled_iterations, robots: 2}, expect: equal}
+  - {id: F6k, kind: compare, text: "4 robots: doubled population and doubled iterations do not differ",
+     a: {variant: doubled_population, robots: 4}, b: {variant: doubled_iterations, robots: 4}, expect: equal}
+  - {id: F6l, kind: compare, text: "8 robots: doubled population and doubled iterations do not differ",
+     a: {variant: doubled_population, robots: 8}, b: {variant: doubled_iterations, robots: 8}, expect: equal}
+  - {id: F6m, kind: compare, text: "1 robot: doubled span significantly worse (than doubled iterations)",
+     a: {variant: doubled_span, robots: 1}, b: {variant: doubled_iterations, robots: 1}, expect: less}
+  - {id: F6n, kind: compare, text: "2 robots: doubled span significantly worse (than doubled iterations)",
+     a: {variant: doubled_span, robots: 2}, b: {variant: doubled_iterations, robots: 2}, expect: less}
+  - {id: F6o, kind: compare, text: "4 robots: doubled span significantly worse (than doubled iterations)",
+     a: {variant: doubled_span, robots: 4}, b: {variant: doubled_iterations, robots: 4}, expect: less}
+  - {id: F6p, kind: compare, text: "8 robots: doubled span not significantly worse (than doubled iterations)",
+     a: {variant: doubled_span, robots: 8}, b: {variant: doubled_iterations, robots: 8}, expect: equal}

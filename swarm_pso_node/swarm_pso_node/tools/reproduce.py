@@ -1,0 +1,171 @@
+"""Reproduce a paper's experiment: its sweep, its report, and its claims checked on the data.
+
+    scripts/reproduce NAME [--quick] [--out DIR] [--engine E] [--workers N] [--ray [ADDR]]
+                      [--resume] [--seeds N]
+
+NAME is a spec in experiments/ (experiments/NAME.yaml): a sweep spec (see
+scripts/sweep) plus ``claims``, each a published number or qualitative finding with
+the selection of runs it is about. The verdicts are computed from the runs, never
+typed in:
+
+* ``compare``: configuration ``a`` vs ``b`` with Welch's t-test (two-sided, alpha 0.05
+  unless given): ``expect: greater`` / ``less`` holds when the difference has that sign
+  and p < alpha; ``expect: equal`` holds when p >= alpha;
+* ``value``: a published mean (``published``); reproduced when it lies in the 95 % CI
+  of ours;
+* ``ranking``: configurations listed best first (``order``); "same ranking" when our
+  means are in that order.
+
+A selection is a mapping of configuration values (e.g. ``{variant: nr, robots: 4}``).
+The table "published | ours | verdict" is appended to DIR/report.md and written to
+DIR/claims.json.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import stats
+
+from ..learning.results import atomic_write_text
+from . import report as report_tool
+from . import sweep as sweep_tool
+
+EXPERIMENTS = sweep_tool.ROOT / 'experiments'
+
+
+def select(results: list[dict[str, Any]], where: dict[str, Any], metric: str) -> np.ndarray:
+    values = [r['metrics'][metric] for r in results if r.get('status') == 'ok'
+              and all(r['config'].get(k) == v for k, v in where.items())
+              and r['metrics'].get(metric) is not None]
+    return np.asarray(values, dtype=float)
+
+
+def _ours(x: np.ndarray) -> str:
+    d = report_tool.describe(x)
+    return f"{d['mean']:.3f} [{d['ci_low']:.3f}, {d['ci_high']:.3f}] (n={d['n']})"
+
+
+def _name(where: dict[str, Any]) -> str:
+    return ', '.join(f'{k}={v}' for k, v in where.items())
+
+
+def evaluate(claim: dict[str, Any], results: list[dict[str, Any]]) -> dict[str, Any]:
+    """One claim's row: what was published, what we measured, and the verdict."""
+    kind = claim.get('kind')
+    metric = claim.get('metric', 'final_mean')
+    alpha = float(claim.get('alpha', 0.05))
+    row = {'id': claim.get('id', ''), 'claim': claim.get('text', ''), 'kind': kind}
+    if kind == 'compare':
+        a, b = select(results, claim['a'], metric), select(results, claim['b'], metric)
+        if a.size < 2 or b.size < 2:
+            return {**row, 'ours': 'too few runs', 'verdict': 'not evaluated'}
+        test = stats.ttest_ind(a, b, equal_var=False)
+        diff = a.mean() - b.mean()
+        expect = claim['expect']
+        if expect == 'equal':
+            held = test.pvalue >= alpha
+        else:
+            held = test.pvalue < alpha and (diff > 0 if expect == 'greater' else diff < 0)
+        sign = {'greater': '>', 'less': '<', 'equal': '='}[expect]
+        row.update(published=f"{_name(claim['a'])} {sign} {_name(claim['b'])}",
+                   ours=f"{_ours(a)} vs {_ours(b)}; Welch p = {test.pvalue:.3g}",
+                   verdict='reproduced' if held else 'not reproduced', p=float(test.pvalue),
+                   diff=float(diff))
+    elif kind == 'value':
+        x = select(results, claim['select'], metric)
+        if x.size < 2:
+            return {**row, 'ours': 'too few runs', 'verdict': 'not evaluated'}
+        d = report_tool.describe(x)
+        published = float(claim['published'])
+        row.update(published=f"{published:g} ({_name(claim['select'])})", ours=_ours(x),
+                   verdict=('reproduced within CI' if d['ci_low'] <= published <= d['ci_high']
+                            else 'not reproduced'), mean=d['mean'])
+    elif kind == 'ranking':
+        means = []
+        for where in claim['order']:
+            x = select(results, where, metric)
+            means.append(float(x.mean()) if x.size else float('nan'))
+        same = all(m1 > m2 for m1, m2 in zip(means, means[1:]))
+        row.update(published=' > '.join(_name(w) for w in claim['order']),
+                   ours=' , '.join(f'{m:.3f}' for m in means),
+                   verdict='same ranking' if same else 'not reproduced')
+    else:
+        raise ValueError(f"claim {row['id']!r}: unknown kind {kind!r} (compare, value, ranking)")
+    return row
+
+
+def claims_table(rows: list[dict[str, Any]]) -> str:
+    lines = ['## Published vs ours', '', '| claim | published | ours (mean [95 % CI]) | verdict |',
+             '|---|---|---|---|']
+    for r in rows:
+        lines.append(f"| {r['id']}: {r['claim']} | {r.get('published', '')} | {r.get('ours', '')} | "
+                     f"**{r['verdict']}** |")
+    counts = {}
+    for r in rows:
+        counts[r['verdict']] = counts.get(r['verdict'], 0) + 1
+    lines += ['', 'Verdicts: ' + ', '.join(f'{v} {n}' for v, n in counts.items()), '']
+    return '\n'.join(lines)
+
+
+def reproduce(name: str, out: Path, *, quick: bool, engine: str | None, workers: int,
+              use_ray: bool, ray_address: str | None, resume: bool, seeds: int | None,
+              command: str) -> list[dict[str, Any]]:
+    path = EXPERIMENTS / f'{name}.yaml'
+    if not path.is_file():
+        known = sorted(p.stem for p in EXPERIMENTS.glob('*.yaml'))
+        raise sweep_tool.SpecError(f'no reproduction {name!r} (known: {", ".join(known)})')
+    spec = sweep_tool.load_spec(path, seeds=seeds, quick=quick, engine=engine)
+    start = time.monotonic()
+    sweep_tool.sweep(spec, out, workers=workers, use_ray=use_ray, ray_address=ray_address,
+                     resume=resume, log=lambda m: print(m, file=sys.stderr))
+    wall = time.monotonic() - start
+    report_tool.report(out, title=f"{spec['name']}: {spec.get('paper', '')}".strip(': '))
+    _meta, results = report_tool.load_results(out)
+    rows = [evaluate(c, results) for c in spec['claims']]
+    atomic_write_text(out / 'claims.json', json.dumps(rows, indent=2))
+    text = (out / 'report.md').read_text()
+    header = (f"Command: `{command}`; sweep wall time {wall / 60:.1f} min on "
+              f"{workers} worker(s){' (quick settings)' if quick else ''}.\n\n")
+    title, _, rest = text.partition('\n')
+    atomic_write_text(out / 'report.md', f'{title}\n\n{header}{claims_table(rows)}{rest}')
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='scripts/reproduce', description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('name', help='a spec in experiments/ (without .yaml)')
+    ap.add_argument('--out', help='sweep folder (default runs/reproduce-NAME[-quick])')
+    ap.add_argument('--quick', action='store_true', help="the spec's quick (smoke) settings")
+    ap.add_argument('--engine', choices=sweep_tool.ENGINES)
+    ap.add_argument('--workers', type=int, default=os.cpu_count() or 1)
+    ap.add_argument('--ray', nargs='?', const='', default=None, metavar='ADDRESS')
+    ap.add_argument('--resume', action='store_true')
+    ap.add_argument('--seeds', type=int)
+    args = ap.parse_args(argv)
+    out = Path(args.out or sweep_tool.ROOT / 'runs' / f"reproduce-{args.name}{'-quick' if args.quick else ''}")
+    use_ray = args.ray is not None
+    address = (args.ray or os.environ.get('RAY_ADDRESS') or None) if use_ray else None
+    command = 'scripts/reproduce ' + ' '.join(argv if argv is not None else sys.argv[1:])
+    try:
+        rows = reproduce(args.name, out, quick=args.quick, engine=args.engine,
+                         workers=args.workers, use_ray=use_ray, ray_address=address,
+                         resume=args.resume, seeds=args.seeds, command=command)
+    except (sweep_tool.SpecError, ValueError) as exc:
+        print(f'reproduce: {exc}', file=sys.stderr)
+        return 2
+    for r in rows:
+        print(f"{r['id']:<6} {r['verdict']:<22} {r.get('ours', '')}")
+    print(f'report: {out / "report.md"}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
