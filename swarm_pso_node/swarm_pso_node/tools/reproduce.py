@@ -116,7 +116,7 @@ def claims_table(rows: list[dict[str, Any]]) -> str:
 
 def reproduce(name: str, out: Path, *, quick: bool, engine: str | None, workers: int,
               use_ray: bool, ray_address: str | None, resume: bool, seeds: int | None,
-              command: str) -> list[dict[str, Any]]:
+              command: str, progress: bool = True) -> list[dict[str, Any]]:
     path = EXPERIMENTS / f'{name}.yaml'
     if not path.is_file():
         known = sorted(p.stem for p in EXPERIMENTS.glob('*.yaml'))
@@ -124,7 +124,7 @@ def reproduce(name: str, out: Path, *, quick: bool, engine: str | None, workers:
     spec = sweep_tool.load_spec(path, seeds=seeds, quick=quick, engine=engine)
     start = time.monotonic()
     sweep_tool.sweep(spec, out, workers=workers, use_ray=use_ray, ray_address=ray_address,
-                     resume=resume, log=lambda m: print(m, file=sys.stderr))
+                     resume=resume, progress=progress, log=lambda m: print(m, file=sys.stderr))
     wall = time.monotonic() - start
     report_tool.report(out, title=f"{spec['name']}: {spec.get('paper', '')}".strip(': '))
     _meta, results = report_tool.load_results(out)
@@ -149,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--ray', nargs='?', const='', default=None, metavar='ADDRESS')
     ap.add_argument('--resume', action='store_true')
     ap.add_argument('--seeds', type=int)
+    ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     args = ap.parse_args(argv)
     out = Path(args.out or sweep_tool.ROOT / 'runs' / f"reproduce-{args.name}{'-quick' if args.quick else ''}")
     use_ray = args.ray is not None
@@ -157,7 +158,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         rows = reproduce(args.name, out, quick=args.quick, engine=args.engine,
                          workers=args.workers, use_ray=use_ray, ray_address=address,
-                         resume=args.resume, seeds=args.seeds, command=command)
+                         resume=args.resume, seeds=args.seeds, command=command,
+                         progress=not args.no_progress)
     except (sweep_tool.SpecError, ValueError) as exc:
         print(f'reproduce: {exc}', file=sys.stderr)
         return 2
