@@ -118,3 +118,19 @@ def test_killed_sweep_resumes_without_losing_or_repeating_runs(tmp_path: Path) -
         iterations = [json.loads(r)['iteration'] for r in records if '"iteration"' in r
                       and json.loads(r)['type'] == 'iteration']
         assert iterations == [0, 1]                                      # each once
+
+
+def test_reproduce_quick_writes_the_claims_table(tmp_path: Path) -> None:
+    out = tmp_path / 'dimario2014'
+    res = subprocess.run(['bash', str(ROOT / 'scripts' / 'reproduce'), 'dimario2014', '--quick',
+                          '--out', str(out), '--workers', '2', '--no-progress'],
+                         capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+    assert res.returncode == 0, res.stderr
+    text = (out / 'report.md').read_text()
+    assert '## Published vs ours' in text and 'Command: `scripts/reproduce dimario2014' in text
+    claims = json.loads((out / 'claims.json').read_text())
+    assert [c['id'] for c in claims][:3] == ['F6a', 'F6b', 'F6c']
+    assert {c['verdict'] for c in claims} <= {'reproduced', 'not reproduced', 'not evaluated'}
+    bad = subprocess.run(['bash', str(ROOT / 'scripts' / 'reproduce'), 'nosuchpaper'],
+                         capture_output=True, text=True, timeout=120)
+    assert bad.returncode == 2 and 'no reproduction' in bad.stderr

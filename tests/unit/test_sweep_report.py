@@ -116,3 +116,39 @@ def test_report_statistics_agree_with_scipy(tmp_path: Path) -> None:
 def test_report_of_a_folder_that_is_no_sweep(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match='not a sweep folder'):
         report.report(tmp_path)
+
+
+def test_claims_verdicts_are_computed_from_the_runs() -> None:
+    from swarm_pso_node.tools.reproduce import evaluate
+    rng = np.random.default_rng(5)
+
+    def runs(config: dict, xs) -> list[dict]:
+        return [{'status': 'ok', 'config': config, 'seed': i, 'metrics': {'final_mean': float(x)}}
+                for i, x in enumerate(xs)]
+    results = (runs({'variant': 'a'}, rng.normal(0.40, 0.02, 30))
+               + runs({'variant': 'b'}, rng.normal(0.30, 0.02, 30))
+               + runs({'variant': 'c'}, rng.normal(0.30, 0.02, 30)))
+    a, b, c = {'variant': 'a'}, {'variant': 'b'}, {'variant': 'c'}
+    verdict = lambda **claim: evaluate(claim, results)['verdict']   # noqa: E731
+    assert verdict(kind='compare', a=a, b=b, expect='greater') == 'reproduced'
+    assert verdict(kind='compare', a=a, b=b, expect='less') == 'not reproduced'
+    assert verdict(kind='compare', a=b, b=c, expect='equal') == 'reproduced'
+    assert verdict(kind='compare', a=a, b=c, expect='equal') == 'not reproduced'
+    assert verdict(kind='value', select=a, published=0.40) == 'reproduced within CI'
+    assert verdict(kind='value', select=a, published=0.80) == 'not reproduced'
+    assert verdict(kind='ranking', order=[a, b]) == 'same ranking'
+    assert verdict(kind='ranking', order=[b, a]) == 'not reproduced'
+    assert verdict(kind='compare', a={'variant': 'z'}, b=b, expect='equal') == 'not evaluated'
+    with pytest.raises(ValueError, match='unknown kind'):
+        evaluate({'kind': 'vibes'}, results)
+
+
+def test_every_reproduction_spec_loads() -> None:
+    specs = sorted((helpers.REPO_ROOT / 'experiments').glob('*.yaml'))
+    assert specs
+    for path in specs:
+        for quick in (False, True):
+            spec = sweep.load_spec(path, quick=quick)
+            assert spec['claims'] and sweep.expand(spec)
+            kinds = {c['kind'] for c in spec['claims']}
+            assert kinds <= {'compare', 'value', 'ranking'}
