@@ -21,6 +21,7 @@ variants:
 grid:
   robots: [1, 2, 4, 8]
 seeds: 100
+chunk: 100                # one batch per robot count and variant: fewer, larger steps
 quick:
   set: [learning.iterations=2, learning.final_runs=4, learning.eval_s=2.0, learning.final_eval_s=2.0]
   grid: {robots: [2, 4]}
