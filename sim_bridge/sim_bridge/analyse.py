@@ -19,22 +19,24 @@ from typing import Any
 import numpy as np
 
 from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.controller import straight_weights
 from swarm_pso_node.learning.evaluation import EvaluationCycle
 from swarm_pso_node.learning.fitness import step_fitness
-from swarm_pso_node.learning.results import load_controller
+from swarm_pso_node.learning.results import controller_kind, load_controller
 
 from .arena import Arena, ArenaConfig
 
 
 def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
-            side: float = 1.0, seconds: float = 60.0, seed: int = 0) -> dict[str, Any]:
+            side: float = 1.0, seconds: float = 60.0, seed: int = 0,
+            kind: str = 'recurrent') -> dict[str, Any]:
     arena = Arena(ArenaConfig(n_robots=robots, profile=profile, side=side, seed=seed))
     try:
         p = arena.profile
         period = arena.config.control_period
         change = experiment.wheel_change_per_step(p.max_acceleration, p.max_speed, period)
         cycles = [EvaluationCycle(len(p.ir_bearings), period, 0.0, seconds + 1.0,
-                                  np.random.default_rng(k), change) for k in range(robots)]
+                                  np.random.default_rng(k), change, kind) for k in range(robots)]
         for c in cycles:
             c.start(np.asarray(weights))
         r = arena.reset()
@@ -84,7 +86,7 @@ def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
 
 def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
                side: float = 1.0, runs: int = 40, eval_s: float = 20.0, randomise_s: float = 3.0,
-               seed: int = 0) -> np.ndarray:
+               seed: int = 0, kind: str = 'recurrent') -> np.ndarray:
     """F of ``runs`` evaluations (all robots run the run's controller at once, like the
     learners' final test: randomise the pose, then evaluate); returns (runs,) samples
     taken round-robin from the robots."""
@@ -99,7 +101,7 @@ def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
         for run in range(-(-runs // robots)):
             w = np.asarray(weights_for_run(run, rng))
             cycles = [EvaluationCycle(len(p.ir_bearings), period, randomise_s, eval_s,
-                                      np.random.default_rng([seed, run, k]), change)
+                                      np.random.default_rng([seed, run, k]), change, kind)
                       for k in range(robots)]
             for c in cycles:
                 c.start(w)
@@ -115,13 +117,6 @@ def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
     finally:
         arena.close()
     return np.array(samples[:runs])
-
-
-def straight_weights(n_sensors: int) -> np.ndarray:
-    """A controller that ignores its sensors and drives straight at full speed."""
-    w = np.zeros(2 * (n_sensors + 3))
-    w[n_sensors] = w[2 * n_sensors + 3] = 20.0
-    return w
 
 
 def _strategy(median_angle: float, straight: float, reversals_pm: float) -> str:
@@ -171,19 +166,21 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f'analyse: {exc}', file=sys.stderr)
         return 2
+    kind = controller_kind(args.controller)
     res = analyse(weights, profile=profile or 'khepera3', robots=args.robots, side=args.side,
-                  seconds=args.seconds, seed=args.seed)
+                  seconds=args.seconds, seed=args.seed, kind=kind)
     png = args.png or str(Path(args.controller).with_name('trajectories.png'))
     plot(res, args.side, png)
     out = {k: v for k, v in res.items() if k != 'trajectory'}
     if args.baselines:
-        n_s = (len(weights) - 6) // 2
+        from swarm_pso_node.learning.robot_profile import load_profile
+        n_s = len(load_profile(profile or 'khepera3').ir_bearings)
         kw = dict(profile=profile or 'khepera3', robots=args.robots, side=args.side,
-                  seed=args.seed)
+                  seed=args.seed, kind=kind)
         table = {
             'learned': final_test(lambda run, rng: weights, **kw),
             'random_weights': final_test(lambda run, rng: rng.uniform(-20, 20, len(weights)), **kw),
-            'drive_straight': final_test(lambda run, rng: straight_weights(n_s), **kw),
+            'drive_straight': final_test(lambda run, rng: straight_weights(n_s, kind), **kw),
         }
         out['final_test'] = {k: {'runs': len(v), 'mean': float(v.mean()), 'std': float(v.std(ddof=1))}
                              for k, v in table.items()}

@@ -28,6 +28,7 @@ from swarm_msgs.msg import LearnerStatus, PersonalBests, Proximity, TrackedPoses
 from .cdr import TwistStampedTemplate, parse_proximity, stamp_seconds
 from .convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
+from .learning.controller import controller_dimension
 from .learning.drive import wheels_to_twist
 from .learning.learner import RobotLearner
 from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, load_controller,
@@ -39,7 +40,7 @@ from .waitloop import WaitLoop
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
 LEARNER_KEYS = {'': ('robots', 'seed'), 'arena': ('profile', 'control_period'),
-                'learning': None, 'optimiser': None}
+                'controller': None, 'learning': None, 'optimiser': None}
 
 NODE_PARAMS = {
     'robot_index': experiment.Param(-1, 'index k of robot_<k>; -1: from the namespace', -1, 199),
@@ -83,7 +84,9 @@ class Learner(Node):
         deploy = None
         if own['deploy_controller']:
             try:
-                deploy, _ = load_controller(own['deploy_controller'], 2 * (self.n_sensors + 3))
+                deploy, _ = load_controller(own['deploy_controller'],
+                                            controller_dimension(self.n_sensors,
+                                                                 exp['controller']['kind']))
             except ValueError as exc:
                 raise ConfigError(f'deploy_controller: {exc}') from None
         try:

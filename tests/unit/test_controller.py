@@ -4,7 +4,9 @@ import math
 import numpy as np
 import pytest
 
-from swarm_pso_node.learning.controller import NeuralController, controller_dimension
+from swarm_pso_node.learning.controller import (CONTROLLER_KINDS, NeuralController,
+                                               controller_dimension, make_controller,
+                                               straight_weights)
 from swarm_pso_node.learning.evaluation import EvaluationCycle
 from swarm_pso_node.learning.fitness import FitnessAccumulator, step_fitness
 
@@ -12,6 +14,56 @@ from swarm_pso_node.learning.fitness import FitnessAccumulator, step_fitness
 def test_dimensions_match_the_papers():
     assert controller_dimension(9) == 24      # Khepera III, Di Mario
     assert controller_dimension(8) == 22      # e-puck, Pugh 2009
+    assert controller_dimension(9, 'fan2017') == 30        # Fan et al. 2017, Sec. 3
+    assert controller_dimension(8, 'aggregation') == 26    # Pugh 2006, Sec. 6.1
+    for kind in CONTROLLER_KINDS:
+        assert make_controller(kind, 9).dim == controller_dimension(9, kind)
+
+
+def test_unknown_kind_is_a_one_line_error():
+    with pytest.raises(ValueError, match="unknown controller kind 'elman'"):
+        make_controller('elman', 9)
+
+
+def test_fan_network_is_13_inputs_2_hidden_2_outputs():
+    rng = np.random.default_rng(4)
+    s = 9
+    w = rng.uniform(-2, 2, 30)
+    ctrl = make_controller('fan2017', s, w)
+    w_hidden, w_out = w[:26].reshape(2, 13), w[26:].reshape(2, 2)
+    prev = np.zeros(2)
+    for _ in range(5):
+        ir = rng.uniform(0, 1, s)
+        left, right = ctrl.step(ir)
+        x = np.concatenate([ir, [1.0, 1.0], prev])      # 9 IR, 2 biases, previous speeds
+        h = [_sigmoid_speed(a) for a in w_hidden @ x]
+        expected = [_sigmoid_speed(a) for a in w_out @ h]
+        assert (left, right) == pytest.approx(expected, abs=1e-12)
+        prev = np.array([left, right])
+    ctrl.reset()
+    assert ctrl.step(np.zeros(s)) == pytest.approx(
+        [_sigmoid_speed(a) for a in w_out @ [_sigmoid_speed(b) for b in w_hidden @ np.r_[np.zeros(9), 1, 1, 0, 0]]])
+
+
+def test_aggregation_net_adds_the_centre_of_mass_inputs():
+    rng = np.random.default_rng(5)
+    s = 8
+    w = rng.uniform(-2, 2, 26)
+    ctrl = make_controller('aggregation', s, w)
+    ir, com = rng.uniform(0, 1, s), np.array([0.3, -0.2])
+    left, right = ctrl.step(ir, com)
+    wl, wr = w[:13], w[13:]
+    x = np.r_[ir, com]
+    assert left == pytest.approx(_sigmoid_speed(wl[:10] @ x + wl[10]), abs=1e-12)
+    assert right == pytest.approx(_sigmoid_speed(wr[:10] @ x + wr[10]), abs=1e-12)
+
+
+@pytest.mark.parametrize('kind', CONTROLLER_KINDS)
+def test_straight_weights_drive_straight_ahead(kind):
+    ctrl = make_controller(kind, 9, straight_weights(9, kind))
+    for _ in range(3):
+        left, right = ctrl.step(np.zeros(9))
+    assert left > 0.9 and right > 0.9
 
 
 def _sigmoid_speed(a: float) -> float:
@@ -101,10 +153,10 @@ def test_evaluation_cycle_randomises_then_scores_the_candidate():
         cycle.step(np.zeros(9), np.zeros(9))
 
 
-def test_fitness_uses_the_true_readings():
+def test_fitness_uses_the_readings_it_is_given():
     cycle = EvaluationCycle(9, 0.128, 0.0, 0.128, np.random.default_rng(3))
     w = np.zeros(24)
     w[9] = w[21] = 10.0
     cycle.start(w)
-    _, _, f = cycle.step(np.ones(9), np.zeros(9))      # measured says contact, truth says free
+    _, _, f = cycle.step(np.ones(9), np.zeros(9))      # controller sees contact, fitness free
     assert f > 0.9

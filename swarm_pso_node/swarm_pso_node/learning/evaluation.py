@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .controller import NeuralController
+from .controller import make_controller
 from .fitness import FitnessAccumulator
 
 
@@ -24,8 +24,9 @@ def steps_for(duration_s: float, control_period: float) -> int:
 
 class EvaluationCycle:
     def __init__(self, n_sensors: int, control_period: float, randomise_s: float,
-                 eval_s: float, rng: np.random.Generator, max_wheel_change: float = 0.0) -> None:
-        self.controller = NeuralController(n_sensors)
+                 eval_s: float, rng: np.random.Generator, max_wheel_change: float = 0.0,
+                 controller: str = 'recurrent') -> None:
+        self.controller = make_controller(controller, n_sensors)
         self.control_period = control_period
         self.randomise_steps = steps_for(randomise_s, control_period)
         self.eval_steps = max(1, steps_for(eval_s, control_period))
@@ -48,9 +49,13 @@ class EvaluationCycle:
         self._left = self.randomise_steps + self.eval_steps
         self.active = True
 
-    def step(self, proximity: np.ndarray, true_proximity: np.ndarray
+    def step(self, proximity: np.ndarray, fitness_proximity: np.ndarray
              ) -> tuple[float, float, float | None]:
-        """Wheel command for this reading, and the fitness F when the evaluation ends."""
+        """Wheel command for this reading, and the fitness F when the evaluation ends.
+
+        ``proximity`` feeds the controller; ``fitness_proximity`` the fitness term i (the
+        same reading, or the true one when the experiment asks for it).
+        """
         if not self.active:
             raise RuntimeError('evaluation cycle stepped while idle')
         if self._left > self.eval_steps:
@@ -58,7 +63,7 @@ class EvaluationCycle:
             left, right = self._limit(*self._random_wheels)
             return left, right, None
         left, right = self._limit(*self.controller.step(proximity))
-        self._acc.add(left, right, true_proximity)
+        self._acc.add(left, right, fitness_proximity)
         self._left -= 1
         if self._left == 0:
             self.active = False

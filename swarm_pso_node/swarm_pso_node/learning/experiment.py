@@ -1,7 +1,7 @@
 """Experiment configuration: one YAML file per paper set-up, resolved and validated.
 
-An experiment file has the sections ``arena``, ``bridge``, ``learning`` and
-``optimiser`` plus top-level ``robots``, ``seed`` and ``world``. ``PARAMETERS`` is the
+An experiment file has the sections ``arena``, ``bridge``, ``controller``, ``learning``
+and ``optimiser`` plus top-level ``robots``, ``seed`` and ``world``. ``PARAMETERS`` is the
 single table of every learner parameter with its type, default, range and meaning;
 the ROS learner node declares its parameters from it and the launcher validates
 experiment files against it, so both reject the same bad values.
@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from .controller import CONTROLLER_KINDS, controller_dimension
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
 from .optimisers.base import NEIGHBOURHOODS, OptimiserConfig
@@ -97,6 +98,11 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'startup_timeout': Param(60.0, 'wall seconds to wait for every robot at start', 0.0, 3600.0),
         'start_paused': Param(False, 'start paused; resume with the /bridge/pause service'),
     },
+    'controller': {
+        'kind': Param('recurrent', 'controller architecture (recurrent: Di Mario / Pugh; '
+                      'fan2017: Fan et al. 2017; aggregation: Pugh 2006 Sec. 6)',
+                      choices=CONTROLLER_KINDS),
+    },
     'learning': {
         'iterations': Param(30, 'optimiser iterations N_i', 1, 100000),
         'eval_s': Param(20.0, 'evaluation span t_e (robot seconds)', 0.01, 3600.0),
@@ -109,6 +115,9 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'final_eval_s': Param(20.0, 'duration of each final-test run (s)', 0.01, 3600.0),
         'neighbourhood_k': Param(2, 'k of the closest_k neighbourhood (Model A)', 1, 200),
         'neighbourhood_radius': Param(0.8, 'r of the radius neighbourhood (Model B, m)', 0.001, 100.0),
+        'fitness_sensing': Param('true', "proximity term i of the fitness: 'measured' (what the "
+                                 "robot senses) or 'true' (Pugh 2009: original values)",
+                                 choices=('measured', 'true')),
     },
     'optimiser': {
         'algorithm': Param(_OPT.algorithm, 'optimiser', choices=tuple(sorted(ALGORITHMS))),
@@ -217,7 +226,8 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
     ``max_wheel_change`` comes from the robot profile (see ``wheel_change_per_step``).
     """
     n = exp['robots']
-    dim = 2 * (n_sensors + 3)
+    kind = exp['controller']['kind']
+    dim = controller_dimension(n_sensors, kind)
     o = dict(exp['optimiser'])
     if o['homogeneous']:
         # Every robot runs a replica of one optimiser: same seed, everyone hears everyone.
@@ -227,7 +237,7 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
     return LearnerConfig(robot_index=robot_index, n_robots=n, n_sensors=n_sensors,
                          control_period=exp['arena']['control_period'], seed=exp['seed'],
                          deploy=deploy_weights is not None, deploy_weights=deploy_weights,
-                         max_wheel_change=max_wheel_change,
+                         max_wheel_change=max_wheel_change, controller=kind,
                          optimiser=opt, **exp['learning'])
 
 

@@ -23,6 +23,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from .controller import controller_dimension
 from .evaluation import EvaluationCycle, steps_for
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
@@ -48,6 +49,8 @@ class LearnerConfig:
     final_eval_s: float = 20.0
     neighbourhood_k: int = 2
     neighbourhood_radius: float = 0.8
+    fitness_sensing: str = 'true'         # proximity term i: 'measured' or 'true' (Pugh 2009)
+    controller: str = 'recurrent'         # controller.kind (see controller.py)
     seed: int = 0
     max_wheel_change: float = 0.0         # motor rate limit per step, fraction of full speed
     deploy: bool = False
@@ -73,6 +76,8 @@ class LearnerConfig:
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
         need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
         need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
+        need(self.fitness_sensing in ('measured', 'true'),
+             f"fitness_sensing must be 'measured' or 'true', got {self.fitness_sensing!r}")
         if self.deploy:
             need(self.deploy_weights is not None and len(self.deploy_weights) == self.dimension,
                  f'deploy mode needs {self.dimension} weights')
@@ -83,7 +88,7 @@ class LearnerConfig:
 
     @property
     def dimension(self) -> int:
-        return 2 * (self.n_sensors + 3)
+        return controller_dimension(self.n_sensors, self.controller)
 
     def to_dict(self) -> dict[str, Any]:
         return asdict(self)
@@ -116,7 +121,7 @@ class RobotLearner:
         self.cycle_rng = np.random.default_rng(seq_cycle)
         self.cycle = EvaluationCycle(config.n_sensors, config.control_period,
                                      config.randomise_s, config.eval_s, self.cycle_rng,
-                                     config.max_wheel_change)
+                                     config.max_wheel_change, config.controller)
         self.on_iteration = on_iteration
         self.epoch = 0
         self.outbox: list[ShareMessage] = []
@@ -141,7 +146,7 @@ class RobotLearner:
             self.phase = 'deploy'
             self.deploy_cycle = EvaluationCycle(config.n_sensors, config.control_period,
                                                 0.0, config.eval_s, self.cycle_rng,
-                                                config.max_wheel_change)
+                                                config.max_wheel_change, config.controller)
             self.deploy_samples: list[float] = []
         else:
             self.phase = 'evaluating'
@@ -180,7 +185,10 @@ class RobotLearner:
         """One control step; returns the wheel command (left, right) in [-1, 1]."""
         self.step, self.time = step, time
         prox = np.asarray(proximity, dtype=float)
-        true = prox if true_proximity is None or len(true_proximity) == 0 \
+        # The fitness term i: what the robot measures, unless the experiment asks for the
+        # true (unbiased) activations and the world provides them (Pugh 2009, Sec. 4.1).
+        true = prox if (self.config.fitness_sensing == 'measured' or true_proximity is None
+                        or len(true_proximity) == 0) \
             else np.asarray(true_proximity, dtype=float)
         if self.phase == 'deploy':
             return self._deploy_step(prox, true)

@@ -200,14 +200,16 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
                      f"{exp['optimiser']['algorithm']}, {n} robots, seed {exp['seed']}")
     if best_pos is not None:
         write_controller(out / 'best_controller.yaml', best_pos, best_est,
-                         exp['arena']['profile'], profile)
+                         exp['arena']['profile'], profile,
+                         (exp.get('controller') or {}).get('kind', 'recurrent'))
     return summary
 
 
 def write_controller(path: str | Path, weights: list[float], estimate: float,
-                     profile_name: str, profile: dict[str, Any] | None = None) -> None:
-    doc = {'format': 1, 'profile': profile_name, 'weights': [float(w) for w in weights],
-           'fitness_estimate': float(estimate)}
+                     profile_name: str, profile: dict[str, Any] | None = None,
+                     kind: str = 'recurrent') -> None:
+    doc = {'format': 1, 'profile': profile_name, 'controller': kind,
+           'weights': [float(w) for w in weights], 'fitness_estimate': float(estimate)}
     if profile is not None:
         doc['profile_data'] = profile
     atomic_write_text(path, yaml.safe_dump(doc, sort_keys=False))
@@ -227,3 +229,13 @@ def load_controller(path: str | Path, dim: int | None = None) -> tuple[list[floa
     if dim is not None and len(weights) != dim:
         raise ValueError(f'{path}: {len(weights)} weights, the profile needs {dim}')
     return weights, str(doc.get('profile', ''))
+
+
+def controller_kind(path: str | Path) -> str:
+    """The ``controller`` kind of a best_controller.yaml (files before it: recurrent)."""
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'cannot read controller {path}: {exc}') from None
+    kind = doc.get('controller', 'recurrent') if isinstance(doc, dict) else 'recurrent'
+    return str(kind)

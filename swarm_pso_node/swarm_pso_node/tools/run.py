@@ -63,6 +63,7 @@ def prepare(args: argparse.Namespace) -> int:
     params = out / 'params'
     learner = {k: exp[k] for k in ('robots', 'seed')}
     learner['arena'] = {k: exp['arena'][k] for k in ('profile', 'control_period')}
+    learner['controller'] = exp['controller']
     learner['learning'] = exp['learning']
     learner['optimiser'] = exp['optimiser']
     learner['output_dir'] = str(out.resolve())
