@@ -138,7 +138,7 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
 
     summary = json.loads((out / 'summary.json').read_text())
     for key in ('robots', 'algorithm', 'seed', 'dimension', 'particles', 'iterations_completed',
-                'evaluations', 'best_position', 'best_fitness_estimate', 'final_evaluation',
+                'evaluations', 'best_position', 'in_run_best', 'selected', 'final_evaluation',
                 'sim_time_s', 'wall_time_s', 'real_time_factor', 'robots_failed', 'config'):
         assert key in summary, key
     assert summary['robots'] == 3 and summary['dimension'] == 24 and summary['particles'] == 6
@@ -147,6 +147,9 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
     assert summary['final_evaluation']['runs'] == 3
     assert 0.0 <= summary['final_evaluation']['mean'] <= 1.0
     assert len(summary['best_position']) == 24
+    # The final pool (6 personal bests) re-tested 5 times each, the best re-test tested.
+    assert summary['selected']['by'] == 'retest' and summary['selected']['retest_runs'] == 5
+    assert summary['best_position'] == summary['selected']['position']
     # pso_nr, 2 particles per robot: 2 evaluations in iteration 0, 2 + 2 re-evaluations after.
     assert summary['evaluations'] == 3 * (2 + 5 * 4)
     for k in range(3):

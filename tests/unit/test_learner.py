@@ -157,3 +157,56 @@ def test_async_mode_does_not_wait_for_anyone():
     # Learning never waits; only agreeing on the final best waits once for the dead robot.
     alive_only = _world(_learners(_exp(sync='async')), 20000)
     assert steps <= alive_only + round(5.0 / PERIOD) + 1
+
+
+def _pool_table(learners):
+    """Re-test samples of every pool candidate over all robots, from the final records."""
+    recs = [lr.final_record() for lr in learners]
+    pool = recs[0]['pool']
+    samples = {j: [] for j in range(len(pool))}
+    for r in recs:
+        for j, v in r['pool_samples'].items():
+            samples[int(j)] += v
+    return recs, pool, samples
+
+
+def test_final_pool_is_retested_and_the_best_retested_mean_is_final_tested():
+    exp = _exp(pool_runs=4)
+    learners = _learners(exp)
+    _world(learners, 20000)
+    assert all(lr.finished for lr in learners)
+    recs, pool, samples = _pool_table(learners)
+    assert len(pool) == 6                               # the whole final pool: 6 personal bests
+    assert [p['estimate'] for p in pool] == sorted((p['estimate'] for p in pool), reverse=True)
+    assert all(len(v) == 4 for v in samples.values())   # 4 runs each, spread over the robots
+    means = [float(np.mean(samples[j])) for j in range(6)]
+    best = int(np.argmax(means))
+    for r in recs:                                      # everyone agrees, on the right one
+        assert r['selection'] == 'retest'
+        assert r['pool'] == pool
+        assert r['best_retest_mean'] == pytest.approx(means[best])
+        assert r['best_position'] == learners[0].final_pool()[best][3].position.tolist()
+        assert r['in_run_best']['estimate'] == pool[0]['estimate']
+    assert len({r['step'] for r in recs}) == 1          # the final test started together
+
+
+def test_pool_of_one_with_idle_slots_keeps_the_robots_in_step():
+    exp = _exp(pool_size=1, pool_runs=5)                # 5 runs on 3 robots: 2, 2, 1 + idle
+    learners = _learners(exp)
+    _world(learners, 20000)
+    recs, pool, samples = _pool_table(learners)
+    assert len(pool) == 1 and len(samples[0]) == 5
+    assert [len(r['pool_samples'].get('0', [])) for r in recs] == [2, 2, 1]
+    assert len({r['step'] for r in recs}) == 1
+    assert all(r['best_position'] == r['in_run_best']['position'] for r in recs)
+
+
+def test_pool_runs_zero_tests_the_best_estimate():
+    exp = _exp(pool_runs=0)
+    learners = _learners(exp)
+    _world(learners, 20000)
+    for lr in learners:
+        rec = lr.final_record()
+        assert rec['selection'] == 'estimate' and rec['pool'] == []
+        assert rec['best_position'] == rec['in_run_best']['position']
+        assert rec['best_fitness_estimate'] == rec['in_run_best']['estimate']

@@ -113,6 +113,11 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'barrier_timeout_s': Param(60.0, 'give up on silent neighbours after (robot seconds)', 0.001, 36000.0),
         'final_runs': Param(40, 'runs of the best solution in the final test', 0, 100000),
         'final_eval_s': Param(20.0, 'duration of each final-test run (s)', 0.01, 3600.0),
+        'pool_size': Param(0, 'personal bests re-tested before the final test, best estimates '
+                           'first (0: the whole final pool; lecture W11)', 0, 100000),
+        'pool_runs': Param(5, 'runs of final_eval_s per pool candidate; the best re-tested mean '
+                           'goes to the final test (lecture W11: 5; 0: test the best estimate)',
+                           0, 1000),
         'neighbourhood_k': Param(2, 'k of the closest_k neighbourhood (Model A)', 1, 200),
         'neighbourhood_radius': Param(0.8, 'r of the radius neighbourhood (Model B, m)', 0.001, 100.0),
         'fitness_sensing': Param('true', "proximity term i of the fitness: 'measured' (what the "

@@ -7,8 +7,21 @@ in-process runner both drive this class, so given the same seeds and the same
 message timing (lockstep, no faults) they produce the same records.
 
 Phases: evaluating (randomise + candidate), waiting (barrier after each round),
-final_wait (agree on the swarm's best), final_test (re-test the best), done; or
-deploy (run fixed weights, no learning).
+final_wait (every robot's final personal bests in), pool_test (re-test the final pool),
+pool_wait (every robot's re-test results in), final_test (the chosen controller), done;
+or deploy (run fixed weights, no learning).
+
+Final-pool selection (lecture W11: "best candidate solution in the final pool selected
+based on 5 runs of 30 s each; performance tested over 40 runs"): all robots rank the
+same personal bests (their final messages) by their learning estimate, take the top
+``pool_size`` (0: all), and share out ``pool_runs`` runs of each over the robots, run
+r (candidate r // pool_runs) on robot r % N. Every robot does the same number of slots
+(a slot beyond the last run is spent standing still), so all finish in the same step
+and the barrier that follows is as deterministic as the iteration barrier. Each robot
+then broadcasts its re-test samples (a ``final`` message of iteration ``iterations``,
+reports not personal bests) and, once all are in, every robot picks the candidate with
+the highest re-tested mean (ties: the better learning estimate) and runs the final
+test of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested.
 
 Barrier timing is in control steps so it is deterministic: after sharing, a robot
 waits at least ``exchange_s`` and then until every expected neighbour's message for
@@ -28,9 +41,11 @@ from .evaluation import EvaluationCycle, steps_for
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
 from .optimisers.base import EvalTask, OptimiserConfig
-from .protocol import ShareMessage, validation_error
+from .protocol import CandidateReport, ShareMessage, validation_error
+from .stats import RunningStats
 
-PHASES = ('evaluating', 'waiting', 'final_wait', 'final_test', 'done', 'deploy')   # see above
+PHASES = ('evaluating', 'waiting', 'final_wait', 'pool_test', 'pool_wait', 'final_test', 'done',
+          'deploy')   # see above
 
 
 @dataclass
@@ -47,6 +62,8 @@ class LearnerConfig:
     barrier_timeout_s: float = 60.0       # simulated/robot seconds
     final_runs: int = 40                  # runs of the best solution, split over robots
     final_eval_s: float = 20.0
+    pool_size: int = 0                    # personal bests re-tested before the final test (0: all)
+    pool_runs: int = 5                    # re-test runs per pool candidate (0: no re-test)
     neighbourhood_k: int = 2
     neighbourhood_radius: float = 0.8
     fitness_sensing: str = 'true'         # proximity term i: 'measured' or 'true' (Pugh 2009)
@@ -73,6 +90,7 @@ class LearnerConfig:
         need(self.barrier_timeout_s >= self.exchange_s, 'barrier_timeout_s must be >= exchange_s')
         need(self.final_runs >= 0, 'final_runs must be >= 0')
         need(self.final_eval_s >= self.control_period, 'final_eval_s too short')
+        need(self.pool_size >= 0 and self.pool_runs >= 0, 'pool_size and pool_runs must be >= 0')
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
         need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
         need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
@@ -142,6 +160,13 @@ class RobotLearner:
         self.final_best: tuple[list[float], float] | None = None
         self.final_samples: list[float] = []
         self.final_left = 0
+        self.pool: list[tuple[float, int, int, CandidateReport]] = []   # (estimate, n, sender, report)
+        self.pool_slots: list[int | None] = []     # my re-test slots: pool index, None = idle
+        self.pool_samples: dict[int, list[float]] = {}
+        self.pool_results: dict[int, ShareMessage] = {}
+        self.pool_choice: dict[str, Any] | None = None
+        self.in_run_best: dict[str, Any] | None = None
+        self._idle_left = 0
         if config.deploy:
             self.phase = 'deploy'
             self.deploy_cycle = EvaluationCycle(config.n_sensors, config.control_period,
@@ -174,6 +199,10 @@ class RobotLearner:
         if prev is not None and msg.epoch < prev.epoch:
             self.rejected += 1          # from an incarnation that has since restarted
             return False
+        if self._is_pool_result(msg):
+            self.pool_results[msg.sender_index] = msg
+            self.stale.discard(msg.sender_index)
+            return True
         if prev is None or (msg.epoch, msg.iteration, msg.round) >= (prev.epoch, prev.iteration, prev.round):
             self.latest[msg.sender_index] = msg
         self.round_msgs.setdefault((msg.iteration, msg.round), {})[msg.sender_index] = msg
@@ -199,8 +228,17 @@ class RobotLearner:
         if self.phase == 'final_wait':
             if not self._final_ready():
                 return 0.0, 0.0
-            self._start_final_test()
-        if self.phase in ('evaluating', 'final_test'):
+            self._start_pool()
+        if self.phase == 'pool_test' and self._idle_left > 0:
+            self._idle_left -= 1
+            if self._idle_left == 0:
+                self._next_pool_slot()
+            return 0.0, 0.0
+        if self.phase == 'pool_wait':
+            if not self._pool_ready():
+                return 0.0, 0.0
+            self._choose_from_pool()
+        if self.phase in ('evaluating', 'pool_test', 'final_test'):
             left, right, fitness = self.cycle.step(prox, true)
             if fitness is not None:
                 self._evaluation_done(fitness)
@@ -226,6 +264,11 @@ class RobotLearner:
         self.phase = 'evaluating'
 
     def _evaluation_done(self, fitness: float) -> None:
+        if self.phase == 'pool_test':
+            self.pool_samples.setdefault(self.pool_slots[0], []).append(fitness)
+            self.pool_slots.pop(0)
+            self._next_pool_slot()
+            return
         if self.phase == 'final_test':
             self.final_samples.append(fitness)
             self.final_left -= 1
@@ -346,29 +389,119 @@ class RobotLearner:
         self.stale.update(missing)
         return True
 
-    def swarm_best(self) -> tuple[np.ndarray, float]:
-        """Best personal best in the robots' last messages (own included).
-
-        Every robot decides from the same messages, so all test the same controller;
-        the agent's own view is the fallback when nobody shared personal bests.
-        """
-        pos, est, _ = self.agent.best()
-        best = (-np.inf, 0, 0, np.asarray(pos))
+    def _final_messages(self) -> dict[int, ShareMessage]:
+        """Every robot's last learning message (own included), by robot index."""
         messages = dict(self.latest)
         if self.last_share is not None:
             messages[self.index] = self.last_share
-        for i, msg in sorted(messages.items()):
+        return messages
+
+    def final_pool(self) -> list[tuple[float, int, int, CandidateReport]]:
+        """The swarm's personal bests, best learning estimate first.
+
+        Every robot ranks the same messages, so all agree on the pool and its order
+        (ties: the older candidate, then the lower robot index).
+        """
+        ranked = []
+        for i, msg in sorted(self._final_messages().items()):
             for rep in msg.reports:
                 if rep.is_pbest and rep.stats.n > 0:
-                    cand = (rep.stats.mean, -rep.id.born, -i, np.asarray(rep.position))
-                    if cand[:3] > best[:3]:
-                        best = cand
-        if not np.isfinite(best[0]):
-            return np.asarray(pos), float(est)
-        return best[3], float(best[0])
+                    ranked.append((rep.stats.mean, rep.stats.n, i, rep))
+        ranked.sort(key=lambda t: (-t[0], t[3].id.born, t[2], t[3].id.particle))
+        return ranked
 
-    def _start_final_test(self) -> None:
+    def swarm_best(self) -> tuple[np.ndarray, float]:
+        """Best personal best in the robots' last messages (own included), by estimate.
+
+        The agent's own view is the fallback when nobody shared personal bests.
+        """
+        pool = self.final_pool()
+        if not pool:
+            pos, est, _ = self.agent.best()
+            return np.asarray(pos), float(est)
+        return np.asarray(pool[0][3].position), float(pool[0][0])
+
+    # ------------------------------------------------------- final-pool selection
+    def _is_pool_result(self, msg: ShareMessage) -> bool:
+        return msg.final and msg.iteration >= self.config.iterations
+
+    def _start_pool(self) -> None:
+        c = self.config
         pos, est = self.swarm_best()
+        pool = self.final_pool()
+        self.in_run_best = {'position': [float(v) for v in pos], 'estimate': est,
+                            'samples': int(pool[0][1]) if pool else 0}
+        size = len(pool) if c.pool_size == 0 else min(c.pool_size, len(pool))
+        self.pool = pool[:size]
+        total = size * c.pool_runs
+        if total == 0:
+            self._start_final_test(pos, est)
+            return
+        per_robot = -(-total // c.n_robots)
+        self.pool_slots = [r // c.pool_runs if r < total else None
+                           for r in range(per_robot * c.n_robots) if r % c.n_robots == self.index]
+        self.pool_samples = {}
+        self.cycle.set_eval_s(c.final_eval_s)    # same cycle: the motors do not reset
+        self.phase = 'pool_test'
+        self._next_pool_slot()
+
+    def _next_pool_slot(self) -> None:
+        if not self.pool_slots:
+            self._share_pool_results()
+            return
+        slot = self.pool_slots[0]
+        if slot is None:
+            # Stand still for as long as a run takes: every robot ends in the same step.
+            self.pool_slots.pop(0)
+            self._idle_left = self.cycle.randomise_steps + self.cycle.eval_steps
+            return
+        self.cycle.start(np.asarray(self.pool[slot][3].position))
+
+    def _share_pool_results(self) -> None:
+        reports = []
+        for j in sorted(self.pool_samples):
+            rep = self.pool[j][3]
+            st = RunningStats()
+            st.extend(self.pool_samples[j])
+            reports.append(CandidateReport(rep.id, np.asarray(rep.position).copy(), st, False))
+        msg = ShareMessage(self.name, self.index, self.epoch, self.config.iterations, 0, True,
+                           reports)
+        self.outbox.append(msg)
+        self.pool_results[self.index] = msg
+        self.wait_start_step = self.step
+        self.phase = 'pool_wait'
+
+    def _pool_ready(self) -> bool:
+        c = self.config
+        if self._waited_steps() < steps_for(c.exchange_s, c.control_period):
+            return False
+        missing = [i for i in range(c.n_robots) if i not in self.pool_results and i not in self.stale]
+        if missing and self._waited_steps() < steps_for(c.barrier_timeout_s, c.control_period):
+            return False
+        self.stale.update(missing)
+        return True
+
+    def _choose_from_pool(self) -> None:
+        """Best re-tested mean over everyone's samples (merged in robot order)."""
+        stats: dict[tuple[int, int], RunningStats] = {}
+        for i in sorted(self.pool_results):
+            for rep in self.pool_results[i].reports:
+                key = (rep.id.particle, rep.id.born)
+                stats[key] = stats.get(key, RunningStats()).merged(rep.stats)
+        table, best = [], None
+        for j, (est, n, sender, rep) in enumerate(self.pool):
+            st = stats.get((rep.id.particle, rep.id.born), RunningStats())
+            table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
+                          'estimate': est, 'estimate_samples': n,
+                          'retest_mean': st.mean if st.n else None, 'retest_runs': st.n})
+            if st.n > 0 and (best is None or st.mean > table[best]['retest_mean']):
+                best = j
+        j = 0 if best is None else best
+        self.pool_choice = {'by': 'retest' if best is not None else 'estimate',
+                            'index': j, 'pool': table}
+        self._start_final_test(np.asarray(self.pool[j][3].position), self.pool[j][0])
+
+    def _start_final_test(self, pos: np.ndarray, est: float) -> None:
         self.final_best = ([float(v) for v in pos], est)
         c = self.config
         mine = [r for r in range(c.final_runs) if r % c.n_robots == self.index]
@@ -381,9 +514,23 @@ class RobotLearner:
         self.phase = 'final_test'
 
     def final_record(self) -> dict[str, Any]:
+        """The final test: what was tested (``best_*``), how it was chosen, its samples.
+
+        ``in_run_best`` is the highest personal-best estimate at the end of learning (the
+        "best fitness" of Fan et al. 2017, Table 1); ``selection`` says whether the tested
+        controller was chosen by re-test of the final pool or by that estimate.
+        """
         assert self.final_best is not None
+        choice = self.pool_choice
+        retest = choice['pool'][choice['index']] if choice is not None else None
         return {'type': 'final', 'robot': self.name, 'epoch': self.epoch,
                 'best_position': self.final_best[0], 'best_fitness_estimate': self.final_best[1],
+                'best_retest_mean': retest['retest_mean'] if retest else None,
+                'best_retest_runs': retest['retest_runs'] if retest else 0,
+                'selection': choice['by'] if choice is not None else 'estimate',
+                'in_run_best': self.in_run_best,
+                'pool': choice['pool'] if choice is not None else [],
+                'pool_samples': {str(j): v for j, v in sorted(self.pool_samples.items())},
                 'samples': self.final_samples, 'eval_s': self.config.final_eval_s,
                 'step': self.step, 'sim_time': self.time}
 

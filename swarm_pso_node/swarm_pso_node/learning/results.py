@@ -157,15 +157,8 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
     finals = [[r for r in recs if r.get('type') == 'final'][-1] for recs in records.values()
               if any(r.get('type') == 'final' for r in recs)]
     iterations = [r for recs in records.values() for r in recs if r.get('type') == 'iteration']
-    # The swarm's best: the final test's choice if there was one, else the best estimate.
-    best_pos, best_est = None, float('nan')
-    if finals:
-        f = max(finals, key=lambda r: r['best_fitness_estimate'])
-        best_pos, best_est = f['best_position'], f['best_fitness_estimate']
-    elif iterations:
-        r = max(iterations, key=lambda r: r.get('best_estimate', -math.inf))
-        best_est = r.get('best_estimate', float('nan'))
-        best_pos = r.get('best_position')
+    selected, in_run_best = _selection(finals, iterations, exp)
+    best_pos = selected['position']
     samples = [s for f in sorted(finals, key=lambda r: r['robot']) for s in f['samples']]
     sim_time = max([float(r.get('sim_time', 0.0)) for recs in records.values() for r in recs],
                    default=0.0)
@@ -179,9 +172,11 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'evaluations': sum(max([r.get('evaluations', 0) for r in recs
                                 if r.get('type') == 'iteration'], default=0)
                            for recs in records.values()),
-        'best_position': best_pos,
-        'best_fitness_estimate': best_est,
+        'best_position': best_pos,            # the controller of the final test (= selected)
+        'in_run_best': in_run_best,
+        'selected': selected,
         'final_evaluation': {
+            'of': 'selected',
             'runs': len(samples),
             'eval_s': exp['learning']['final_eval_s'],
             'mean': float(np.mean(samples)) if samples else None,
@@ -199,10 +194,45 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         plot_fitness(rows, out / 'fitness.png',
                      f"{exp['optimiser']['algorithm']}, {n} robots, seed {exp['seed']}")
     if best_pos is not None:
-        write_controller(out / 'best_controller.yaml', best_pos, best_est,
+        write_controller(out / 'best_controller.yaml', best_pos, selected['estimate'],
                          exp['arena']['profile'], profile,
                          (exp.get('controller') or {}).get('kind', 'recurrent'))
     return summary
+
+
+def _selection(finals: list[dict], iterations: list[dict], exp: dict[str, Any]
+               ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """What the final test tested (``selected``) and the in-run best estimate.
+
+    The robots agree on the choice; should they not (faults), the choice most of them
+    tested counts (ties: the lowest robot).
+    """
+    learn = exp['learning']
+    in_run = {'measure': 'highest personal-best estimate at the end of learning '
+                         '(Fan et al. 2017, Table 1 "best fitness")',
+              'estimate': float('nan'), 'samples': 0, 'position': None}
+    selected = {'by': 'estimate', 'pool_size': learn.get('pool_size', 0),
+                'runs_per_candidate': learn.get('pool_runs', 0), 'eval_s': learn['final_eval_s'],
+                'estimate': float('nan'), 'retest_mean': None, 'retest_runs': 0,
+                'position': None}
+    if finals:
+        votes: dict[tuple, list[dict]] = {}
+        for f in sorted(finals, key=lambda r: r['robot']):
+            votes.setdefault(tuple(f['best_position']), []).append(f)
+        f = max(votes.values(), key=len)[0]
+        selected.update(by=f.get('selection', 'estimate'), estimate=f['best_fitness_estimate'],
+                        retest_mean=f.get('best_retest_mean'), retest_runs=f.get('best_retest_runs', 0),
+                        position=f['best_position'], pool_size=len(f.get('pool', [])))
+        if f.get('in_run_best'):
+            in_run.update({k: f['in_run_best'][k] for k in ('estimate', 'samples', 'position')})
+        else:
+            in_run.update(estimate=f['best_fitness_estimate'], position=f['best_position'])
+    elif iterations:
+        r = max(iterations, key=lambda r: r.get('best_estimate', -math.inf))
+        in_run.update(estimate=r.get('best_estimate', float('nan')),
+                      samples=r.get('best_samples', 0), position=r.get('best_position'))
+        selected.update(estimate=in_run['estimate'], position=in_run['position'])
+    return selected, in_run
 
 
 def write_controller(path: str | Path, weights: list[float], estimate: float,

@@ -189,9 +189,13 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
           + (f" (RTF {rtf:.1f}x)" if rtf else ''))
     if fe['runs']:
         std = f" ± {fe['std']:.3f}" if fe['std'] is not None else ''
-        print(f"final test of the best controller: {fe['runs']} runs of {fe['eval_s']:g} s, "
-              f"fitness {fe['mean']:.3f}{std} (estimate during learning "
-              f"{summary['best_fitness_estimate']:.3f})")
+        sel = summary['selected']
+        how = (f"chosen by re-test of {sel['pool_size']} pool candidates x "
+               f"{sel['runs_per_candidate']} runs: {sel['retest_mean']:.3f}"
+               if sel['by'] == 'retest' else 'chosen by its estimate')
+        print(f"final test of the selected controller ({how}): {fe['runs']} runs of "
+              f"{fe['eval_s']:g} s, fitness {fe['mean']:.3f}{std}; in-run best estimate "
+              f"{summary['in_run_best']['estimate']:.3f}")
     if summary['robots_failed']:
         print(f"robots failed: {', '.join(summary['robots_failed'])}")
     print(f'results in {out}/ (summary.json, fitness.png, best_controller.yaml, robot_<k>.jsonl)')
