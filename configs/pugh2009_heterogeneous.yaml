@@ -6,7 +6,7 @@ paper: Pugh & Martinoli 2009
 robots: 10
 seed: 1
 arena: {profile: epuck, side: 1.0, control_period: 0.128, heterogeneity: offset, heterogeneity_sigma: 0.1}
-learning: {iterations: 50, eval_s: 30.0, final_runs: 40, final_eval_s: 30.0}
+learning: {iterations: 50, eval_s: 30.0, final_runs: 40, final_eval_s: 30.0, fitness_sensing: original}
 optimiser:
   algorithm: pso_nr
   population: 22

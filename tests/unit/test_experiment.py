@@ -5,6 +5,7 @@ import pytest
 
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.learner import LearnerConfig
+from swarm_pso_node.learning.robot_profile import load_profile
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -24,7 +25,7 @@ def test_defaults_are_di_mario_table_ii():
 @pytest.mark.parametrize('path', sorted((ROOT / 'configs').glob('*.yaml')), ids=lambda p: p.name)
 def test_every_shipped_config_is_valid(path):
     exp = experiment.load(path)
-    n_sensors = 8 if exp['arena']['profile'] == 'epuck' else 9
+    n_sensors = len(load_profile(exp['arena']['profile']).ir_bearings)
     experiment.learner_config(exp, 0, n_sensors).validate()
 
 
@@ -63,3 +64,37 @@ def test_learner_config_round_trips_through_a_dict():
     assert again == cfg
     with pytest.raises(ValueError, match='unknown keys'):
         LearnerConfig.from_dict({**cfg.to_dict(), 'nope': 1})
+
+
+def test_algorithm_parameters_default_to_the_papers_and_reach_the_optimiser():
+    o = experiment.learner_config(experiment.load(), 0, 9).optimiser
+    # Pugh & Martinoli 2006, Table 1 (GA); Yang 2010 (BA); Mirjalili / Fan (GWO a: 2 -> 0).
+    assert (o.ga_crossover, o.ga_mutation, o.ga_mutation_range) == (0.6, 0.15, 5.0)
+    assert (o.ba_fmin, o.ba_fmax, o.ba_alpha, o.ba_gamma, o.ba_loudness, o.ba_pulse_rate) == \
+        (0.0, 2.0, 0.9, 0.9, 1.0, 0.5)
+    assert o.ba_attraction == 'toward' and o.velocity_form == 'standard'
+    assert o.gwo_a0 == 2.0 and o.gwo_iterations == 30          # the run's iterations
+    exp = experiment.load(None, ['optimiser.ga_crossover=0.2', 'optimiser.ga_mutation_range=20',
+                                 'optimiser.ba_attraction=printed', 'optimiser.gwo_iterations=50',
+                                 'optimiser.velocity_form=pugh'])
+    o = experiment.learner_config(exp, 0, 9).optimiser
+    assert (o.ga_crossover, o.ga_mutation_range, o.ba_attraction, o.gwo_iterations,
+            o.velocity_form) == (0.2, 20.0, 'printed', 50, 'pugh')
+
+
+@pytest.mark.parametrize('bad,text', [
+    ('optimiser.ga_mutation=1.5', r'optimiser.ga_mutation: must be <= 1.0'),
+    ('optimiser.ga_crossover=-0.1', r'optimiser.ga_crossover: must be >= 0.0'),
+    ('optimiser.ba_attraction=sideways', r"optimiser.ba_attraction: must be one of \['toward', 'printed'\]"),
+    ('optimiser.ba_fmin=3', r'optimiser.ba_fmin must be <= optimiser.ba_fmax'),
+    ('optimiser.velocity_form=clerc', 'optimiser.velocity_form: must be one of'),
+    ('optimiser.ga_mutation_sigma=2', "unknown key 'optimiser.ga_mutation_sigma'"),
+    ('learning.fitness_sensing=true', 'learning.fitness_sensing: expected str'),
+    ('learning.fitness_sensing=exact', 'learning.fitness_sensing: must be one of'),
+    ('controller.kind=elman', 'controller.kind: must be one of'),
+    ('learning.pool_runs=-1', 'learning.pool_runs: must be >= 0'),
+])
+def test_bad_algorithm_parameters_give_one_line_errors(bad, text):
+    with pytest.raises(ValueError, match=text) as err:
+        experiment.learner_config(experiment.load(None, [bad]), 0, 9)
+    assert '\n' not in str(err.value)

@@ -210,3 +210,20 @@ def test_pool_runs_zero_tests_the_best_estimate():
         assert rec['selection'] == 'estimate' and rec['pool'] == []
         assert rec['best_position'] == rec['in_run_best']['position']
         assert rec['best_fitness_estimate'] == rec['in_run_best']['estimate']
+
+
+@pytest.mark.parametrize('sensing', ['measured', 'original'])
+def test_fitness_proximity_term_uses_the_configured_readings(sensing):
+    exp = _exp(fitness_sensing=sensing)
+    lr = RobotLearner(experiment.learner_config(exp, 0, 9))
+    samples = []
+    lr.on_iteration = lambda r: samples.extend(r['fitness_samples'])
+    for step in range(400):       # the measured reading says contact, the true one free
+        lr.on_reading(step, step * PERIOD, np.ones(9), np.zeros(9))
+        if samples:
+            break
+    assert samples
+    if sensing == 'measured':
+        assert all(f == 0.0 for f in samples)          # (1 - i) = 0 on every step
+    else:
+        assert any(f > 0.0 for f in samples)

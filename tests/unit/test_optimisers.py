@@ -63,6 +63,66 @@ def test_eq2_update_matches_hand_computation_and_clamp():
     del rng
 
 
+def test_pugh_velocity_form_puts_the_inertia_on_the_whole_sum():
+    c = cfg(w=0.6, pw=2.0, nw=2.0, vmax=100.0, velocity_form='pugh')
+    x, v, pb, nb = (np.random.default_rng(i).normal(size=(3, 5)) for i in range(4))
+    x2, v2 = pso_velocity_update(x, v, pb, nb, c, np.random.default_rng(7))
+    r = np.random.default_rng(7)
+    r1, r2 = r.random((3, 5)), r.random((3, 5))
+    expect_v = 0.6 * (v + 2.0 * r1 * (pb - x) + 2.0 * r2 * (nb - x))     # Pugh 2006, Sec. 2
+    np.testing.assert_allclose(v2, expect_v)
+    np.testing.assert_allclose(x2, np.clip(x + expect_v, -5.12, 5.12))
+
+
+def test_ga_mutation_is_uniform_in_the_configured_range():
+    c = cfg(algorithm='ga_nr', n_robots=1, population=40, ga_crossover=0.0, ga_mutation=1.0,
+            ga_mutation_range=0.5, bounds_low=None, bounds_high=None, neighbourhood='global')
+    a = make_agent(c, 0, np.random.default_rng(2))
+    run_iteration(a, lambda x, rng: -float(np.sum(x ** 2)), np.random.default_rng(3))
+    parents = [a.book[cid].position for cid, kept in zip(a.ids, a.record()['particles']) if kept['kept']]
+    children = [a.x[j] for j, p in enumerate(a.record()['particles']) if not p['kept']]
+    # Each child is a parent plus U[-0.5, 0.5] in every gene (mutation probability 1).
+    for child in children:
+        d = np.min([np.max(np.abs(child - p)) for p in parents])
+        assert d <= 0.5
+    assert len(children) == 20
+
+
+def test_ga_roulette_is_proportional_to_performance():
+    from swarm_pso_node.learning.optimisers.ga import roulette
+    rng = np.random.default_rng(0)
+    draws = np.bincount([roulette(np.array([0.1, 0.3, 0.6]), rng) for _ in range(20000)], minlength=3)
+    np.testing.assert_allclose(draws / 20000, [0.1, 0.3, 0.6], atol=0.015)
+
+
+def test_ba_printed_sign_repels_and_the_default_attracts():
+    def distances(attraction):
+        c = cfg(algorithm='ba', n_robots=1, population=10, ba_attraction=attraction,
+                ba_pulse_rate=1.0, vmax=1e6, bounds_low=None, bounds_high=None,
+                neighbourhood='global')
+        a = make_agent(c, 0, np.random.default_rng(4))
+        before = a.x.copy()
+        run_iteration(a, lambda x, rng: -float(np.sum(x ** 2)), np.random.default_rng(5))
+        # First move from v = 0: x' = x + (x* - x) f, f in [0, 2] (or (x - x*) f, printed).
+        return (np.linalg.norm(before - a.gbest_pos, axis=1),
+                np.linalg.norm(a.proposal - a.gbest_pos, axis=1))
+    old, new = distances('toward')
+    assert np.all(new <= old + 1e-12)
+    old, new = distances('printed')
+    assert np.all(new >= old - 1e-12) and np.any(new > old)
+
+
+def test_gwo_a_goes_from_a0_to_zero_over_gwo_iterations():
+    c = cfg(algorithm='gwo', n_robots=1, population=4, gwo_a0=1.5, gwo_iterations=4,
+            neighbourhood='global')
+    a = make_agent(c, 0, np.random.default_rng(0))
+    values = []
+    for _ in range(6):
+        run_iteration(a, lambda x, rng: -float(np.sum(x ** 2)), np.random.default_rng(1))
+        values.append(a.record()['a'])
+    assert values == pytest.approx([1.5, 1.125, 0.75, 0.375, 0.0, 0.0])
+
+
 def test_init_ranges_and_agent_step_uses_eq2():
     c = cfg(init_low=-20.0, init_high=20.0, vmax=20.0, bounds_low=None, bounds_high=None,
             n_robots=1, neighbourhood='global', population=6)

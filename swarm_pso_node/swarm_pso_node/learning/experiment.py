@@ -19,7 +19,7 @@ import yaml
 from .controller import CONTROLLER_KINDS, controller_dimension
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
-from .optimisers.base import NEIGHBOURHOODS, OptimiserConfig
+from .optimisers.base import BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig
 
 
 @dataclass(frozen=True)
@@ -120,9 +120,10 @@ PARAMETERS: dict[str, dict[str, Param]] = {
                            0, 1000),
         'neighbourhood_k': Param(2, 'k of the closest_k neighbourhood (Model A)', 1, 200),
         'neighbourhood_radius': Param(0.8, 'r of the radius neighbourhood (Model B, m)', 0.001, 100.0),
-        'fitness_sensing': Param('true', "proximity term i of the fitness: 'measured' (what the "
-                                 "robot senses) or 'true' (Pugh 2009: original values)",
-                                 choices=('measured', 'true')),
+        'fitness_sensing': Param('measured', "proximity term i of the fitness: 'measured' (what the "
+                                 "robot senses, noise and bias included) or 'original' (the true "
+                                 "activations, Pugh 2009 Sec. 4.1; simulation only)",
+                                 choices=('measured', 'original')),
     },
     'optimiser': {
         'algorithm': Param(_OPT.algorithm, 'optimiser', choices=tuple(sorted(ALGORITHMS))),
@@ -141,6 +142,28 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'ocba_delta': Param(_OPT.ocba_delta, 'pso_ocba: samples per allocation step', 1, 1000),
         'ocba_budget': Param(_OPT.ocba_budget, 'pso_ocba: evaluations per particle per iteration', 2, 100000),
         'homogeneous': Param(_OPT.homogeneous, 'all robots evaluate the same candidate (group fitness)'),
+        'velocity_form': Param(_OPT.velocity_form, "pso: 'standard' v = w v + pw r (x* - x) + nw r "
+                               "(x*' - x) (Di Mario Eq. 2) or 'pugh' v = w (v + ...) (Pugh 2006)",
+                               choices=VELOCITY_FORMS),
+        'ga_crossover': Param(_OPT.ga_crossover, 'ga_nr: one-point crossover probability '
+                              '(Pugh 2006: 0.6, 2009: 0.2)', 0.0, 1.0),
+        'ga_mutation': Param(_OPT.ga_mutation, 'ga_nr: per-gene mutation probability (Pugh: 0.15)',
+                             0.0, 1.0),
+        'ga_mutation_range': Param(_OPT.ga_mutation_range, 'ga_nr: mutation adds U[-r, r] '
+                                   '(Pugh 2006: 5, 2009: 20)', 0.0, 1e6),
+        'ba_fmin': Param(_OPT.ba_fmin, 'ba: lowest frequency (Yang: 0)', -1e6, 1e6),
+        'ba_fmax': Param(_OPT.ba_fmax, 'ba: highest frequency (Yang: 2)', -1e6, 1e6),
+        'ba_alpha': Param(_OPT.ba_alpha, 'ba: loudness decay A <- alpha A (Yang: 0.9)', 0.0, 1.0),
+        'ba_gamma': Param(_OPT.ba_gamma, 'ba: pulse-rate growth r = r0 (1 - e^(-gamma t)) (Yang: 0.9)',
+                          0.0, 1.0),
+        'ba_loudness': Param(_OPT.ba_loudness, 'ba: initial loudness A0 (Yang: 1)', 0.0, 1e6),
+        'ba_pulse_rate': Param(_OPT.ba_pulse_rate, 'ba: pulse rate r0 (Yang: 0.5)', 0.0, 1.0),
+        'ba_attraction': Param(_OPT.ba_attraction, "ba: 'toward' v += (x* - x) f; 'printed' v += "
+                               "(x - x*) f, Fan Eq. 2 as printed, which repels", choices=BA_ATTRACTIONS),
+        'gwo_a0': Param(_OPT.gwo_a0, 'gwo: a decreases linearly from a0 to 0 (Mirjalili, Fan: 2)',
+                        0.0, 100.0),
+        'gwo_iterations': Param(0, 'gwo: iterations over which a reaches 0 (0: learning.iterations)',
+                                0, 100000),
     },
 }
 
@@ -196,6 +219,8 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
     o = out['optimiser']
     if o['init_low'] >= o['init_high']:
         raise ValueError('optimiser.init_low must be < optimiser.init_high')
+    if o['ba_fmin'] > o['ba_fmax']:
+        raise ValueError('optimiser.ba_fmin must be <= optimiser.ba_fmax')
     if o['ocba_budget'] < o['ocba_n0']:
         raise ValueError('optimiser.ocba_budget must be >= optimiser.ocba_n0')
     learn = out['learning']
@@ -237,8 +262,8 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
     if o['homogeneous']:
         # Every robot runs a replica of one optimiser: same seed, everyone hears everyone.
         o.update(shared_seed=exp['seed'], neighbourhood='global')
-    opt = OptimiserConfig.from_dict({**o, 'dim': dim, 'n_robots': n,
-                                     'gwo_iterations': exp['learning']['iterations']})
+    o['gwo_iterations'] = o['gwo_iterations'] or exp['learning']['iterations']
+    opt = OptimiserConfig.from_dict({**o, 'dim': dim, 'n_robots': n})
     return LearnerConfig(robot_index=robot_index, n_robots=n, n_sensors=n_sensors,
                          control_period=exp['arena']['control_period'], seed=exp['seed'],
                          deploy=deploy_weights is not None, deploy_weights=deploy_weights,

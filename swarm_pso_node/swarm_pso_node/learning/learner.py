@@ -66,7 +66,7 @@ class LearnerConfig:
     pool_runs: int = 5                    # re-test runs per pool candidate (0: no re-test)
     neighbourhood_k: int = 2
     neighbourhood_radius: float = 0.8
-    fitness_sensing: str = 'true'         # proximity term i: 'measured' or 'true' (Pugh 2009)
+    fitness_sensing: str = 'measured'     # proximity term i: 'measured' or 'original' (Pugh 2009)
     controller: str = 'recurrent'         # controller.kind (see controller.py)
     seed: int = 0
     max_wheel_change: float = 0.0         # motor rate limit per step, fraction of full speed
@@ -94,8 +94,8 @@ class LearnerConfig:
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
         need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
         need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
-        need(self.fitness_sensing in ('measured', 'true'),
-             f"fitness_sensing must be 'measured' or 'true', got {self.fitness_sensing!r}")
+        need(self.fitness_sensing in ('measured', 'original'),
+             f"fitness_sensing must be 'measured' or 'original', got {self.fitness_sensing!r}")
         if self.deploy:
             need(self.deploy_weights is not None and len(self.deploy_weights) == self.dimension,
                  f'deploy mode needs {self.dimension} weights')

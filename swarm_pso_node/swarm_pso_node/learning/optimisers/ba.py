@@ -16,9 +16,11 @@ the best solution of each of its bats, ``is_pbest=True``). Iteration 0 only
 evaluates the initial positions (velocities 0).
 
 Choices (Fan gives no numbers): fmin = 0, fmax = 2, A0 = 1, r0 = 0.5,
-alpha = gamma = 0.9 (Yang's defaults, the config's); the attraction is written
-(x* - x): the printed (x - x*) accumulated in v pushes bats away from x*, the
-well-known sign slip. ``vmax`` clamps the velocity as in PSO.
+alpha = gamma = 0.9 (Yang's defaults, the config's ``ba_*`` keys). The attraction
+is a documented switch, ``ba_attraction``: ``toward`` (default) writes (x* - x);
+``printed`` uses Fan's Eq. 2 (and Yang's) as printed, (x - x*), which accumulated in
+v pushes bats away from x*, the well-known sign slip. ``vmax`` clamps the velocity
+as in PSO.
 """
 from __future__ import annotations
 
@@ -90,7 +92,8 @@ class BatAgent(BookAgent):
         c = self.config
         evaluated = self.proposal.copy()
         freq = c.ba_fmin + (c.ba_fmax - c.ba_fmin) * self.rng.random(self.ppr)
-        self.v = np.clip(self.v + (self.gbest_pos - self.x) * freq[:, None], -c.vmax, c.vmax)
+        pull = self.gbest_pos - self.x if c.ba_attraction == 'toward' else self.x - self.gbest_pos
+        self.v = np.clip(self.v + pull * freq[:, None], -c.vmax, c.vmax)
         prop = self.x + self.v
         walk = self.rng.random(self.ppr) > self.pulse
         eps = self.rng.uniform(-1.0, 1.0, (self.ppr, self.dim))

@@ -32,6 +32,8 @@ class EvalTask:
 
 
 NEIGHBOURHOODS = ('ring', 'global', 'closest_k', 'radius')
+VELOCITY_FORMS = ('standard', 'pugh')
+BA_ATTRACTIONS = ('toward', 'printed')
 
 
 @dataclass
@@ -55,15 +57,18 @@ class OptimiserConfig:
     ocba_n0: int = 2                  # pso_ocba: initial samples of each new position
     ocba_delta: int = 4               # samples allocated per OCBA step
     ocba_budget: int = 10             # evaluations per particle per iteration
-    ga_crossover: float = 0.6
-    ga_mutation: float = 0.15         # per-gene mutation probability
-    ga_mutation_sigma: float = 2.0
-    ba_fmin: float = 0.0
+    ga_crossover: float = 0.6         # Pugh 2006 Table 1 (2009: 0.2)
+    ga_mutation: float = 0.15         # per-gene mutation probability (Pugh 2006, 2009)
+    ga_mutation_range: float = 5.0    # uniform mutation in [-r, r] (Pugh 2006: 5; 2009: 20)
+    ba_fmin: float = 0.0              # Yang 2010 (his reference code: Qmin = 0, Qmax = 2)
     ba_fmax: float = 2.0
-    ba_alpha: float = 0.9
-    ba_gamma: float = 0.9
-    ba_loudness: float = 1.0
-    ba_pulse_rate: float = 0.5
+    ba_alpha: float = 0.9             # loudness decay (Yang: alpha = gamma = 0.9)
+    ba_gamma: float = 0.9             # pulse-rate growth
+    ba_loudness: float = 1.0          # A0
+    ba_pulse_rate: float = 0.5        # r0
+    ba_attraction: str = 'toward'     # 'toward': v += (x* - x) f; 'printed': v += (x - x*) f (repels)
+    gwo_a0: float = 2.0               # gwo: a decreases linearly from gwo_a0 to 0
+    velocity_form: str = 'standard'   # pso: 'standard' (Di Mario Eq. 2) or 'pugh' (Pugh 2006)
     homogeneous: bool = False         # all robots evaluate the same candidate; group fitness
     # --- added by the optimiser library (defaults keep the original behaviour) ---
     bounds_low: float | None = None   # positions clipped to [bounds_low, bounds_high] after a move
@@ -107,7 +112,12 @@ class OptimiserConfig:
                  and self.bounds_low < self.bounds_high, 'bounds_low must be < bounds_high (finite)')
         need(self.ba_fmin <= self.ba_fmax, 'ba_fmin must be <= ba_fmax')
         need(self.ba_loudness >= 0, 'ba_loudness must be >= 0')
-        need(self.ga_mutation_sigma >= 0, 'ga_mutation_sigma must be >= 0')
+        need(self.ga_mutation_range >= 0, 'ga_mutation_range must be >= 0')
+        need(self.ba_attraction in BA_ATTRACTIONS,
+             f'ba_attraction must be one of {BA_ATTRACTIONS}, got {self.ba_attraction!r}')
+        need(self.velocity_form in VELOCITY_FORMS,
+             f'velocity_form must be one of {VELOCITY_FORMS}, got {self.velocity_form!r}')
+        need(self.gwo_a0 >= 0, 'gwo_a0 must be >= 0')
         need(self.gwo_iterations >= 1, 'gwo_iterations must be >= 1')
         need(self.shared_seed is None or self.shared_seed >= 0, 'shared_seed must be None or >= 0')
         for f in fields(self):

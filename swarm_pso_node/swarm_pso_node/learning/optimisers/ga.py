@@ -17,16 +17,22 @@ generation:
    by aggregated mean (ties: lower particle index) and takes the best
    ceil(|pool| / 2) as the parent set;
 4. keeps its own individuals that are in the parent set and replaces the others
-   with offspring: two parents by Roulette Wheel over the parent set (weights
-   mean - min(pool means), uniform if all equal), one-point crossover with
-   probability ``ga_crossover`` (else a copy of the first parent), then each gene
-   mutated with probability ``ga_mutation`` by N(0, ``ga_mutation_sigma``).
+   with offspring: two parents by Roulette Wheel over the parent set, "with weight
+   proportional to performance" (Pugh): the weights are the parents' means (robot
+   fitness is in [0, 1]); should any mean be negative (benchmark functions), the
+   means minus the lowest pool mean; uniform if all weights are 0. One-point
+   crossover with probability ``ga_crossover`` (else a copy of the first parent),
+   then each gene mutated with probability ``ga_mutation`` by adding a uniform
+   value in [-``ga_mutation_range``, +``ga_mutation_range``].
+
+Pugh's parameters (the config defaults are 2006's): crossover 0.6, mutation 0.15,
+range [-5, 5] (Pugh & Martinoli 2006, Table 1); crossover 0.2, mutation 0.15, range
+[-20, 20] (Pugh & Martinoli 2009, Table 1).
 
 With the global neighbourhood every robot sees the same pool, so the kept
 individuals are exactly the global best half and the offspring exactly replace
 the other half: the centralised algorithm. Neighbours' individuals serve only
-as parents; their statistics are their owners'. Mutation uses a Gaussian of
-std ``ga_mutation_sigma`` rather than Pugh's uniform [-5, 5] range.
+as parents; their statistics are their owners'.
 """
 from __future__ import annotations
 
@@ -77,8 +83,9 @@ class NoiseResistantGAAgent(BookAgent):
         means = {c: self.merged(c).mean for c in cands}
         ranked = sorted(cands, key=lambda c: (-means[c], c.particle))
         parents = ranked[:(len(ranked) + 1) // 2]
-        lowest = min(means.values())
-        weights = np.array([means[c] - lowest for c in parents])
+        weights = np.array([means[c] for c in parents])
+        if (weights < 0).any():
+            weights = weights - min(means.values())
         evaluated = self.x.copy()
         evaluated_stats = [self.merged(c) for c in self.ids]
         kept = []
@@ -95,7 +102,8 @@ class NoiseResistantGAAgent(BookAgent):
                 cut = int(self.rng.integers(1, self.dim))
                 child[cut:] = b[cut:]
             mutate = self.rng.random(self.dim) < self.config.ga_mutation
-            child = child + mutate * self.rng.normal(0.0, self.config.ga_mutation_sigma, self.dim)
+            r = self.config.ga_mutation_range
+            child = child + mutate * self.rng.uniform(-r, r, self.dim)
             self.x[j] = clip_to_bounds(child, self.config)
             self.ids[j] = CandidateId(p, born)
         self._record = self._make_record(evaluated, evaluated_stats, kept, parents)

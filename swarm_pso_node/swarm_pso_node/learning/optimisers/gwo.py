@@ -10,8 +10,8 @@ and the wolves its neighbours share. Then (Fan Eq. 4-5)::
     X_L = x_L - (2 a r1 - a) |2 r2 x_L - x|,   L in {alpha, beta, delta}
     x   = (X_alpha + X_beta + X_delta) / 3
 
-with r1, r2 ~ U[0, 1]^D and a decreasing linearly from 2 to 0 over
-``gwo_iterations`` (Fan: 50). With fewer than three known candidates the best
+with r1, r2 ~ U[0, 1]^D and a decreasing linearly from ``gwo_a0`` (Mirjalili, Fan:
+2) to 0 over ``gwo_iterations`` (the run's iterations unless set; Fan: 50). With fewer than three known candidates the best
 ones are repeated. Positions are clipped to the bounds when configured.
 """
 from __future__ import annotations
@@ -54,7 +54,7 @@ class GreyWolfAgent(BookAgent):
         # Best first; ties to the lower particle index, then the older candidate.
         self.leaders = sorted(offers.values(), key=lambda t: (-t[0], t[1].particle, t[1].born))[:3]
         lead = [self.leaders[min(i, len(self.leaders) - 1)][2] for i in range(3)]
-        a = 2.0 * max(0.0, 1.0 - self.iteration / self.config.gwo_iterations)
+        a = self.config.gwo_a0 * max(0.0, 1.0 - self.iteration / self.config.gwo_iterations)
         evaluated = self.x.copy()
         moves = []
         for xl in lead:

@@ -5,6 +5,9 @@ Update (Di Mario & Martinoli 2014, Eq. 2), per particle i and dimension j::
     v_ij = w v_ij + pw r1_ij (x*_ij - x_ij) + nw r2_ij (x*_i'j - x_ij),  r ~ U[0, 1)
     |v_ij| <= vmax,   x_ij += v_ij      (then clipped to [bounds_low, bounds_high] if set)
 
+With ``velocity_form = 'pugh'`` (Pugh & Martinoli 2006, Sec. 2) the inertia multiplies
+the whole sum: v_ij = w (v_ij + pw r1_ij (x*_ij - x_ij) + nw r2_ij (x*_i'j - x_ij)).
+
 Positions and velocities start uniform in [init_low, init_high] (velocities then
 clamped to vmax). Per iteration each robot evaluates its particles' positions
 once (``pso``), ``rep_k`` times averaged (``pso_rep``, lecture "PSO rep"), or once
@@ -47,7 +50,10 @@ def pso_velocity_update(x: np.ndarray, v: np.ndarray, pbest: np.ndarray, nbest: 
     """
     r1 = rng.random(x.shape)
     r2 = rng.random(x.shape)
-    v = config.w * v + config.pw * r1 * (pbest - x) + config.nw * r2 * (nbest - x)
+    if config.velocity_form == 'pugh':
+        v = config.w * (v + config.pw * r1 * (pbest - x) + config.nw * r2 * (nbest - x))
+    else:
+        v = config.w * v + config.pw * r1 * (pbest - x) + config.nw * r2 * (nbest - x)
     v = np.clip(v, -config.vmax, config.vmax)
     return clip_to_bounds(x + v, config), v
 
