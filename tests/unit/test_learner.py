@@ -227,3 +227,31 @@ def test_fitness_proximity_term_uses_the_configured_readings(sensing):
         assert all(f == 0.0 for f in samples)          # (1 - i) = 0 on every step
     else:
         assert any(f > 0.0 for f in samples)
+
+
+def test_every_iteration_records_the_diversity_of_the_swarms_personal_bests():
+    from swarm_pso_node.learning.diversity import euclidean_diversity, social_entropy
+    from swarm_pso_node.learning.results import diversity_table
+    exp = _exp(pool_runs=0)
+    records = {k: [] for k in range(3)}
+    learners = []
+
+    def hook(k, r):
+        # What the agents hold: every robot's personal bests of this iteration (set before sharing).
+        pb = np.concatenate([lr.agent.pbest_pos for lr in learners])
+        records[k].append((r, pb))
+    learners.extend(_learners(exp, hook))
+    _world(learners, 20000)
+    for k in range(3):
+        assert [r['iteration'] for r, _ in records[k]] == [0, 1, 2]
+        for r, pb in records[k]:
+            d = r['swarm_diversity']
+            assert d['pbests'] == 6 and d['robots'] == 3
+            assert 'diversity' not in r                      # the old per-robot field is gone
+    for r, pb in records[0] + records[1] + records[2]:
+        assert r['swarm_diversity']['euclidean'] == pytest.approx(euclidean_diversity(pb))
+        assert r['swarm_diversity']['entropic'] == pytest.approx(social_entropy(pb))
+        assert r['swarm_diversity']['euclidean'] > 0
+    rows = diversity_table({f'robot_{k}': [r for r, _ in records[k]] for k in range(3)})
+    assert [row['iteration'] for row in rows] == [0, 1, 2]
+    assert rows[0]['euclidean'] == records[0][0][0]['swarm_diversity']['euclidean']

@@ -37,6 +37,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .controller import controller_dimension
+from .diversity import euclidean_diversity, social_entropy
 from .evaluation import EvaluationCycle, steps_for
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
@@ -339,8 +340,25 @@ class RobotLearner:
                 inbox.append(msg)
         return inbox
 
+    def swarm_diversity(self, key: tuple[int, int]) -> dict[str, Any]:
+        """Diversity of the swarm's personal bests (Pugh & Martinoli 2009, Sec. 6).
+
+        From this round's messages of every robot heard on /swarm/pbest (not only the
+        neighbours) and the own one, of round ``key`` = (iteration, round): ``pbests`` and
+        ``robots`` say how many went in.
+        """
+        msgs = dict(self.round_msgs.get(key, {}))
+        if self.last_share is not None:
+            msgs[self.index] = self.last_share
+        pbests = [np.asarray(rep.position) for _, m in sorted(msgs.items())
+                  for rep in m.reports if rep.is_pbest]
+        x = np.array(pbests) if pbests else np.zeros((0, self.config.optimiser.dim))
+        return {'euclidean': euclidean_diversity(x), 'entropic': social_entropy(x),
+                'pbests': len(pbests), 'robots': len(msgs)}
+
     def _finish_round(self) -> None:
         iteration = self.agent.iteration
+        this_round = (iteration, self.agent.round)
         inbox = self._round_inbox()
         finished = self.agent.absorb(inbox)
         for key in [k for k in self.round_msgs if k[0] < iteration - 1]:
@@ -357,6 +375,7 @@ class RobotLearner:
             'neighbours': [f'robot_{n}' for n in self.neighbours],
             'stale': sorted(f'robot_{n}' for n in self.stale),
             'messages_rejected': self.rejected,
+            'swarm_diversity': self.swarm_diversity(this_round),
         })
         best_pos, best_est, best_n = self.agent.best()
         record['best_estimate'] = best_est

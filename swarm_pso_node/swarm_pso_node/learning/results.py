@@ -5,7 +5,7 @@ Layout of a run folder::
     experiment.yaml            the resolved configuration
     robot_<k>.jsonl            one record per robot per iteration, then a 'final' record
     checkpoints/robot_<k>.json written atomically after every iteration
-    summary.json, fitness.png, best_controller.yaml   written by ``collect``
+    summary.json, fitness.png, diversity.png, best_controller.yaml   written by ``collect``
 """
 from __future__ import annotations
 
@@ -122,6 +122,53 @@ def iteration_table(records_by_robot: dict[str, list[dict]]) -> list[dict[str, A
     return rows
 
 
+def diversity_table(records_by_robot: dict[str, list[dict]]) -> list[dict[str, Any]]:
+    """Per iteration: the swarm's personal-best diversity, from the record that saw most.
+
+    Every robot computes it from the bests on /swarm/pbest (``swarm_diversity`` of its
+    records); the one that heard most personal bests counts (ties: the first robot).
+    """
+    per_iter: dict[int, tuple] = {}
+    for robot, records in sorted(records_by_robot.items(), key=lambda kv: _robot_key(kv[0])):
+        for r in records:
+            d = r.get('swarm_diversity') if r.get('type') == 'iteration' else None
+            if d is None:
+                continue
+            it = int(r['iteration'])
+            if it not in per_iter or d['pbests'] > per_iter[it][1]['pbests']:
+                per_iter[it] = (robot, d)
+    return [{'iteration': it, 'euclidean': d['euclidean'], 'entropic': d['entropic'],
+             'pbests': d['pbests'], 'robot': robot}
+            for it, (robot, d) in sorted(per_iter.items())]
+
+
+def _robot_key(name: str) -> int:
+    tail = name.rsplit('_', 1)[-1]
+    return int(tail) if tail.isdigit() else 0
+
+
+def plot_diversity(rows: list[dict[str, Any]], path: str | Path, title: str) -> None:
+    """Euclidean and entropic diversity of the personal bests (like Pugh 2009 Fig. 8)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
+    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.6), dpi=100)
+    its = [r['iteration'] + 1 for r in rows]
+    for ax, key, label in zip(axes, ('euclidean', 'entropic'),
+                              ('Euclidean diversity', 'entropic diversity (social entropy)')):
+        ax.plot(its, [r[key] for r in rows])
+        ax.set_xlabel('iteration')
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_ylabel(label)
+        ax.set_ylim(bottom=0.0)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def plot_fitness(rows: list[dict[str, Any]], path: str | Path, title: str) -> None:
     """Swarm fitness per iteration (like Di Mario Fig. 12)."""
     import matplotlib
@@ -153,6 +200,7 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
     n = int(exp['robots'])
     records = {f'robot_{k}': read_records(out / f'robot_{k}.jsonl') for k in range(n)}
     rows = iteration_table(records)
+    diversity = diversity_table(records)
     # A resumed run may hold an older final test of a robot too: its last one counts.
     finals = [[r for r in recs if r.get('type') == 'final'][-1] for recs in records.values()
               if any(r.get('type') == 'final' for r in recs)]
@@ -187,12 +235,15 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'real_time_factor': sim_time / wall_time_s if wall_time_s and wall_time_s > 0 else None,
         'robots_failed': sorted(robots_failed),
         'fitness_per_iteration': rows,
+        'diversity_per_iteration': diversity,     # of the swarm's personal bests
         'config': exp,
     }
     atomic_write_text(out / 'summary.json', json.dumps(summary, indent=2, default=_jsonable))
+    title = f"{exp['optimiser']['algorithm']}, {n} robots, seed {exp['seed']}"
     if rows:
-        plot_fitness(rows, out / 'fitness.png',
-                     f"{exp['optimiser']['algorithm']}, {n} robots, seed {exp['seed']}")
+        plot_fitness(rows, out / 'fitness.png', title)
+    if diversity:
+        plot_diversity(diversity, out / 'diversity.png', title)
     if best_pos is not None:
         write_controller(out / 'best_controller.yaml', best_pos, selected['estimate'],
                          exp['arena']['profile'], profile,

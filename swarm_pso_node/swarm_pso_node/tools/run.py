@@ -198,7 +198,7 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
               f"{summary['in_run_best']['estimate']:.3f}")
     if summary['robots_failed']:
         print(f"robots failed: {', '.join(summary['robots_failed'])}")
-    print(f'results in {out}/ (summary.json, fitness.png, best_controller.yaml, robot_<k>.jsonl)')
+    print(f'results in {out}/ (summary.json, fitness.png, diversity.png, best_controller.yaml, robot_<k>.jsonl)')
 
 
 def inprocess(args: argparse.Namespace) -> int:

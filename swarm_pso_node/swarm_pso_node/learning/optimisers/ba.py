@@ -31,7 +31,7 @@ import numpy as np
 
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
-from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds, diversity
+from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds
 
 
 class BatAgent(BookAgent):
@@ -120,7 +120,7 @@ class BatAgent(BookAgent):
         return {'iteration': self.iteration, 'algorithm': 'ba', 'robot_index': self.robot_index,
                 'particles': parts, 'gbest_id': cid_to_list(self.gbest_id),
                 'gbest_value': self.gbest_val, 'neighbours': list(self.neighbours_used),
-                'evaluations': self.evaluations, 'diversity': diversity(evaluated)}
+                'evaluations': self.evaluations}
 
     def best(self) -> tuple[np.ndarray, float, int]:
         known = [(self.merged(c).mean, -j, j) for j, c in enumerate(self.best_id) if c is not None]

@@ -50,13 +50,6 @@ def clip_to_bounds(x: np.ndarray, config: OptimiserConfig) -> np.ndarray:
     return np.clip(x, config.bounds_low, config.bounds_high)
 
 
-def diversity(x: np.ndarray) -> float:
-    """Euclidean diversity: mean distance of the positions (N, D) to their centroid."""
-    if len(x) == 0:
-        return 0.0
-    return float(np.mean(np.linalg.norm(x - x.mean(axis=0), axis=1)))
-
-
 STRUCTURAL_FIELDS = ('algorithm', 'dim', 'n_robots', 'population', 'homogeneous')
 
 

@@ -42,7 +42,7 @@ import numpy as np
 
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
-from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds, diversity
+from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds
 
 
 def roulette(weights: np.ndarray, rng: np.random.Generator) -> int:
@@ -123,8 +123,7 @@ class NoiseResistantGAAgent(BookAgent):
                           'samples': list(self.samples[p])})
         return {'iteration': self.iteration, 'algorithm': 'ga_nr', 'robot_index': self.robot_index,
                 'particles': parts, 'parents': [cid_to_list(c) for c in parents],
-                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations,
-                'diversity': diversity(evaluated)}
+                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations}
 
     def best(self) -> tuple[np.ndarray, float, int]:
         stats = [self.merged(c) for c in self.ids]

@@ -22,7 +22,7 @@ import numpy as np
 
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
-from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds, diversity
+from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds
 
 
 class GreyWolfAgent(BookAgent):
@@ -78,8 +78,7 @@ class GreyWolfAgent(BookAgent):
         return {'iteration': self.iteration, 'algorithm': 'gwo', 'robot_index': self.robot_index,
                 'particles': parts, 'a': a,
                 'leaders': [{'id': cid_to_list(c), 'value': v} for v, c, _ in self.leaders],
-                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations,
-                'diversity': diversity(evaluated)}
+                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations}
 
     def best(self) -> tuple[np.ndarray, float, int]:
         """The alpha: the best candidate this robot knows (its own or a neighbour's)."""

@@ -38,7 +38,7 @@ import numpy as np
 from ..neighbourhood import ring_particle_neighbours
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
-from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds, diversity
+from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds
 
 
 def pso_velocity_update(x: np.ndarray, v: np.ndarray, pbest: np.ndarray, nbest: np.ndarray,
@@ -197,8 +197,7 @@ class PSOAgent(BookAgent):
                 **used[j]})
         return {'iteration': self.iteration, 'algorithm': self.config.algorithm,
                 'robot_index': self.robot_index, 'particles': parts,
-                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations,
-                'diversity': diversity(evaluated)}
+                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations}
 
     def best(self) -> tuple[np.ndarray, float, int]:
         known = [(self.merged(c).mean, -j, j) for j, c in enumerate(self.pbest_id) if c is not None]
