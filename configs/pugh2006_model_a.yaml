@@ -1,17 +1,22 @@
-# Communication-based neighbourhoods, Pugh & Martinoli (AAMAS 2006): one particle per
-# robot, Model A = the 2 closest robots (capacity limit). Use closest_k / radius to compare.
+# Pugh & Martinoli (AAMAS 2006), Sec. 4, Fig. 5 "Model 1": each of 20 robots holds one
+# particle and takes the particles of the 2 closest robots as its neighbourhood (capacity
+# limit). Otherwise the set-up of Sec. 3 (see pugh2006_obstacle.yaml): Table 1 PSO,
+# Pugh's rule and velocity form, 100 iterations of ~60 s, Khepera, 2.0 x 2.0 m.
 name: pugh2006_model_a
-paper: Pugh & Martinoli 2006
-robots: 10
+paper: Pugh & Martinoli 2006, Sec. 4 (Fig. 5, Model 1)
+robots: 20
 seed: 1
-arena: {profile: khepera3, side: 2.0}
-learning: {iterations: 50, eval_s: 30.0, final_runs: 40, final_eval_s: 30.0, neighbourhood_k: 2}
+arena: {profile: khepera, side: 2.0, control_period: 0.128}
+learning: {iterations: 100, eval_s: 61.44, final_runs: 40, final_eval_s: 61.44, neighbourhood_k: 2}
 optimiser:
   algorithm: pso_nr
-  population: 10
+  population: 20
   w: 0.6
   pw: 2.0
   nw: 2.0
   vmax: 20.0
+  init_low: -20.0
+  init_high: 20.0
   neighbourhood: closest_k
   pugh_rule: true
+  velocity_form: pugh

@@ -1,16 +1,22 @@
-# Pugh & Martinoli 2006, Model B: all robots within range r (range limit).
+# Pugh & Martinoli (AAMAS 2006), Sec. 4, Fig. 5 "Model 2": each of 20 robots holds one
+# particle and takes the particles of all robots within r = 40 cm (range limit; Table 2:
+# 2.0 expected neighbours; Sec. 5 / Fig. 6 varies r over 10, 20, 40, 80, 160 cm with
+# --set learning.neighbourhood_radius=...). Otherwise the set-up of Sec. 3.
 name: pugh2006_model_b
-paper: Pugh & Martinoli 2006
-robots: 10
+paper: Pugh & Martinoli 2006, Sec. 4 (Fig. 5, Model 2)
+robots: 20
 seed: 1
-arena: {profile: khepera3, side: 2.0}
-learning: {iterations: 50, eval_s: 30.0, final_runs: 40, final_eval_s: 30.0, neighbourhood_radius: 0.8}
+arena: {profile: khepera, side: 2.0, control_period: 0.128}
+learning: {iterations: 100, eval_s: 61.44, final_runs: 40, final_eval_s: 61.44, neighbourhood_radius: 0.4}
 optimiser:
   algorithm: pso_nr
-  population: 10
+  population: 20
   w: 0.6
   pw: 2.0
   nw: 2.0
   vmax: 20.0
+  init_low: -20.0
+  init_high: 20.0
   neighbourhood: radius
   pugh_rule: true
+  velocity_form: pugh
