@@ -43,7 +43,7 @@ from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
 from .optimisers.base import EvalTask, OptimiserConfig
 from .protocol import CandidateReport, ShareMessage, validation_error
-from .stats import RunningStats
+from .stats import RunningStats, best_mean_index
 
 PHASES = ('evaluating', 'waiting', 'final_wait', 'pool_test', 'pool_wait', 'final_test', 'done',
           'deploy')   # see above
@@ -507,14 +507,14 @@ class RobotLearner:
             for rep in self.pool_results[i].reports:
                 key = (rep.id.particle, rep.id.born)
                 stats[key] = stats.get(key, RunningStats()).merged(rep.stats)
-        table, best = [], None
-        for j, (est, n, sender, rep) in enumerate(self.pool):
+        table, retests = [], []
+        for est, n, sender, rep in self.pool:
             st = stats.get((rep.id.particle, rep.id.born), RunningStats())
+            retests.append(st)
             table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
                           'estimate': est, 'estimate_samples': n,
                           'retest_mean': st.mean if st.n else None, 'retest_runs': st.n})
-            if st.n > 0 and (best is None or st.mean > table[best]['retest_mean']):
-                best = j
+        best = best_mean_index(retests)
         j = 0 if best is None else best
         self.pool_choice = {'by': 'retest' if best is not None else 'estimate',
                             'index': j, 'pool': table}

@@ -75,3 +75,13 @@ class RunningStats:
     @classmethod
     def from_dict(cls, d: dict) -> RunningStats:
         return cls(int(d['n']), float(d['mean']), float(d['m2']))
+
+
+def best_mean_index(stats: Iterable[RunningStats]) -> int | None:
+    """Index of the highest mean among the statistics with samples (the first on ties);
+    None when none has a sample. The final-pool choice of every runner."""
+    best, best_mean = None, -math.inf
+    for j, st in enumerate(stats):
+        if st.n > 0 and (best is None or st.mean > best_mean):
+            best, best_mean = j, st.mean
+    return best

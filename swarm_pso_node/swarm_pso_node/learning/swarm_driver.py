@@ -19,6 +19,7 @@ from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
 from .optimisers.base import Agent, OptimiserConfig
 from .protocol import ShareMessage, validation_error
+from .stats import RunningStats, best_mean_index
 
 Fitness = Callable[[np.ndarray, np.random.Generator], float]
 
@@ -76,7 +77,8 @@ def run_function_swarm(config: OptimiserConfig, fitness: Fitness, iterations: in
                        alive: Sequence[bool] | None = None,
                        transform: Callable[[int, ShareMessage], list[ShareMessage]] | None = None,
                        keep_records: bool = False,
-                       agents_out: list[Agent] | None = None) -> dict:
+                       agents_out: list[Agent] | None = None,
+                       pool_runs: int = 0) -> dict:
     """Optimise ``fitness`` (maximised; called as fitness(x (D,), rng)) with a simulated swarm.
 
     Args:
@@ -91,11 +93,15 @@ def run_function_swarm(config: OptimiserConfig, fitness: Fitness, iterations: in
             (drop, duplicate, corrupt).
         keep_records: also return every agent's per-iteration record.
         agents_out: if given, receives the agents (for inspection).
+        pool_runs: if > 0, the final-pool selection of the robot runs (lecture W11):
+            every personal best of the swarm is re-tested ``pool_runs`` times and the best
+            re-tested mean is returned as 'retest' (generator: SeedSequence([seed, 1])).
 
     Returns:
         dict with 'history': per iteration {iteration, best_estimate, best_true,
         best_position, evaluations}, 'rejected' (messages dropped by validation),
-        'final' (the last history entry), 'rounds' (rounds per iteration).
+        'final' (the last history entry), 'rounds' (rounds per iteration), with
+        ``pool_runs`` 'retest' {best_position, best_true, retest_mean, best_estimate}.
     """
     if iterations < 1:
         raise ValueError(f'iterations must be >= 1, got {iterations}')
@@ -151,4 +157,30 @@ def run_function_swarm(config: OptimiserConfig, fitness: Fitness, iterations: in
            'neighbours': {str(i): v for i, v in neighbours.items()}}
     if keep_records:
         out['records'] = records
+    if pool_runs > 0:
+        out['retest'] = retest_final_pool([agents[i] for i in active], fitness, pool_runs,
+                                          np.random.default_rng(np.random.SeedSequence([seed, 1])),
+                                          true_fitness)
     return out
+
+
+def retest_final_pool(agents: Sequence[Agent], fitness: Fitness, runs: int,
+                      rng: np.random.Generator,
+                      true_fitness: Callable[[np.ndarray], float] | None = None) -> dict:
+    """Re-test every personal best of the agents ``runs`` times; the best mean wins.
+
+    The personal bests are those of the agents' last records (``pbest_position``), in
+    robot and particle order.
+    """
+    pool = [(np.asarray(p['pbest_position']), p['pbest_mean'])
+            for a in agents for p in a.record()['particles']]
+    stats = []
+    for pos, _ in pool:
+        st = RunningStats()
+        st.extend(float(fitness(pos, rng)) for _ in range(runs))
+        stats.append(st)
+    j = best_mean_index(stats)
+    pos, est = pool[j]
+    return {'best_position': pos.tolist(), 'best_estimate': float(est),
+            'retest_mean': stats[j].mean,
+            'best_true': None if true_fitness is None else float(true_fitness(pos))}
