@@ -35,8 +35,10 @@ def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
         p = arena.profile
         period = arena.config.control_period
         change = experiment.wheel_change_per_step(p.max_acceleration, p.max_speed, period)
+        task = 'aggregation' if kind == 'aggregation' else 'obstacle_avoidance'
         cycles = [EvaluationCycle(len(p.ir_bearings), period, 0.0, seconds + 1.0,
-                                  np.random.default_rng(k), change, kind) for k in range(robots)]
+                                  np.random.default_rng(k), change, kind, task, robots)
+                  for k in range(robots)]
         for c in cycles:
             c.start(np.asarray(weights))
         r = arena.reset()
@@ -44,7 +46,9 @@ def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
         fitness = np.zeros(robots)
         steps = int(round(seconds / period))
         for _ in range(steps):
-            cmd = np.array([c.step(r.proximity[k], r.true_proximity[k])[:2]
+            rab = arena.range_and_bearing() if task == 'aggregation' else None
+            cmd = np.array([c.step(r.proximity[k], r.true_proximity[k],
+                                   rab[k][1:] if rab is not None else None)[:2]
                             for k, c in enumerate(cycles)])
             fitness += [step_fitness(cmd[k, 0], cmd[k, 1], r.true_proximity[k])
                         for k in range(robots)]
@@ -86,10 +90,12 @@ def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
 
 def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
                side: float = 1.0, runs: int = 40, eval_s: float = 20.0, randomise_s: float = 3.0,
-               seed: int = 0, kind: str = 'recurrent') -> np.ndarray:
+               seed: int = 0, kind: str = 'recurrent',
+               task: str = 'obstacle_avoidance') -> np.ndarray:
     """F of ``runs`` evaluations (all robots run the run's controller at once, like the
     learners' final test: randomise the pose, then evaluate); returns (runs,) samples
-    taken round-robin from the robots."""
+    taken round-robin from the robots. ``task`` aggregation feeds range and bearing
+    and scores robots in range / total (the learners' aggregation fitness)."""
     arena = Arena(ArenaConfig(n_robots=robots, profile=profile, side=side, seed=seed))
     rng = np.random.default_rng(seed)
     samples: list[float] = []
@@ -101,16 +107,20 @@ def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
         for run in range(-(-runs // robots)):
             w = np.asarray(weights_for_run(run, rng))
             cycles = [EvaluationCycle(len(p.ir_bearings), period, randomise_s, eval_s,
-                                      np.random.default_rng([seed, run, k]), change, kind)
+                                      np.random.default_rng([seed, run, k]), change, kind,
+                                      task, robots)
                       for k in range(robots)]
             for c in cycles:
                 c.start(w)
             done = [None] * robots
             while any(d is None for d in done):
                 cmd = np.zeros((robots, 2))
+                rab = arena.range_and_bearing() if task == 'aggregation' else None
                 for k, c in enumerate(cycles):
                     if done[k] is None:
-                        cmd[k, 0], cmd[k, 1], done[k] = c.step(r.proximity[k], r.true_proximity[k])
+                        cmd[k, 0], cmd[k, 1], done[k] = c.step(
+                            r.proximity[k], r.true_proximity[k],
+                            rab[k][1:] if rab is not None else None)
                 arena.set_wheels(cmd)
                 r = arena.step()
             samples.extend(done)
@@ -176,7 +186,8 @@ def main(argv: list[str] | None = None) -> int:
         from swarm_pso_node.learning.robot_profile import load_profile
         n_s = len(load_profile(profile or 'khepera3').ir_bearings)
         kw = dict(profile=profile or 'khepera3', robots=args.robots, side=args.side,
-                  seed=args.seed, kind=kind)
+                  seed=args.seed, kind=kind,
+                  task='aggregation' if kind == 'aggregation' else 'obstacle_avoidance')
         table = {
             'learned': final_test(lambda run, rng: weights, **kw),
             'random_weights': final_test(lambda run, rng: rng.uniform(-20, 20, len(weights)), **kw),

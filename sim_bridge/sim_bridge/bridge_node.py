@@ -312,6 +312,7 @@ class SimBridge(Node):
         self.rab_pubs = ([self.create_publisher(RangeBearing, f'{name}/range_bearing',
                                                 SENSOR_QOS) for name in self.names]
                          if cfg.publish_rab else [])
+        self._rab_msgs: list[RangeBearing] = []
         noop: Callable[[Any], None] = lambda _msg: None  # noqa: E731 (the loop takes them)
         for k, name in enumerate(self.names):
             sub = self.create_subscription(TwistStamped, f'{name}/cmd_vel', noop, COMMAND_QOS,
@@ -544,8 +545,11 @@ class SimBridge(Node):
         ns = self.step * self.cfg.period_ns
         sec, nsec = divmod(ns, 1_000_000_000)
         self._stamp = _STAMP.pack(sec, nsec)
-        # Poses and clock first: a learner answering the proximity reading then already
-        # has the poses (neighbourhoods) and the time of this step.
+        # Poses, clock and range and bearing first: a learner answering the proximity
+        # reading then already has the poses (neighbourhoods), the time and the other
+        # robots' range and bearing (aggregation; it waits for that one by stamp anyway).
+        if self.rab_pubs:
+            self._publish_rab(sec, nsec)
         if self.cfg.raw_transport:
             self.poses_pub.publish(self._raw_poses.fill(self._stamp, readings.poses))
             self.clock_pub.publish(CDR_LE + self._stamp)
@@ -567,10 +571,10 @@ class SimBridge(Node):
                 msg.values = readings.proximity[k]
                 msg.true_values = readings.true_proximity[k]
                 pub.publish(msg)
-        if self.rab_pubs:
-            self._publish_rab(sec, nsec)
 
     def _publish_rab(self, sec: int, nsec: int) -> None:
+        """One RangeBearing per robot; drawn once per step (kept for re-sends)."""
+        self._rab_msgs = []
         for k, (idx, ranges, bearings) in enumerate(self.arena.range_and_bearing()):
             msg = RangeBearing()
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
@@ -579,12 +583,15 @@ class SimBridge(Node):
             msg.names = [self.names[j] for j in idx]
             msg.ranges = np.asarray(ranges, dtype=float)
             msg.bearings = np.asarray(bearings, dtype=float)
+            self._rab_msgs.append(msg)
             self.rab_pubs[k].publish(msg)
 
     def _resend_pending(self) -> None:
         """Re-send the current readings to live robots that have not answered."""
         for k in range(self.n):
             if self._live[k] and not self._answered[k]:
+                if k < len(self._rab_msgs):
+                    self.rab_pubs[k].publish(self._rab_msgs[k])
                 if self.cfg.raw_transport:
                     self.prox_pubs[k].publish(self._raw_prox.message(k))
                 else:
@@ -789,6 +796,8 @@ class SimBridge(Node):
     def _resend_pending_all(self) -> None:
         for k in range(self.n):
             if self._last_cmd_wall[k] == -math.inf:
+                if k < len(self._rab_msgs):
+                    self.rab_pubs[k].publish(self._rab_msgs[k])
                 if self.cfg.raw_transport:
                     self.prox_pubs[k].publish(self._raw_prox.message(k))
                 else:

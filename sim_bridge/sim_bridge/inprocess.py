@@ -69,18 +69,22 @@ def run_in_process(exp: dict[str, Any], out_dir: str | Path | None = None,
         final_written = [False] * n
         # Like the learner nodes, which subscribe to poses only when they need them.
         tracking = exp['optimiser']['neighbourhood'] in ('closest_k', 'radius')
+        # Like the bridge, which publishes range and bearing only for the aggregation task.
+        sense_rab = exp['learning']['task'] == 'aggregation'
         while not all(lr.finished for lr in learners):
             if max_sim_s is not None and readings.time > max_sim_s:
                 break
             if tracking:
                 for lr in learners:
                     lr.on_poses(readings.time, readings.poses[:, :2])
+            rab = arena.range_and_bearing() if sense_rab else None
             for k, lr in enumerate(learners):
                 if lr.finished:
                     wheels[k] = 0.0
                     continue
                 left, right = lr.on_reading(readings.step, readings.time,
-                                            readings.proximity[k], readings.true_proximity[k])
+                                            readings.proximity[k], readings.true_proximity[k],
+                                            rab[k][1:] if rab is not None else None)
                 for msg in lr.outbox:
                     for j, other in enumerate(learners):
                         if j != k:

@@ -23,7 +23,7 @@ from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from swarm_msgs.msg import LearnerStatus, PersonalBests, Proximity, TrackedPoses
+from swarm_msgs.msg import LearnerStatus, PersonalBests, Proximity, RangeBearing, TrackedPoses
 
 from .cdr import TwistStampedTemplate, parse_proximity, stamp_seconds
 from .convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
@@ -114,6 +114,12 @@ class Learner(Node):
                       self._on_proximity)
         self.loop.add(self.create_subscription(PersonalBests, '/swarm/pbest', noop, PBEST_SUB_QOS),
                       self._on_pbest)
+        self.need_rab = config.task == 'aggregation'
+        self.rab: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}   # stamp -> (ranges, bearings)
+        self.pending: tuple[bytes, bytes] | None = None             # a reading waiting for it
+        if self.need_rab:
+            self.loop.add(self.create_subscription(RangeBearing, 'range_bearing', noop,
+                                                   SENSOR_QOS), self._on_rab)
         if config.optimiser.neighbourhood in ('closest_k', 'radius'):
             # Only communication-range neighbourhoods need positions; not taking a poses
             # message every step keeps the lockstep hot path short.
@@ -200,6 +206,15 @@ class Learner(Node):
         if stamp == self.last_stamp:
             self.cmd_pub.publish(self.cmd)        # a re-sent reading: answer it again
             return
+        rab = None
+        if self.need_rab and not self.stop_after_answer:
+            # The aggregation task answers a reading with the range and bearing of the
+            # same step (the bridge sends it first, but topics are not ordered).
+            rab = self.rab.get(stamp)
+            if rab is None:
+                self.pending = (data, stamp)
+                return
+        self.pending = None
         self.last_stamp = stamp
         if self.stop_after_answer:
             left, right = 0.0, 0.0
@@ -207,7 +222,8 @@ class Learner(Node):
         else:
             left, right = self.learner.on_reading(step, stamp_seconds(stamp),
                                                   np.clip(values, 0.0, 1.0),
-                                                  np.clip(true, 0.0, 1.0) if true.size else None)
+                                                  np.clip(true, 0.0, 1.0) if true.size else None,
+                                                  rab)
         if self.learner.outbox:
             ros_stamp = s_to_stamp(stamp_seconds(stamp))
             for share in self.learner.outbox:
@@ -222,6 +238,20 @@ class Learner(Node):
             self._write_final()
             # Answer one more reading with a stop so the bridge keeps a stopped robot.
             self.stop_after_answer = True
+
+    def _on_rab(self, msg: RangeBearing) -> None:
+        ranges = np.asarray(msg.ranges, dtype=float)
+        bearings = np.asarray(msg.bearings, dtype=float)
+        if (ranges.shape != bearings.shape or ranges.ndim != 1 or not np.all(np.isfinite(ranges))
+                or not np.all(np.isfinite(bearings))):
+            self.readings_rejected += 1
+            return
+        stamp = struct.pack('<iI', msg.header.stamp.sec, msg.header.stamp.nanosec)
+        self.rab[stamp] = (ranges, bearings)
+        while len(self.rab) > 8:
+            del self.rab[next(iter(self.rab))]
+        if self.pending is not None and self.pending[1] == stamp:
+            self._on_proximity(self.pending[0])
 
     def _on_pbest(self, msg: PersonalBests) -> None:
         if msg.robot_index == self.index and msg.robot == self.robot:

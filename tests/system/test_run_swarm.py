@@ -196,6 +196,25 @@ def test_in_process_run_equals_the_multi_process_run(tmp_path, ros_env):
     assert a == b
 
 
+def test_aggregation_over_ros_equals_in_process(tmp_path, ros_env):
+    """The learners take /robot_<k>/range_bearing in step with their readings."""
+    multi, single = tmp_path / 'multi', tmp_path / 'single'
+    agg = ['--set', 'controller.kind=aggregation', '--set', 'learning.task=aggregation']
+    proc = _launch(multi, ros_env, '--set', 'bridge.step_timeout=10.0', *agg)
+    log = _finish(proc)
+    assert proc.returncode == 0, log
+    res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--out', str(single),
+                          '--in-process', *agg], env=_env(ros_env), capture_output=True,
+                         text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    a, b = _fitness_records(multi, 3), _fitness_records(single, 3)
+    assert len(a) == len(b) == 3 * 3
+    assert a == b
+    # Aggregation fitness: robots in range / total, so multiples of 1/3 here.
+    assert all(abs(f * 3 - round(f * 3)) < 1e-9 for _, _, fs in a for f in fs)
+    assert json.loads((multi / 'summary.json').read_text())['dimension'] == 2 * (9 + 5)
+
+
 def test_a_killed_learner_does_not_stop_the_run(tmp_path, ros_env):
     out = tmp_path / 'run'
     proc = _launch(out, ros_env, '--set', 'learning.iterations=4')

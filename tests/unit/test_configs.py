@@ -47,6 +47,14 @@ CLAIMS = {
     'pugh2006_obstacle.yaml': {**PUGH2006, 'optimiser.neighbourhood': 'ring',
                                'optimiser.ga_crossover': 0.6, 'optimiser.ga_mutation': 0.15,
                                'optimiser.ga_mutation_range': 5.0},
+    # Pugh & Martinoli 2006, Sec. 6.1: aggregation, 20 robots, 80 cm range and bearing with
+    # 10 % / 0.1 rad noise (the arena's defaults), 26 weights, 10 s evaluations.
+    'pugh2006_aggregation.yaml': {
+        'robots': 20, 'optimiser.population': 20, 'learning.iterations': 100,
+        'arena.profile': 'khepera', 'controller.kind': 'aggregation',
+        'learning.task': 'aggregation', 'learning.eval_s': 10.0, 'optimiser.algorithm': 'pso_nr',
+        'optimiser.neighbourhood': 'ring', 'optimiser.w': 0.6, 'optimiser.pw': 2.0,
+        'optimiser.nw': 2.0, 'learning.neighbourhood_radius': 0.4, 'dimension': 26},
     'pugh2006_model_a.yaml': {**PUGH2006, 'optimiser.neighbourhood': 'closest_k',
                               'learning.neighbourhood_k': 2},
     'pugh2006_model_b.yaml': {**PUGH2006, 'optimiser.neighbourhood': 'radius',
@@ -75,6 +83,12 @@ def _value(exp, key, cfg):
     for part in key.split('.'):
         node = node[part]
     return node
+
+
+def test_the_range_and_bearing_sensor_is_the_papers():
+    from sim_bridge.arena import ArenaConfig
+    a = ArenaConfig()
+    assert (a.rab_range, a.rab_range_noise, a.rab_bearing_noise) == (0.8, 0.10, 0.1)
 
 
 def test_every_config_has_claims():

@@ -108,6 +108,18 @@ class NeuralController:
         return float(speeds[0]), float(speeds[1])
 
 
+def centre_of_mass(ranges: np.ndarray, bearings: np.ndarray) -> np.ndarray:
+    """(x, y) of the centre of mass of the sensed robots, robot frame (x forward, y left), m.
+
+    From the range-and-bearing readings (K,) each; (0, 0) when nobody is sensed.
+    """
+    r = np.asarray(ranges, dtype=float)
+    if r.size == 0:
+        return np.zeros(2)
+    b = np.asarray(bearings, dtype=float)
+    return np.array([float(np.mean(r * np.cos(b))), float(np.mean(r * np.sin(b)))])
+
+
 class AggregationController(NeuralController):
     """``aggregation``: the recurrent net plus the centre of mass (x, y) of sensed robots."""
 

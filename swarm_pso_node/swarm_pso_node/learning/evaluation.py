@@ -2,7 +2,10 @@
 
 Pose randomisation (random wheel speeds for ``randomise_s``, not scored; the same on
 hardware), then ``eval_s`` of the candidate controller in closed loop, scored with the
-obstacle-avoidance fitness.
+task's fitness: ``obstacle_avoidance`` (the mean of the per-step fitness) or
+``aggregation`` (Pugh & Martinoli 2006, Sec. 6.1: F = robots in range-and-bearing range /
+total, "measured at the end" of the evaluation, i.e. on its last reading; the controller
+sees the centre of mass of the robots it senses).
 
 Wheel commands are rate limited to what the motors can follow (``max_wheel_change``, a
 fraction of full speed per control step, from the profile's acceleration). Without it
@@ -14,8 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .controller import make_controller
-from .fitness import FitnessAccumulator
+from .controller import centre_of_mass, make_controller
+from .fitness import FitnessAccumulator, aggregation_fitness
+
+TASKS = ('obstacle_avoidance', 'aggregation')
 
 
 def steps_for(duration_s: float, control_period: float) -> int:
@@ -25,8 +30,13 @@ def steps_for(duration_s: float, control_period: float) -> int:
 class EvaluationCycle:
     def __init__(self, n_sensors: int, control_period: float, randomise_s: float,
                  eval_s: float, rng: np.random.Generator, max_wheel_change: float = 0.0,
-                 controller: str = 'recurrent') -> None:
+                 controller: str = 'recurrent', task: str = 'obstacle_avoidance',
+                 n_robots: int = 1) -> None:
+        if task not in TASKS:
+            raise ValueError(f'unknown task {task!r}; valid: {list(TASKS)}')
         self.controller = make_controller(controller, n_sensors)
+        self.task = task
+        self.n_robots = n_robots
         self.control_period = control_period
         self.randomise_steps = steps_for(randomise_s, control_period)
         self.eval_steps = max(1, steps_for(eval_s, control_period))
@@ -49,12 +59,14 @@ class EvaluationCycle:
         self._left = self.randomise_steps + self.eval_steps
         self.active = True
 
-    def step(self, proximity: np.ndarray, fitness_proximity: np.ndarray
+    def step(self, proximity: np.ndarray, fitness_proximity: np.ndarray,
+             rab: tuple[np.ndarray, np.ndarray] | None = None
              ) -> tuple[float, float, float | None]:
         """Wheel command for this reading, and the fitness F when the evaluation ends.
 
         ``proximity`` feeds the controller; ``fitness_proximity`` the fitness term i (the
-        same reading, or the true one when the experiment asks for it).
+        same reading, or the true one when the experiment asks for it); ``rab`` the
+        (ranges, bearings) of the robots sensed by range and bearing (aggregation).
         """
         if not self.active:
             raise RuntimeError('evaluation cycle stepped while idle')
@@ -62,11 +74,18 @@ class EvaluationCycle:
             self._left -= 1
             left, right = self._limit(*self._random_wheels)
             return left, right, None
-        left, right = self._limit(*self.controller.step(proximity))
-        self._acc.add(left, right, fitness_proximity)
+        if self.task == 'aggregation':
+            ranges, bearings = rab if rab is not None else (np.zeros(0), np.zeros(0))
+            left, right = self._limit(*self.controller.step(proximity,
+                                                            centre_of_mass(ranges, bearings)))
+        else:
+            left, right = self._limit(*self.controller.step(proximity))
+            self._acc.add(left, right, fitness_proximity)
         self._left -= 1
         if self._left == 0:
             self.active = False
+            if self.task == 'aggregation':
+                return left, right, aggregation_fitness(len(ranges), self.n_robots)
             return left, right, self._acc.value
         return left, right, None
 

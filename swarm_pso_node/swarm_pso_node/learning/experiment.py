@@ -17,6 +17,7 @@ from typing import Any
 import yaml
 
 from .controller import CONTROLLER_KINDS, controller_dimension
+from .evaluation import TASKS
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
 from .optimisers.base import BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig
@@ -104,6 +105,9 @@ PARAMETERS: dict[str, dict[str, Param]] = {
                       choices=CONTROLLER_KINDS),
     },
     'learning': {
+        'task': Param('obstacle_avoidance', 'what is learned: obstacle_avoidance (Floreano & '
+                      'Mondada fitness) or aggregation (Pugh 2006 Sec. 6: robots in range / '
+                      'total; needs controller.kind aggregation)', choices=TASKS),
         'iterations': Param(30, 'optimiser iterations N_i', 1, 100000),
         'eval_s': Param(20.0, 'evaluation span t_e (robot seconds)', 0.01, 3600.0),
         'randomise_s': Param(3.0, 'random-speed pose randomisation before each evaluation (s)', 0.0, 60.0),
@@ -224,6 +228,9 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
     if o['ocba_budget'] < o['ocba_n0']:
         raise ValueError('optimiser.ocba_budget must be >= optimiser.ocba_n0')
     learn = out['learning']
+    if (learn['task'] == 'aggregation') != (out['controller']['kind'] == 'aggregation'):
+        raise ValueError('learning.task aggregation and controller.kind aggregation go together '
+                         f"(got task {learn['task']!r}, kind {out['controller']['kind']!r})")
     if learn['barrier_timeout_s'] < learn['exchange_s']:
         raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
     return out

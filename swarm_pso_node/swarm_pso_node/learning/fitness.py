@@ -37,5 +37,6 @@ class FitnessAccumulator:
 
 
 def aggregation_fitness(robots_in_range: int, total_robots: int) -> float:
-    """Pugh 2006 aggregation task: F(i) = robots in range / total."""
+    """Pugh 2006 aggregation task: F(i) = robRP(i) / robtot, the other robots within
+    range-and-bearing range over the total number of robots (so at most (N - 1) / N)."""
     return robots_in_range / total_robots if total_robots else 0.0

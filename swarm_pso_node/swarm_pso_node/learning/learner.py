@@ -38,7 +38,7 @@ import numpy as np
 
 from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
-from .evaluation import EvaluationCycle, steps_for
+from .evaluation import TASKS, EvaluationCycle, steps_for
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
 from .optimisers.base import EvalTask, OptimiserConfig
@@ -69,6 +69,7 @@ class LearnerConfig:
     neighbourhood_radius: float = 0.8
     fitness_sensing: str = 'measured'     # proximity term i: 'measured' or 'original' (Pugh 2009)
     controller: str = 'recurrent'         # controller.kind (see controller.py)
+    task: str = 'obstacle_avoidance'      # or 'aggregation' (fitness and range-and-bearing input)
     seed: int = 0
     max_wheel_change: float = 0.0         # motor rate limit per step, fraction of full speed
     deploy: bool = False
@@ -95,6 +96,7 @@ class LearnerConfig:
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
         need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
         need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
+        need(self.task in TASKS, f'task must be one of {TASKS}, got {self.task!r}')
         need(self.fitness_sensing in ('measured', 'original'),
              f"fitness_sensing must be 'measured' or 'original', got {self.fitness_sensing!r}")
         if self.deploy:
@@ -140,7 +142,8 @@ class RobotLearner:
         self.cycle_rng = np.random.default_rng(seq_cycle)
         self.cycle = EvaluationCycle(config.n_sensors, config.control_period,
                                      config.randomise_s, config.eval_s, self.cycle_rng,
-                                     config.max_wheel_change, config.controller)
+                                     config.max_wheel_change, config.controller, config.task,
+                                     config.n_robots)
         self.on_iteration = on_iteration
         self.epoch = 0
         self.outbox: list[ShareMessage] = []
@@ -172,7 +175,8 @@ class RobotLearner:
             self.phase = 'deploy'
             self.deploy_cycle = EvaluationCycle(config.n_sensors, config.control_period,
                                                 0.0, config.eval_s, self.cycle_rng,
-                                                config.max_wheel_change, config.controller)
+                                                config.max_wheel_change, config.controller,
+                                                config.task, config.n_robots)
             self.deploy_samples: list[float] = []
         else:
             self.phase = 'evaluating'
@@ -211,8 +215,13 @@ class RobotLearner:
         return True
 
     def on_reading(self, step: int, time: float, proximity: np.ndarray,
-                   true_proximity: np.ndarray | None = None) -> tuple[float, float]:
-        """One control step; returns the wheel command (left, right) in [-1, 1]."""
+                   true_proximity: np.ndarray | None = None,
+                   rab: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[float, float]:
+        """One control step; returns the wheel command (left, right) in [-1, 1].
+
+        ``rab``: (ranges, bearings) of the robots in range-and-bearing range at this step
+        (the aggregation task needs it every step).
+        """
         self.step, self.time = step, time
         prox = np.asarray(proximity, dtype=float)
         # The fitness term i: what the robot measures, unless the experiment asks for the
@@ -221,7 +230,7 @@ class RobotLearner:
                         or len(true_proximity) == 0) \
             else np.asarray(true_proximity, dtype=float)
         if self.phase == 'deploy':
-            return self._deploy_step(prox, true)
+            return self._deploy_step(prox, true, rab)
         if self.phase == 'waiting':
             if not self._barrier_ready():
                 return 0.0, 0.0
@@ -240,7 +249,7 @@ class RobotLearner:
                 return 0.0, 0.0
             self._choose_from_pool()
         if self.phase in ('evaluating', 'pool_test', 'final_test'):
-            left, right, fitness = self.cycle.step(prox, true)
+            left, right, fitness = self.cycle.step(prox, true, rab)
             if fitness is not None:
                 self._evaluation_done(fitness)
             return left, right
@@ -554,10 +563,11 @@ class RobotLearner:
                 'step': self.step, 'sim_time': self.time}
 
     # --------------------------------------------------------------- deploy
-    def _deploy_step(self, prox: np.ndarray, true: np.ndarray) -> tuple[float, float]:
+    def _deploy_step(self, prox: np.ndarray, true: np.ndarray,
+                     rab: tuple[np.ndarray, np.ndarray] | None) -> tuple[float, float]:
         if not self.deploy_cycle.active:
             self.deploy_cycle.start(np.asarray(self.config.deploy_weights))
-        left, right, fitness = self.deploy_cycle.step(prox, true)
+        left, right, fitness = self.deploy_cycle.step(prox, true, rab)
         if fitness is not None:
             self.deploy_samples.append(fitness)
             if self.on_iteration is not None:

@@ -77,7 +77,8 @@ def prepare(args: argparse.Namespace) -> int:
               'heterogeneity': a['heterogeneity'], 'heterogeneity_sigma': a['heterogeneity_sigma'],
               'mode': b['mode'], 'real_time_factor': b['real_time_factor'],
               'step_timeout': b['step_timeout'], 'max_misses': b['max_misses'],
-              'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused']}
+              'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused'],
+              'publish_rab': exp['learning']['task'] == 'aggregation'}
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if args.resume and Path(args.resume).resolve() != out.resolve():
         _copy_run_state(Path(args.resume), out, exp['robots'])
