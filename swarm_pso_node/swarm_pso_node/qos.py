@@ -7,9 +7,12 @@ SENSOR_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4,
                         durability=DurabilityPolicy.VOLATILE)
 COMMAND_QOS = SENSOR_QOS
 
-# Personal bests: a robot that joins late gets every neighbour's latest message.
-# Depth 1 per writer: each learner is its own writer, so every sender's last message is kept.
-PBEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+# Personal bests: a robot that joins late gets every neighbour's latest messages.
+# Each learner is its own writer. Depth 4, not 1: a reliable KEEP_LAST writer drops an
+# unacknowledged sample when the next one is written, and at the end of learning a robot
+# sends its last share, its final announcement and its re-test results in quick
+# succession (on a loaded machine a reader then missed the announcement and timed out).
+PBEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # The reader needs a deep history: the topic has no key, so KEEP_LAST counts samples of

@@ -99,12 +99,15 @@ def test_lockstep_answers_share_candidates_and_finish(learner, rclpy_context):
         steps += 1
     assert not thread.is_alive(), 'the learner did not finish'
     # One particle per robot: 1 evaluation (2 steps), barrier (timeout: robot_1 is silent),
-    # final test of 1 run of 2 steps.
+    # the final announcement, the re-test of the final pool (its 3 of the 5 runs, robot_1
+    # is silent), its results, then the final test of 1 run of 2 steps.
     assert bridge.spin_until(lambda: bridge.pbests and bridge.status[-1].phase == 'done', 5)
-    msg = bridge.pbests[-1]
+    msg, pool = bridge.pbests[-2], bridge.pbests[-1]
     assert (msg.robot_index, msg.iteration, msg.final) == (0, 0, True)
     assert msg.candidates and all(len(c.position) == 24 for c in msg.candidates)
     assert any(c.is_pbest and c.count == 1 for c in msg.candidates)
+    assert (pool.robot_index, pool.iteration, pool.final) == (0, 1, True)
+    assert [(c.is_pbest, c.count) for c in pool.candidates] == [(False, 3)]
     phases = [s.phase for s in bridge.status]
     assert 'evaluating' in phases and 'waiting' in phases and phases[-1] == 'done'
     records = (out / 'robot_0.jsonl').read_text().splitlines()

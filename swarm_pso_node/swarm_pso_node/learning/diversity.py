@@ -13,12 +13,13 @@ The clusters at threshold h are those of single-linkage clustering cut at h, so
 H(h) is a step function that changes only at the N - 1 merge heights (the edge
 lengths of the minimum spanning tree) and is 0 above the last one. The integral
 is therefore the exact finite sum sum_k H_k (h_{k+1} - h_k).
+
+Plain numpy (Prim's minimum spanning tree on the distance matrix), no scipy: the
+learner node computes it every iteration and imports this module at start-up.
 """
 from __future__ import annotations
 
 import numpy as np
-from scipy.cluster.hierarchy import linkage
-from scipy.spatial.distance import pdist
 
 
 def _as_population(positions: np.ndarray) -> np.ndarray:
@@ -30,12 +31,38 @@ def _as_population(positions: np.ndarray) -> np.ndarray:
     return x
 
 
+def _distances(x: np.ndarray) -> np.ndarray:
+    """(N, N) Euclidean distance matrix."""
+    diff = x[:, None, :] - x[None, :, :]
+    return np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+
+
+def _mst_heights(d: np.ndarray) -> list[tuple[float, int, int]]:
+    """Edges (length, a, b) of a minimum spanning tree of the complete graph ``d`` (Prim)."""
+    n = d.shape[0]
+    in_tree = np.zeros(n, dtype=bool)
+    in_tree[0] = True
+    best = d[0].copy()
+    parent = np.zeros(n, dtype=int)
+    edges = []
+    for _ in range(n - 1):
+        cand = np.where(in_tree, np.inf, best)
+        j = int(np.argmin(cand))
+        edges.append((float(cand[j]), int(parent[j]), j))
+        in_tree[j] = True
+        closer = d[j] < best
+        best = np.where(closer, d[j], best)
+        parent = np.where(closer, j, parent)
+    return sorted(edges)
+
+
 def euclidean_diversity(positions: np.ndarray) -> float:
     """Mean pairwise Euclidean distance of positions, shape (N, D); 0 for N < 2."""
     x = _as_population(positions)
     if x.shape[0] < 2:
         return 0.0
-    return float(np.mean(pdist(x)))
+    d = _distances(x)
+    return float(np.mean(d[np.triu_indices(x.shape[0], 1)]))
 
 
 def social_entropy(positions: np.ndarray, *, base: float = 2.0) -> float:
@@ -50,19 +77,26 @@ def social_entropy(positions: np.ndarray, *, base: float = 2.0) -> float:
         return 0.0
     if not base > 1:
         raise ValueError(f'base must be > 1, got {base}')
-    z = linkage(x, method='single', metric='euclidean')   # (N-1, 4): a, b, height, size
-    sizes = np.zeros(2 * n - 1)
-    sizes[:n] = 1.0
+    # Single-linkage merges = the MST edges in increasing length (Kruskal, union-find).
+    root = list(range(n))
+    size = [1] * n
+
+    def find(i: int) -> int:
+        while root[i] != i:
+            root[i] = root[root[i]]
+            i = root[i]
+        return i
     total = 0.0
     h_prev = 0.0
     entropy = np.log(n) / np.log(base)                      # all singletons below the first merge
-    for k, (a, b, height, size) in enumerate(z):
+    for height, a, b in _mst_heights(_distances(x)):
         total += entropy * (height - h_prev)
         h_prev = height
-        a, b = int(a), int(b)
+        ra, rb = find(a), find(b)
         # Update H incrementally: remove the two merged clusters, add the union.
-        pa, pb, pu = sizes[a] / n, sizes[b] / n, size / n
+        pa, pb = size[ra] / n, size[rb] / n
+        pu = pa + pb
         entropy += (pa * np.log(pa) + pb * np.log(pb) - pu * np.log(pu)) / np.log(base)
-        sizes[n + k] = size
-        sizes[a] = sizes[b] = 0.0
+        root[rb] = ra
+        size[ra] += size[rb]
     return float(total)

@@ -411,7 +411,8 @@ class RobotLearner:
         if self._waited_steps() < steps_for(c.exchange_s, c.control_period):
             return False
         missing = [i for i in range(c.n_robots) if i != self.index and i not in self.stale
-                   and not (i in self.latest and self.latest[i].final)]
+                   and not (i in self.latest and self.latest[i].final)
+                   and i not in self.pool_results]    # re-test results: it was done too
         if missing and self._waited_steps() < steps_for(c.barrier_timeout_s, c.control_period):
             return False
         self.stale.update(missing)
