@@ -11,7 +11,7 @@ COMMAND_QOS = SENSOR_QOS
 # Each learner is its own writer. Depth 4, not 1: a reliable KEEP_LAST writer drops an
 # unacknowledged sample when the next one is written, and at the end of learning a robot
 # sends its last share, its final announcement and its re-test results in quick
-# succession (on a loaded machine a reader then missed the announcement and timed out).
+# succession, and a slow reader could then miss the announcement (not observed yet).
 PBEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
