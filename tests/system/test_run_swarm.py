@@ -147,9 +147,12 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
     assert summary['final_evaluation']['runs'] == 3
     assert 0.0 <= summary['final_evaluation']['mean'] <= 1.0
     assert len(summary['best_position']) == 24
-    # The final pool (6 personal bests) re-tested 5 times each, the best re-test tested.
-    assert summary['selected']['by'] == 'retest' and summary['selected']['retest_runs'] == 5
+    # The final pool (6 personal bests) re-tested 5 times each over the robots, the best
+    # re-test tested (all 5 runs, unless a robot came up late, e.g. on a loaded machine).
+    assert summary['selected']['by'] == 'retest' and summary['selected']['retest_runs'] >= 1
     assert summary['best_position'] == summary['selected']['position']
+    if not any(r['stale'] for k in range(3) for r in _records(out, k) if r['type'] == 'iteration'):
+        assert summary['selected']['retest_runs'] == 5
     # pso_nr, 2 particles per robot: 2 evaluations in iteration 0, 2 + 2 re-evaluations after.
     assert summary['evaluations'] == 3 * (2 + 5 * 4)
     for k in range(3):
