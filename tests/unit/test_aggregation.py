@@ -41,6 +41,8 @@ def test_the_paper_set_up_and_its_one_line_errors():
         experiment.load(CONFIG, ['controller.kind=recurrent'])
     with pytest.raises(ValueError, match='go together'):
         experiment.load(None, ['learning.task=aggregation'])
+    with pytest.raises(ValueError, match='only the simulator provides'):
+        experiment.load(CONFIG, ['world=hardware'])
 
 
 def test_a_learned_aggregation_controller_beats_random_weights_in_the_same_final_test():

@@ -231,6 +231,9 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
     if (learn['task'] == 'aggregation') != (out['controller']['kind'] == 'aggregation'):
         raise ValueError('learning.task aggregation and controller.kind aggregation go together '
                          f"(got task {learn['task']!r}, kind {out['controller']['kind']!r})")
+    if learn['task'] == 'aggregation' and out['world'] == 'hardware':
+        raise ValueError('learning.task aggregation needs range and bearing, which only the '
+                         'simulator provides (world: sim)')
     if learn['barrier_timeout_s'] < learn['exchange_s']:
         raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
     return out

@@ -52,6 +52,7 @@ def prepare(args: argparse.Namespace) -> int:
         exp = experiment.load(args.config, overrides)
     if args.world:
         exp['world'] = args.world
+        exp = experiment.validate(exp)
     profile = load_profile(exp['arena']['profile'])
     n_sensors = len(profile.ir_bearings)
     cfg = experiment.learner_config(exp, 0, n_sensors)
