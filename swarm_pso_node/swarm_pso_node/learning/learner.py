@@ -21,7 +21,9 @@ and the barrier that follows is as deterministic as the iteration barrier. Each 
 then broadcasts its re-test samples (a ``final`` message of iteration ``iterations``,
 reports not personal bests) and, once all are in, every robot picks the candidate with
 the highest re-tested mean (ties: the better learning estimate) and runs the final
-test of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested.
+test of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested. With
+``optimiser.homogeneous`` nothing is re-tested: the replicas' personal bests are not on the
+wire, and every robot tests its replica's best (the same on all).
 
 Barrier timing is in control steps so it is deterministic: after sharing, a robot
 waits at least ``exchange_s`` and then until every expected neighbour's message for
@@ -437,7 +439,13 @@ class RobotLearner:
                 if rep.is_pbest and rep.stats.n > 0:
                     ranked.append((rep.stats.mean, rep.stats.n, i, rep))
         ranked.sort(key=lambda t: (-t[0], t[3].id.born, t[2], t[3].id.particle))
-        return ranked
+        seen: set = set()
+        unique = []
+        for t in ranked:            # a candidate reported twice counts once (its best entry)
+            if t[3].id not in seen:
+                seen.add(t[3].id)
+                unique.append(t)
+        return unique
 
     def swarm_best(self) -> tuple[np.ndarray, float]:
         """Best personal best in the robots' last messages (own included), by estimate.
