@@ -6,18 +6,19 @@
 # PSO with ring topology and "the same parameters used previously" (Table 1, Pugh's rule
 # and velocity form), 100 iterations. Group variant (HPSO, group fitness Fg = mean F(i)):
 # --set optimiser.homogeneous=true --set learning.iterations=5 (the paper's 5 iterations);
-# Model 1/2: --set optimiser.neighbourhood=closest_k / radius (r = 0.4 m). Deviation: the
-# paper re-distributes the robots in a 2 x 2 m square before every run of an unbounded
-# arena; here they stay in a walled 2 x 2 m arena and the usual 3 s of random speeds
-# randomise the poses.
+# Model 1/2: --set optimiser.neighbourhood=closest_k / radius (r = 0.4 m). "At each
+# evaluative run, the Kheperas are distributed randomly in a 2m x 2m square": the arena
+# re-places all robots every 10 s (arena.scatter_s) and every evaluation starts on such a
+# re-placement, so no random-speed randomisation. Deviation: the paper's arena is
+# unbounded around that square; here the square is walled.
 name: pugh2006_aggregation
 paper: Pugh & Martinoli 2006, Sec. 6 (Fig. 9, Fig. 10)
 robots: 20
 seed: 1
-arena: {profile: khepera, side: 2.0, control_period: 0.128}
+arena: {profile: khepera, side: 2.0, control_period: 0.128, scatter_s: 10.0}
 controller: {kind: aggregation}
-learning: {task: aggregation, iterations: 100, eval_s: 10.0, final_runs: 40, final_eval_s: 10.0,
-           neighbourhood_radius: 0.4}
+learning: {task: aggregation, iterations: 100, eval_s: 10.0, randomise_s: 0.0, final_runs: 40,
+           final_eval_s: 10.0, neighbourhood_radius: 0.4}
 optimiser:
   algorithm: pso_nr
   population: 20

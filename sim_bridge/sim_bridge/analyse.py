@@ -91,12 +91,16 @@ def analyse(weights: list[float], *, profile: str = 'khepera3', robots: int = 4,
 def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
                side: float = 1.0, runs: int = 40, eval_s: float = 20.0, randomise_s: float = 3.0,
                seed: int = 0, kind: str = 'recurrent',
-               task: str = 'obstacle_avoidance') -> np.ndarray:
+               task: str = 'obstacle_avoidance', scatter: bool = False) -> np.ndarray:
     """F of ``runs`` evaluations (all robots run the run's controller at once, like the
     learners' final test: randomise the pose, then evaluate); returns (runs,) samples
     taken round-robin from the robots. ``task`` aggregation feeds range and bearing
-    and scores robots in range / total (the learners' aggregation fitness)."""
-    arena = Arena(ArenaConfig(n_robots=robots, profile=profile, side=side, seed=seed))
+    and scores robots in range / total (the learners' aggregation fitness); ``scatter``
+    re-places the robots at random before every run (Pugh 2006 Sec. 6.1)."""
+    period = ArenaConfig().control_period
+    every = round(randomise_s / period) + round(eval_s / period) if scatter else 0
+    arena = Arena(ArenaConfig(n_robots=robots, profile=profile, side=side, seed=seed,
+                              scatter_every=every))
     rng = np.random.default_rng(seed)
     samples: list[float] = []
     try:

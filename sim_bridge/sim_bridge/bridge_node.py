@@ -126,6 +126,7 @@ class BridgeConfig:
     publish_rab: bool
     raw_transport: bool
     start_paused: bool = False
+    scatter_every: int = 0
 
     @property
     def period_ns(self) -> int:
@@ -136,7 +137,8 @@ class BridgeConfig:
                            control_period=self.control_period, substeps=self.substeps,
                            sensor_noise=self.sensor_noise, wheel_slip=self.wheel_slip,
                            heterogeneity=self.heterogeneity,
-                           heterogeneity_sigma=self.heterogeneity_sigma, seed=self.seed)
+                           heterogeneity_sigma=self.heterogeneity_sigma, seed=self.seed,
+                           scatter_every=self.scatter_every)
 
 
 def _irange(lo: int, hi: int) -> dict[str, Any]:
@@ -176,6 +178,8 @@ _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
     'max_sim_time': (0.0, 'exit 0 at this simulated time in s (0: unlimited)',
                      _frange(0.0, 1e9)),
     'publish_rab': (False, 'publish /robot_<k>/range_bearing every step', {}),
+    'scatter_every': (0, 're-place all robots at random every this many steps (0: never)',
+                      _irange(0, 2**31 - 1)),
     'start_paused': (False, 'start paused (resume with /bridge/pause false), e.g. to let '
                             'tools discover the swarm first', {}),
     'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
@@ -455,7 +459,8 @@ class SimBridge(Node):
             step_timeout=values['step_timeout'], max_misses=values['max_misses'],
             startup_timeout=values['startup_timeout'], max_steps=values['max_steps'],
             max_sim_time=values['max_sim_time'], publish_rab=values['publish_rab'],
-            raw_transport=values['raw_transport'], start_paused=values['start_paused'])
+            raw_transport=values['raw_transport'], start_paused=values['start_paused'],
+            scatter_every=values['scatter_every'])
 
     def _reject_changes(self, params: list[Parameter]) -> SetParametersResult:
         # Read once at start: a runtime change would silently not apply.

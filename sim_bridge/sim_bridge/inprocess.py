@@ -28,7 +28,8 @@ def arena_config(exp: dict[str, Any]) -> ArenaConfig:
                        control_period=a['control_period'], substeps=a['substeps'],
                        sensor_noise=a['sensor_noise'], wheel_slip=a['wheel_slip'],
                        heterogeneity=a['heterogeneity'],
-                       heterogeneity_sigma=a['heterogeneity_sigma'], seed=exp['seed'])
+                       heterogeneity_sigma=a['heterogeneity_sigma'], seed=exp['seed'],
+                       scatter_every=experiment.scatter_steps(exp))
 
 
 def run_in_process(exp: dict[str, Any], out_dir: str | Path | None = None,

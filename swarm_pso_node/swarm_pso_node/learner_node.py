@@ -39,7 +39,7 @@ from .qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, 
 from .waitloop import WaitLoop
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
-LEARNER_KEYS = {'': ('robots', 'seed'), 'arena': ('profile', 'control_period'),
+LEARNER_KEYS = {'': ('robots', 'seed'), 'arena': ('profile', 'control_period', 'scatter_s'),
                 'controller': None, 'learning': None, 'optimiser': None}
 
 NODE_PARAMS = {

@@ -202,7 +202,9 @@ def test_in_process_run_equals_the_multi_process_run(tmp_path, ros_env):
 def test_aggregation_over_ros_equals_in_process(tmp_path, ros_env):
     """The learners take /robot_<k>/range_bearing in step with their readings."""
     multi, single = tmp_path / 'multi', tmp_path / 'single'
-    agg = ['--set', 'controller.kind=aggregation', '--set', 'learning.task=aggregation']
+    # Robots re-placed every 20 steps (0.5 s random speeds + 2 s evaluation), as Pugh 2006.
+    agg = ['--set', 'controller.kind=aggregation', '--set', 'learning.task=aggregation',
+           '--set', 'arena.scatter_s=2.56']
     proc = _launch(multi, ros_env, '--set', 'bridge.step_timeout=10.0', *agg)
     log = _finish(proc)
     assert proc.returncode == 0, log

@@ -53,9 +53,36 @@ def test_a_learned_aggregation_controller_beats_random_weights_in_the_same_final
                                    'learning.pool_runs=2'])
     learners = run_in_process(exp)
     learned = learners[0].final_best[0]
-    kw = dict(profile='khepera', robots=20, side=2.0, runs=40, eval_s=10.0, seed=3,
-              kind='aggregation', task='aggregation')
+    # The same final test for both: 40 runs of 10 s, every run from a random placement.
+    kw = dict(profile='khepera', robots=20, side=2.0, runs=40, eval_s=10.0, randomise_s=0.0,
+              scatter=True, seed=3, kind='aggregation', task='aggregation')
     ours = final_test(lambda run, rng: learned, **kw)
     rand = final_test(lambda run, rng: rng.uniform(-20, 20, len(learned)), **kw)
-    # Measured (seeds 1, 2, 3 of the run): 0.36, 0.36, 0.31 vs 0.195 for random weights.
+    # Measured (seeds 1, 2, 3 of the run): 0.37, 0.32, 0.31 vs 0.255 for random weights
+    # (25 iterations: 0.30, 0.72, 0.31; learning aggregation is slow and noisy).
     assert ours.mean() > rand.mean() + 0.05, (ours.mean(), rand.mean())
+
+
+def test_the_arena_re_places_the_robots_and_evaluations_start_on_it():
+    from sim_bridge.arena import Arena, ArenaConfig
+    from swarm_pso_node.learning.learner import RobotLearner
+    with Arena(ArenaConfig(n_robots=3, profile='khepera', side=2.0, seed=1, scatter_every=5)) as arena:
+        r = arena.reset()
+        poses = [r.poses.copy()]
+        for _ in range(10):
+            arena.set_wheels(np.zeros((3, 2)))
+            poses.append(arena.step().poses.copy())
+    jumps = [k for k in range(1, 11) if np.abs(poses[k] - poses[k - 1]).max() > 1e-6]
+    assert jumps == [5, 10]                      # standing still, moved only by re-placement
+    exp = experiment.load(CONFIG, ['robots=3', 'optimiser.population=3', 'learning.iterations=2',
+                                   'learning.barrier_timeout_s=1.0'])
+    lr = RobotLearner(experiment.learner_config(exp, 0, 8))
+    every = lr.config.scatter_steps
+    assert every == 78 == lr.cycle.eval_steps   # 10 s of 128 ms
+    started = []
+    for step in range(400):
+        fresh = lr.cycle.fresh and lr.phase == 'evaluating'
+        lr.on_reading(step, step * 0.128, np.zeros(8), None, (np.zeros(0), np.zeros(0)))
+        if fresh and not lr.cycle.fresh:
+            started.append(step)
+    assert started and all(s % every == 0 for s in started), started

@@ -54,7 +54,9 @@ CLAIMS = {
         'arena.profile': 'khepera', 'controller.kind': 'aggregation',
         'learning.task': 'aggregation', 'learning.eval_s': 10.0, 'optimiser.algorithm': 'pso_nr',
         'optimiser.neighbourhood': 'ring', 'optimiser.w': 0.6, 'optimiser.pw': 2.0,
-        'optimiser.nw': 2.0, 'learning.neighbourhood_radius': 0.4, 'dimension': 26},
+        'optimiser.nw': 2.0, 'learning.neighbourhood_radius': 0.4, 'dimension': 26,
+        # "At each evaluative run, the Kheperas are distributed randomly in a 2m x 2m square."
+        'arena.side': 2.0, 'arena.scatter_s': 10.0, 'learning.randomise_s': 0.0},
     'pugh2006_model_a.yaml': {**PUGH2006, 'optimiser.neighbourhood': 'closest_k',
                               'learning.neighbourhood_k': 2},
     'pugh2006_model_b.yaml': {**PUGH2006, 'optimiser.neighbourhood': 'radius',

@@ -367,6 +367,11 @@ class Arena:
         self._read_poses()
         self._time = (self._step + 1) * self.config.control_period
         self._step += 1
+        every = self.config.scatter_every
+        if every and self._step % every == 0:
+            # "At each evaluative run, the Kheperas are distributed randomly" (Pugh 2006).
+            self._apply_poses(random_poses(self._rng_place, self.n, self.profile.radius,
+                                           self.side, PLACEMENT_GAP, WALL_MARGIN))
         t1 = _time.perf_counter()
         readings = self.sense()
         self.timing['physics_s'] += t1 - t0

@@ -41,6 +41,8 @@ class ArenaConfig:
     rab_range: float = 0.8           # range-and-bearing radius (aggregation task)
     rab_range_noise: float = 0.10    # relative std of the range
     rab_bearing_noise: float = 0.1   # std of the bearing, rad
+    scatter_every: int = 0           # re-place all robots at random every this many steps
+                                     # (0: never; Pugh 2006 Sec. 6.1: before every run)
     seed: int = 0
     ir_backend: str = 'analytic'     # 'analytic' | 'bullet' (see IR_BACKENDS)
 
@@ -94,6 +96,7 @@ class ArenaConfig:
         number('rab_range', 0.0, 1000.0, lo_open=True)
         number('rab_range_noise', 0.0, 10.0)
         number('rab_bearing_noise', 0.0, 10.0)
+        integer('scatter_every', 0, 2**31 - 1)
         integer('seed', 0, 2**63 - 1)
         if self.ir_backend not in IR_BACKENDS:
             raise ValueError(f'ArenaConfig.ir_backend must be one of {IR_BACKENDS}, '

@@ -48,6 +48,11 @@ class EvaluationCycle:
         self.max_change = max_wheel_change          # 0: unlimited
         self._wheels = np.zeros(2)                  # last command (the motors' state)
 
+    @property
+    def fresh(self) -> bool:
+        """Started and not stepped yet."""
+        return self.active and self._left == self.randomise_steps + self.eval_steps
+
     def set_eval_s(self, eval_s: float) -> None:
         """Change the evaluation span for the next ``start`` (e.g. the final test's)."""
         self.eval_steps = max(1, steps_for(eval_s, self.control_period))

@@ -17,7 +17,7 @@ from typing import Any
 import yaml
 
 from .controller import CONTROLLER_KINDS, controller_dimension
-from .evaluation import TASKS
+from .evaluation import TASKS, steps_for
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
 from .optimisers.base import BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig
@@ -90,6 +90,9 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'heterogeneity': Param('none', 'sensor heterogeneity (Pugh 2009)',
                                choices=('none', 'offset', 'scale')),
         'heterogeneity_sigma': Param(0.0, 'std of the per-sensor offset or scale', 0.0, 1.0),
+        'scatter_s': Param(0.0, 're-place all robots at random every this many s, and start '
+                           'every evaluation on such an instant (0: never; Pugh 2006 Sec. 6.1: '
+                           'before every run)', 0.0, 3600.0),
     },
     'bridge': {
         'mode': Param('lockstep', 'lockstep or free_run', choices=('lockstep', 'free_run')),
@@ -234,6 +237,13 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
     if learn['task'] == 'aggregation' and out['world'] == 'hardware':
         raise ValueError('learning.task aggregation needs range and bearing, which only the '
                          'simulator provides (world: sim)')
+    scatter = scatter_steps(out)
+    if scatter:
+        period = out['arena']['control_period']
+        for span in ('eval_s', 'final_eval_s'):
+            if steps_for(learn['randomise_s'], period) + steps_for(learn[span], period) > scatter:
+                raise ValueError(f'arena.scatter_s must cover learning.randomise_s + '
+                                 f'learning.{span} (an evaluation between two re-placements)')
     if learn['barrier_timeout_s'] < learn['exchange_s']:
         raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
     return out
@@ -278,7 +288,14 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
                          control_period=exp['arena']['control_period'], seed=exp['seed'],
                          deploy=deploy_weights is not None, deploy_weights=deploy_weights,
                          max_wheel_change=max_wheel_change, controller=kind,
+                         scatter_steps=scatter_steps(exp),
                          optimiser=opt, **exp['learning'])
+
+
+def scatter_steps(exp: dict[str, Any]) -> int:
+    """``arena.scatter_s`` in control steps (0: never): the arena and the learners' clock."""
+    s = exp['arena'].get('scatter_s', 0.0)
+    return steps_for(s, exp['arena']['control_period']) if s else 0
 
 
 def wheel_change_per_step(max_acceleration: float, max_speed: float, control_period: float) -> float:

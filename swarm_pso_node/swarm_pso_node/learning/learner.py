@@ -72,6 +72,8 @@ class LearnerConfig:
     fitness_sensing: str = 'measured'     # proximity term i: 'measured' or 'original' (Pugh 2009)
     controller: str = 'recurrent'         # controller.kind (see controller.py)
     task: str = 'obstacle_avoidance'      # or 'aggregation' (fitness and range-and-bearing input)
+    scatter_steps: int = 0                # the arena re-places the robots every this many steps;
+                                          # evaluations then start on those steps (0: never)
     seed: int = 0
     max_wheel_change: float = 0.0         # motor rate limit per step, fraction of full speed
     deploy: bool = False
@@ -95,6 +97,7 @@ class LearnerConfig:
         need(self.final_runs >= 0, 'final_runs must be >= 0')
         need(self.final_eval_s >= self.control_period, 'final_eval_s too short')
         need(self.pool_size >= 0 and self.pool_runs >= 0, 'pool_size and pool_runs must be >= 0')
+        need(self.scatter_steps >= 0, 'scatter_steps must be >= 0')
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
         need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
         need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
@@ -173,6 +176,7 @@ class RobotLearner:
         self.pool_choice: dict[str, Any] | None = None
         self.in_run_best: dict[str, Any] | None = None
         self._idle_left = 0
+        self._idle_fresh = False
         if config.deploy:
             self.phase = 'deploy'
             self.deploy_cycle = EvaluationCycle(config.n_sensors, config.control_period,
@@ -242,6 +246,9 @@ class RobotLearner:
                 return 0.0, 0.0
             self._start_pool()
         if self.phase == 'pool_test' and self._idle_left > 0:
+            if self._idle_fresh and self._off_grid():
+                return 0.0, 0.0          # an idle slot starts on the grid like a run
+            self._idle_fresh = False
             self._idle_left -= 1
             if self._idle_left == 0:
                 self._next_pool_slot()
@@ -251,11 +258,18 @@ class RobotLearner:
                 return 0.0, 0.0
             self._choose_from_pool()
         if self.phase in ('evaluating', 'pool_test', 'final_test'):
+            if self.cycle.fresh and self._off_grid():
+                return 0.0, 0.0          # stand still until the arena re-places the robots
             left, right, fitness = self.cycle.step(prox, true, rab)
             if fitness is not None:
                 self._evaluation_done(fitness)
             return left, right
         return 0.0, 0.0
+
+    def _off_grid(self) -> bool:
+        """With re-placements (``scatter_steps``), evaluations start only on their steps."""
+        every = self.config.scatter_steps
+        return bool(every) and self.step % every != 0
 
     # ------------------------------------------------------------- learning
     def _start_next_task(self) -> None:
@@ -491,6 +505,7 @@ class RobotLearner:
             # Stand still for as long as a run takes: every robot ends in the same step.
             self.pool_slots.pop(0)
             self._idle_left = self.cycle.randomise_steps + self.cycle.eval_steps
+            self._idle_fresh = True
             return
         self.cycle.start(np.asarray(self.pool[slot][3].position))
 

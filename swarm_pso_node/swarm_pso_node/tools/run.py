@@ -63,7 +63,7 @@ def prepare(args: argparse.Namespace) -> int:
     atomic_write_text(out / 'experiment.yaml', yaml.safe_dump(exp, sort_keys=False))
     params = out / 'params'
     learner = {k: exp[k] for k in ('robots', 'seed')}
-    learner['arena'] = {k: exp['arena'][k] for k in ('profile', 'control_period')}
+    learner['arena'] = {k: exp['arena'][k] for k in ('profile', 'control_period', 'scatter_s')}
     learner['controller'] = exp['controller']
     learner['learning'] = exp['learning']
     learner['optimiser'] = exp['optimiser']
@@ -79,7 +79,8 @@ def prepare(args: argparse.Namespace) -> int:
               'mode': b['mode'], 'real_time_factor': b['real_time_factor'],
               'step_timeout': b['step_timeout'], 'max_misses': b['max_misses'],
               'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused'],
-              'publish_rab': exp['learning']['task'] == 'aggregation'}
+              'publish_rab': exp['learning']['task'] == 'aggregation',
+              'scatter_every': experiment.scatter_steps(exp)}
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if args.resume and Path(args.resume).resolve() != out.resolve():
         _copy_run_state(Path(args.resume), out, exp['robots'])
