@@ -126,6 +126,7 @@ class BridgeConfig:
     publish_rab: bool
     raw_transport: bool
     start_paused: bool = False
+    scatter_every: int = 0
 
     @property
     def period_ns(self) -> int:
@@ -136,7 +137,8 @@ class BridgeConfig:
                            control_period=self.control_period, substeps=self.substeps,
                            sensor_noise=self.sensor_noise, wheel_slip=self.wheel_slip,
                            heterogeneity=self.heterogeneity,
-                           heterogeneity_sigma=self.heterogeneity_sigma, seed=self.seed)
+                           heterogeneity_sigma=self.heterogeneity_sigma, seed=self.seed,
+                           scatter_every=self.scatter_every)
 
 
 def _irange(lo: int, hi: int) -> dict[str, Any]:
@@ -176,6 +178,8 @@ _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
     'max_sim_time': (0.0, 'exit 0 at this simulated time in s (0: unlimited)',
                      _frange(0.0, 1e9)),
     'publish_rab': (False, 'publish /robot_<k>/range_bearing every step', {}),
+    'scatter_every': (0, 're-place all robots at random every this many steps (0: never)',
+                      _irange(0, 2**31 - 1)),
     'start_paused': (False, 'start paused (resume with /bridge/pause false), e.g. to let '
                             'tools discover the swarm first', {}),
     'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
@@ -312,6 +316,7 @@ class SimBridge(Node):
         self.rab_pubs = ([self.create_publisher(RangeBearing, f'{name}/range_bearing',
                                                 SENSOR_QOS) for name in self.names]
                          if cfg.publish_rab else [])
+        self._rab_msgs: list[RangeBearing] = []
         noop: Callable[[Any], None] = lambda _msg: None  # noqa: E731 (the loop takes them)
         for k, name in enumerate(self.names):
             sub = self.create_subscription(TwistStamped, f'{name}/cmd_vel', noop, COMMAND_QOS,
@@ -454,7 +459,8 @@ class SimBridge(Node):
             step_timeout=values['step_timeout'], max_misses=values['max_misses'],
             startup_timeout=values['startup_timeout'], max_steps=values['max_steps'],
             max_sim_time=values['max_sim_time'], publish_rab=values['publish_rab'],
-            raw_transport=values['raw_transport'], start_paused=values['start_paused'])
+            raw_transport=values['raw_transport'], start_paused=values['start_paused'],
+            scatter_every=values['scatter_every'])
 
     def _reject_changes(self, params: list[Parameter]) -> SetParametersResult:
         # Read once at start: a runtime change would silently not apply.
@@ -544,8 +550,11 @@ class SimBridge(Node):
         ns = self.step * self.cfg.period_ns
         sec, nsec = divmod(ns, 1_000_000_000)
         self._stamp = _STAMP.pack(sec, nsec)
-        # Poses and clock first: a learner answering the proximity reading then already
-        # has the poses (neighbourhoods) and the time of this step.
+        # Poses, clock and range and bearing first: a learner answering the proximity
+        # reading then already has the poses (neighbourhoods), the time and the other
+        # robots' range and bearing (aggregation; it waits for that one by stamp anyway).
+        if self.rab_pubs:
+            self._publish_rab(sec, nsec)
         if self.cfg.raw_transport:
             self.poses_pub.publish(self._raw_poses.fill(self._stamp, readings.poses))
             self.clock_pub.publish(CDR_LE + self._stamp)
@@ -567,10 +576,10 @@ class SimBridge(Node):
                 msg.values = readings.proximity[k]
                 msg.true_values = readings.true_proximity[k]
                 pub.publish(msg)
-        if self.rab_pubs:
-            self._publish_rab(sec, nsec)
 
     def _publish_rab(self, sec: int, nsec: int) -> None:
+        """One RangeBearing per robot; drawn once per step (kept for re-sends)."""
+        self._rab_msgs = []
         for k, (idx, ranges, bearings) in enumerate(self.arena.range_and_bearing()):
             msg = RangeBearing()
             msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
@@ -579,12 +588,15 @@ class SimBridge(Node):
             msg.names = [self.names[j] for j in idx]
             msg.ranges = np.asarray(ranges, dtype=float)
             msg.bearings = np.asarray(bearings, dtype=float)
+            self._rab_msgs.append(msg)
             self.rab_pubs[k].publish(msg)
 
     def _resend_pending(self) -> None:
         """Re-send the current readings to live robots that have not answered."""
         for k in range(self.n):
             if self._live[k] and not self._answered[k]:
+                if k < len(self._rab_msgs):
+                    self.rab_pubs[k].publish(self._rab_msgs[k])
                 if self.cfg.raw_transport:
                     self.prox_pubs[k].publish(self._raw_prox.message(k))
                 else:
@@ -789,6 +801,8 @@ class SimBridge(Node):
     def _resend_pending_all(self) -> None:
         for k in range(self.n):
             if self._last_cmd_wall[k] == -math.inf:
+                if k < len(self._rab_msgs):
+                    self.rab_pubs[k].publish(self._rab_msgs[k])
                 if self.cfg.raw_transport:
                     self.prox_pubs[k].publish(self._raw_prox.message(k))
                 else:

@@ -77,7 +77,7 @@ def compare(batch: list[float], reference: list[float]) -> dict[str, float]:
 
 def pybullet_samples(exp: dict[str, Any], weights: np.ndarray, runs: int) -> list[float]:
     learn = exp['learning']
-    return [float(x) for x in final_test(lambda _run, _rng: weights, arena=arena_config(exp),
+    return [float(x) for x in final_test(lambda _run, _rng: weights, config=arena_config(exp),
                                          runs=runs, eval_s=learn['final_eval_s'],
                                          randomise_s=learn['randomise_s'], seed=exp['seed'])]
 

@@ -138,7 +138,7 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
 
     summary = json.loads((out / 'summary.json').read_text())
     for key in ('robots', 'algorithm', 'seed', 'dimension', 'particles', 'iterations_completed',
-                'evaluations', 'best_position', 'best_fitness_estimate', 'final_evaluation',
+                'evaluations', 'best_position', 'in_run_best', 'selected', 'final_evaluation',
                 'sim_time_s', 'wall_time_s', 'real_time_factor', 'robots_failed', 'config'):
         assert key in summary, key
     assert summary['robots'] == 3 and summary['dimension'] == 24 and summary['particles'] == 6
@@ -147,6 +147,12 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
     assert summary['final_evaluation']['runs'] == 3
     assert 0.0 <= summary['final_evaluation']['mean'] <= 1.0
     assert len(summary['best_position']) == 24
+    # The final pool (6 personal bests) re-tested 5 times each over the robots, the best
+    # re-test tested (all 5 runs, unless a robot came up late, e.g. on a loaded machine).
+    assert summary['selected']['by'] == 'retest' and summary['selected']['retest_runs'] >= 1
+    assert summary['best_position'] == summary['selected']['position']
+    if not any(r['stale'] for k in range(3) for r in _records(out, k) if r['type'] == 'iteration'):
+        assert summary['selected']['retest_runs'] == 5
     # pso_nr, 2 particles per robot: 2 evaluations in iteration 0, 2 + 2 re-evaluations after.
     assert summary['evaluations'] == 3 * (2 + 5 * 4)
     for k in range(3):
@@ -159,6 +165,10 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
     ctrl = yaml.safe_load((out / 'best_controller.yaml').read_text())
     assert len(ctrl['weights']) == 24 and ctrl['profile'] == 'khepera3'
     assert (out / 'fitness.png').stat().st_size > 1000
+    # Diversity of the swarm's personal bests, from the bests on /swarm/pbest.
+    assert [r['iteration'] for r in summary['diversity_per_iteration']] == list(range(6))
+    assert all(r['pbests'] == 6 and r['euclidean'] > 0 for r in summary['diversity_per_iteration'])
+    assert (out / 'diversity.png').stat().st_size > 1000
     assert 'iter    6/6' in log
 
 
@@ -187,6 +197,27 @@ def test_in_process_run_equals_the_multi_process_run(tmp_path, ros_env):
     a, b = _fitness_records(multi, 3), _fitness_records(single, 3)
     assert len(a) == len(b) == 3 * 3
     assert a == b
+
+
+def test_aggregation_over_ros_equals_in_process(tmp_path, ros_env):
+    """The learners take /robot_<k>/range_bearing in step with their readings."""
+    multi, single = tmp_path / 'multi', tmp_path / 'single'
+    # Robots re-placed every 20 steps (0.5 s random speeds + 2 s evaluation), as Pugh 2006.
+    agg = ['--set', 'controller.kind=aggregation', '--set', 'learning.task=aggregation',
+           '--set', 'arena.scatter_s=2.56']
+    proc = _launch(multi, ros_env, '--set', 'bridge.step_timeout=10.0', *agg)
+    log = _finish(proc)
+    assert proc.returncode == 0, log
+    res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--out', str(single),
+                          '--in-process', *agg], env=_env(ros_env), capture_output=True,
+                         text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    a, b = _fitness_records(multi, 3), _fitness_records(single, 3)
+    assert len(a) == len(b) == 3 * 3
+    assert a == b
+    # Aggregation fitness: robots in range / total, so multiples of 1/3 here.
+    assert all(abs(f * 3 - round(f * 3)) < 1e-9 for _, _, fs in a for f in fs)
+    assert json.loads((multi / 'summary.json').read_text())['dimension'] == 2 * (9 + 5)
 
 
 def test_a_killed_learner_does_not_stop_the_run(tmp_path, ros_env):

@@ -464,7 +464,7 @@ def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[floa
     from ..analyse import final_test
     from ..inprocess import arena_config
     learn = exp['learning']
-    samples = final_test(lambda run, rng: weights, arena=arena_config(exp),
+    samples = final_test(lambda run, rng: weights, config=arena_config(exp),
                          runs=learn['final_runs'], eval_s=learn['final_eval_s'],
                          randomise_s=learn['randomise_s'], seed=exp['seed'])
     return [float(s) for s in samples]

@@ -1,7 +1,7 @@
 """Experiment configuration: one YAML file per paper set-up, resolved and validated.
 
-An experiment file has the sections ``arena``, ``bridge``, ``learning`` and
-``optimiser`` plus top-level ``robots``, ``seed`` and ``world``. ``PARAMETERS`` is the
+An experiment file has the sections ``arena``, ``bridge``, ``controller``, ``learning``
+and ``optimiser`` plus top-level ``robots``, ``seed`` and ``world``. ``PARAMETERS`` is the
 single table of every learner parameter with its type, default, range and meaning;
 the ROS learner node declares its parameters from it and the launcher validates
 experiment files against it, so both reject the same bad values.
@@ -16,9 +16,11 @@ from typing import Any
 
 import yaml
 
+from .controller import CONTROLLER_KINDS, controller_dimension
+from .evaluation import TASKS, steps_for
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
-from .optimisers.base import NEIGHBOURHOODS, OptimiserConfig
+from .optimisers.base import BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig
 
 
 @dataclass(frozen=True)
@@ -88,6 +90,9 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'heterogeneity': Param('none', 'sensor heterogeneity (Pugh 2009)',
                                choices=('none', 'offset', 'scale')),
         'heterogeneity_sigma': Param(0.0, 'std of the per-sensor offset or scale', 0.0, 1.0),
+        'scatter_s': Param(0.0, 're-place all robots at random every this many s, and start '
+                           'every evaluation on such an instant (0: never; Pugh 2006 Sec. 6.1: '
+                           'before every run)', 0.0, 3600.0),
     },
     'bridge': {
         'mode': Param('lockstep', 'lockstep or free_run', choices=('lockstep', 'free_run')),
@@ -97,7 +102,15 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'startup_timeout': Param(60.0, 'wall seconds to wait for every robot at start', 0.0, 3600.0),
         'start_paused': Param(False, 'start paused; resume with the /bridge/pause service'),
     },
+    'controller': {
+        'kind': Param('recurrent', 'controller architecture (recurrent: Di Mario / Pugh; '
+                      'fan2017: Fan et al. 2017; aggregation: Pugh 2006 Sec. 6)',
+                      choices=CONTROLLER_KINDS),
+    },
     'learning': {
+        'task': Param('obstacle_avoidance', 'what is learned: obstacle_avoidance (Floreano & '
+                      'Mondada fitness) or aggregation (Pugh 2006 Sec. 6: robots in range / '
+                      'total; needs controller.kind aggregation)', choices=TASKS),
         'iterations': Param(30, 'optimiser iterations N_i', 1, 100000),
         'eval_s': Param(20.0, 'evaluation span t_e (robot seconds)', 0.01, 3600.0),
         'randomise_s': Param(3.0, 'random-speed pose randomisation before each evaluation (s)', 0.0, 60.0),
@@ -107,8 +120,17 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'barrier_timeout_s': Param(60.0, 'give up on silent neighbours after (robot seconds)', 0.001, 36000.0),
         'final_runs': Param(40, 'runs of the best solution in the final test', 0, 100000),
         'final_eval_s': Param(20.0, 'duration of each final-test run (s)', 0.01, 3600.0),
+        'pool_size': Param(0, 'personal bests re-tested before the final test, best estimates '
+                           'first (0: the whole final pool; lecture W11)', 0, 100000),
+        'pool_runs': Param(5, 'runs of final_eval_s per pool candidate; the best re-tested mean '
+                           'goes to the final test (lecture W11: 5; 0: test the best estimate)',
+                           0, 1000),
         'neighbourhood_k': Param(2, 'k of the closest_k neighbourhood (Model A)', 1, 1000),
         'neighbourhood_radius': Param(0.8, 'r of the radius neighbourhood (Model B, m)', 0.001, 100.0),
+        'fitness_sensing': Param('measured', "proximity term i of the fitness: 'measured' (what the "
+                                 "robot senses, noise and bias included) or 'original' (the true "
+                                 "activations, Pugh 2009 Sec. 4.1; simulation only)",
+                                 choices=('measured', 'original')),
     },
     'optimiser': {
         'algorithm': Param(_OPT.algorithm, 'optimiser', choices=tuple(sorted(ALGORITHMS))),
@@ -127,6 +149,28 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'ocba_delta': Param(_OPT.ocba_delta, 'pso_ocba: samples per allocation step', 1, 1000),
         'ocba_budget': Param(_OPT.ocba_budget, 'pso_ocba: evaluations per particle per iteration', 2, 100000),
         'homogeneous': Param(_OPT.homogeneous, 'all robots evaluate the same candidate (group fitness)'),
+        'velocity_form': Param(_OPT.velocity_form, "pso: 'standard' v = w v + pw r (x* - x) + nw r "
+                               "(x*' - x) (Di Mario Eq. 2) or 'pugh' v = w (v + ...) (Pugh 2006)",
+                               choices=VELOCITY_FORMS),
+        'ga_crossover': Param(_OPT.ga_crossover, 'ga_nr: one-point crossover probability '
+                              '(Pugh 2006: 0.6, 2009: 0.2)', 0.0, 1.0),
+        'ga_mutation': Param(_OPT.ga_mutation, 'ga_nr: per-gene mutation probability (Pugh: 0.15)',
+                             0.0, 1.0),
+        'ga_mutation_range': Param(_OPT.ga_mutation_range, 'ga_nr: mutation adds U[-r, r] '
+                                   '(Pugh 2006: 5, 2009: 20)', 0.0, 1e6),
+        'ba_fmin': Param(_OPT.ba_fmin, 'ba: lowest frequency (Yang: 0)', -1e6, 1e6),
+        'ba_fmax': Param(_OPT.ba_fmax, 'ba: highest frequency (Yang: 2)', -1e6, 1e6),
+        'ba_alpha': Param(_OPT.ba_alpha, 'ba: loudness decay A <- alpha A (Yang: 0.9)', 0.0, 1.0),
+        'ba_gamma': Param(_OPT.ba_gamma, 'ba: pulse-rate growth r = r0 (1 - e^(-gamma t)) (Yang: 0.9)',
+                          0.0, 1.0),
+        'ba_loudness': Param(_OPT.ba_loudness, 'ba: initial loudness A0 (Yang: 1)', 0.0, 1e6),
+        'ba_pulse_rate': Param(_OPT.ba_pulse_rate, 'ba: pulse rate r0 (Yang: 0.5)', 0.0, 1.0),
+        'ba_attraction': Param(_OPT.ba_attraction, "ba: 'toward' v += (x* - x) f; 'printed' v += "
+                               "(x - x*) f, Fan Eq. 2 as printed, which repels", choices=BA_ATTRACTIONS),
+        'gwo_a0': Param(_OPT.gwo_a0, 'gwo: a decreases linearly from a0 to 0 (Mirjalili, Fan: 2)',
+                        0.0, 100.0),
+        'gwo_iterations': Param(0, 'gwo: iterations over which a reaches 0 (0: learning.iterations)',
+                                0, 100000),
     },
 }
 
@@ -182,9 +226,24 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
     o = out['optimiser']
     if o['init_low'] >= o['init_high']:
         raise ValueError('optimiser.init_low must be < optimiser.init_high')
+    if o['ba_fmin'] > o['ba_fmax']:
+        raise ValueError('optimiser.ba_fmin must be <= optimiser.ba_fmax')
     if o['ocba_budget'] < o['ocba_n0']:
         raise ValueError('optimiser.ocba_budget must be >= optimiser.ocba_n0')
     learn = out['learning']
+    if (learn['task'] == 'aggregation') != (out['controller']['kind'] == 'aggregation'):
+        raise ValueError('learning.task aggregation and controller.kind aggregation go together '
+                         f"(got task {learn['task']!r}, kind {out['controller']['kind']!r})")
+    if learn['task'] == 'aggregation' and out['world'] == 'hardware':
+        raise ValueError('learning.task aggregation needs range and bearing, which only the '
+                         'simulator provides (world: sim)')
+    scatter = scatter_steps(out)
+    if scatter:
+        period = out['arena']['control_period']
+        for span in ('eval_s', 'final_eval_s'):
+            if steps_for(learn['randomise_s'], period) + steps_for(learn[span], period) > scatter:
+                raise ValueError(f'arena.scatter_s must cover learning.randomise_s + '
+                                 f'learning.{span} (an evaluation between two re-placements)')
     if learn['barrier_timeout_s'] < learn['exchange_s']:
         raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
     return out
@@ -217,18 +276,26 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
     ``max_wheel_change`` comes from the robot profile (see ``wheel_change_per_step``).
     """
     n = exp['robots']
-    dim = 2 * (n_sensors + 3)
+    kind = exp['controller']['kind']
+    dim = controller_dimension(n_sensors, kind)
     o = dict(exp['optimiser'])
     if o['homogeneous']:
         # Every robot runs a replica of one optimiser: same seed, everyone hears everyone.
         o.update(shared_seed=exp['seed'], neighbourhood='global')
-    opt = OptimiserConfig.from_dict({**o, 'dim': dim, 'n_robots': n,
-                                     'gwo_iterations': exp['learning']['iterations']})
+    o['gwo_iterations'] = o['gwo_iterations'] or exp['learning']['iterations']
+    opt = OptimiserConfig.from_dict({**o, 'dim': dim, 'n_robots': n})
     return LearnerConfig(robot_index=robot_index, n_robots=n, n_sensors=n_sensors,
                          control_period=exp['arena']['control_period'], seed=exp['seed'],
                          deploy=deploy_weights is not None, deploy_weights=deploy_weights,
-                         max_wheel_change=max_wheel_change,
+                         max_wheel_change=max_wheel_change, controller=kind,
+                         scatter_steps=scatter_steps(exp),
                          optimiser=opt, **exp['learning'])
+
+
+def scatter_steps(exp: dict[str, Any]) -> int:
+    """``arena.scatter_s`` in control steps (0: never): the arena and the learners' clock."""
+    s = exp['arena'].get('scatter_s', 0.0)
+    return steps_for(s, exp['arena']['control_period']) if s else 0
 
 
 def wheel_change_per_step(max_acceleration: float, max_speed: float, control_period: float) -> float:

@@ -5,7 +5,7 @@ Layout of a run folder::
     experiment.yaml            the resolved configuration
     robot_<k>.jsonl            one record per robot per iteration, then a 'final' record
     checkpoints/robot_<k>.json written atomically after every iteration
-    summary.json, fitness.png, best_controller.yaml   written by ``collect``
+    summary.json, fitness.png, diversity.png, best_controller.yaml   written by ``collect``
 """
 from __future__ import annotations
 
@@ -122,6 +122,53 @@ def iteration_table(records_by_robot: dict[str, list[dict]]) -> list[dict[str, A
     return rows
 
 
+def diversity_table(records_by_robot: dict[str, list[dict]]) -> list[dict[str, Any]]:
+    """Per iteration: the swarm's personal-best diversity, from the record that saw most.
+
+    Every robot computes it from the bests on /swarm/pbest (``swarm_diversity`` of its
+    records); the one that heard most personal bests counts (ties: the first robot).
+    """
+    per_iter: dict[int, tuple] = {}
+    for robot, records in sorted(records_by_robot.items(), key=lambda kv: _robot_key(kv[0])):
+        for r in records:
+            d = r.get('swarm_diversity') if r.get('type') == 'iteration' else None
+            if d is None:
+                continue
+            it = int(r['iteration'])
+            if it not in per_iter or d['pbests'] > per_iter[it][1]['pbests']:
+                per_iter[it] = (robot, d)
+    return [{'iteration': it, 'euclidean': d['euclidean'], 'entropic': d['entropic'],
+             'pbests': d['pbests'], 'robot': robot}
+            for it, (robot, d) in sorted(per_iter.items())]
+
+
+def _robot_key(name: str) -> int:
+    tail = name.rsplit('_', 1)[-1]
+    return int(tail) if tail.isdigit() else 0
+
+
+def plot_diversity(rows: list[dict[str, Any]], path: str | Path, title: str) -> None:
+    """Euclidean and entropic diversity of the personal bests (like Pugh 2009 Fig. 8)."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
+    fig, axes = plt.subplots(1, 2, figsize=(8.0, 3.6), dpi=100)
+    its = [r['iteration'] + 1 for r in rows]
+    for ax, key, label in zip(axes, ('euclidean', 'entropic'),
+                              ('Euclidean diversity', 'entropic diversity (social entropy)')):
+        ax.plot(its, [r[key] for r in rows])
+        ax.set_xlabel('iteration')
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        ax.set_ylabel(label)
+        ax.set_ylim(bottom=0.0)
+        ax.grid(alpha=0.3)
+    fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def plot_fitness(rows: list[dict[str, Any]], path: str | Path, title: str) -> None:
     """Swarm fitness per iteration (like Di Mario Fig. 12)."""
     import matplotlib
@@ -153,19 +200,13 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
     n = int(exp['robots'])
     records = {f'robot_{k}': read_records(out / f'robot_{k}.jsonl') for k in range(n)}
     rows = iteration_table(records)
+    diversity = diversity_table(records)
     # A resumed run may hold an older final test of a robot too: its last one counts.
     finals = [[r for r in recs if r.get('type') == 'final'][-1] for recs in records.values()
               if any(r.get('type') == 'final' for r in recs)]
     iterations = [r for recs in records.values() for r in recs if r.get('type') == 'iteration']
-    # The swarm's best: the final test's choice if there was one, else the best estimate.
-    best_pos, best_est = None, float('nan')
-    if finals:
-        f = max(finals, key=lambda r: r['best_fitness_estimate'])
-        best_pos, best_est = f['best_position'], f['best_fitness_estimate']
-    elif iterations:
-        r = max(iterations, key=lambda r: r.get('best_estimate', -math.inf))
-        best_est = r.get('best_estimate', float('nan'))
-        best_pos = r.get('best_position')
+    selected, in_run_best = _selection(finals, iterations, exp)
+    best_pos = selected['position']
     samples = [s for f in sorted(finals, key=lambda r: r['robot']) for s in f['samples']]
     # The batch engine also records its own final test beside the reference physics'.
     batch_samples = [s for f in sorted(finals, key=lambda r: r['robot'])
@@ -182,9 +223,11 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'evaluations': sum(max([r.get('evaluations', 0) for r in recs
                                 if r.get('type') == 'iteration'], default=0)
                            for recs in records.values()),
-        'best_position': best_pos,
-        'best_fitness_estimate': best_est,
+        'best_position': best_pos,            # the controller of the final test (= selected)
+        'in_run_best': in_run_best,
+        'selected': selected,
         'final_evaluation': {
+            'of': 'selected',
             'runs': len(samples),
             'eval_s': exp['learning']['final_eval_s'],
             'mean': float(np.mean(samples)) if samples else None,
@@ -196,6 +239,7 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'real_time_factor': sim_time / wall_time_s if wall_time_s and wall_time_s > 0 else None,
         'robots_failed': sorted(robots_failed),
         'fitness_per_iteration': rows,
+        'diversity_per_iteration': diversity,     # of the swarm's personal bests
         'config': exp,
     }
     if batch_samples:
@@ -207,19 +251,58 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
     if summary['engine'] is None:
         del summary['engine']
     atomic_write_text(out / 'summary.json', json.dumps(summary, indent=2, default=_jsonable))
+    title = f"{exp['optimiser']['algorithm']}, {n} robots, seed {exp['seed']}"
     if rows:
-        plot_fitness(rows, out / 'fitness.png',
-                     f"{exp['optimiser']['algorithm']}, {n} robots, seed {exp['seed']}")
+        plot_fitness(rows, out / 'fitness.png', title)
+    if diversity:
+        plot_diversity(diversity, out / 'diversity.png', title)
     if best_pos is not None:
-        write_controller(out / 'best_controller.yaml', best_pos, best_est,
-                         exp['arena']['profile'], profile)
+        write_controller(out / 'best_controller.yaml', best_pos, selected['estimate'],
+                         exp['arena']['profile'], profile,
+                         (exp.get('controller') or {}).get('kind', 'recurrent'))
     return summary
 
 
+def _selection(finals: list[dict], iterations: list[dict], exp: dict[str, Any]
+               ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """What the final test tested (``selected``) and the in-run best estimate.
+
+    The robots agree on the choice; should they not (faults), the choice most of them
+    tested counts (ties: the lowest robot).
+    """
+    learn = exp['learning']
+    in_run = {'measure': 'highest personal-best estimate at the end of learning '
+                         '(Fan et al. 2017, Table 1 "best fitness")',
+              'estimate': float('nan'), 'samples': 0, 'position': None}
+    selected = {'by': 'estimate', 'pool_size': learn.get('pool_size', 0),
+                'runs_per_candidate': learn.get('pool_runs', 0), 'eval_s': learn['final_eval_s'],
+                'estimate': float('nan'), 'retest_mean': None, 'retest_runs': 0,
+                'position': None}
+    if finals:
+        votes: dict[tuple, list[dict]] = {}
+        for f in sorted(finals, key=lambda r: r['robot']):
+            votes.setdefault(tuple(f['best_position']), []).append(f)
+        f = max(votes.values(), key=len)[0]
+        selected.update(by=f.get('selection', 'estimate'), estimate=f['best_fitness_estimate'],
+                        retest_mean=f.get('best_retest_mean'), retest_runs=f.get('best_retest_runs', 0),
+                        position=f['best_position'], pool_size=len(f.get('pool', [])))
+        if f.get('in_run_best'):
+            in_run.update({k: f['in_run_best'][k] for k in ('estimate', 'samples', 'position')})
+        else:
+            in_run.update(estimate=f['best_fitness_estimate'], position=f['best_position'])
+    elif iterations:
+        r = max(iterations, key=lambda r: r.get('best_estimate', -math.inf))
+        in_run.update(estimate=r.get('best_estimate', float('nan')),
+                      samples=r.get('best_samples', 0), position=r.get('best_position'))
+        selected.update(estimate=in_run['estimate'], position=in_run['position'])
+    return selected, in_run
+
+
 def write_controller(path: str | Path, weights: list[float], estimate: float,
-                     profile_name: str, profile: dict[str, Any] | None = None) -> None:
-    doc = {'format': 1, 'profile': profile_name, 'weights': [float(w) for w in weights],
-           'fitness_estimate': float(estimate)}
+                     profile_name: str, profile: dict[str, Any] | None = None,
+                     kind: str = 'recurrent') -> None:
+    doc = {'format': 1, 'profile': profile_name, 'controller': kind,
+           'weights': [float(w) for w in weights], 'fitness_estimate': float(estimate)}
     if profile is not None:
         doc['profile_data'] = profile
     atomic_write_text(path, yaml.safe_dump(doc, sort_keys=False))
@@ -239,3 +322,13 @@ def load_controller(path: str | Path, dim: int | None = None) -> tuple[list[floa
     if dim is not None and len(weights) != dim:
         raise ValueError(f'{path}: {len(weights)} weights, the profile needs {dim}')
     return weights, str(doc.get('profile', ''))
+
+
+def controller_kind(path: str | Path) -> str:
+    """The ``controller`` kind of a best_controller.yaml (files before it: recurrent)."""
+    try:
+        doc = yaml.safe_load(Path(path).read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'cannot read controller {path}: {exc}') from None
+    kind = doc.get('controller', 'recurrent') if isinstance(doc, dict) else 'recurrent'
+    return str(kind)

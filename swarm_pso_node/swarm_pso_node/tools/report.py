@@ -16,8 +16,9 @@ Reads DIR/sweep.json and DIR/runs/*/result.json (written by scripts/sweep) and w
 
 Metrics (per run): ``final_mean`` (the final test of the swarm's best, reference
 physics), ``final_batch_mean`` (the batch engine's own final test), ``best_estimate``
-(the in-run estimate of the best), ``iterations``, ``evaluations``, ``sim_time_s``,
-``wall_time_s``.
+(the in-run estimate of the best: Fan et al.'s Table 1 measure), ``selected_retest_mean``
+(the final-pool re-test of the selected controller), ``iterations``, ``evaluations``,
+``sim_time_s``, ``wall_time_s``.
 """
 from __future__ import annotations
 
@@ -35,8 +36,8 @@ from scipy import stats
 
 from ..learning.results import atomic_write_text
 
-METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'iterations', 'evaluations',
-           'sim_time_s', 'wall_time_s')
+METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
+           'iterations', 'evaluations', 'sim_time_s', 'wall_time_s')
 
 
 def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:

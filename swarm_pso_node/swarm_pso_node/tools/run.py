@@ -53,6 +53,7 @@ def prepare(args: argparse.Namespace) -> int:
         exp = experiment.load(args.config, overrides)
     if args.world:
         exp['world'] = args.world
+        exp = experiment.validate(exp)
     profile = load_profile(exp['arena']['profile'])
     n_sensors = len(profile.ir_bearings)
     cfg = experiment.learner_config(exp, 0, n_sensors)
@@ -63,7 +64,8 @@ def prepare(args: argparse.Namespace) -> int:
     atomic_write_text(out / 'experiment.yaml', yaml.safe_dump(exp, sort_keys=False))
     params = out / 'params'
     learner = {k: exp[k] for k in ('robots', 'seed')}
-    learner['arena'] = {k: exp['arena'][k] for k in ('profile', 'control_period')}
+    learner['arena'] = {k: exp['arena'][k] for k in ('profile', 'control_period', 'scatter_s')}
+    learner['controller'] = exp['controller']
     learner['learning'] = exp['learning']
     learner['optimiser'] = exp['optimiser']
     learner['output_dir'] = str(out.resolve())
@@ -77,7 +79,9 @@ def prepare(args: argparse.Namespace) -> int:
               'heterogeneity': a['heterogeneity'], 'heterogeneity_sigma': a['heterogeneity_sigma'],
               'mode': b['mode'], 'real_time_factor': b['real_time_factor'],
               'step_timeout': b['step_timeout'], 'max_misses': b['max_misses'],
-              'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused']}
+              'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused'],
+              'publish_rab': exp['learning']['task'] == 'aggregation',
+              'scatter_every': experiment.scatter_steps(exp)}
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if args.resume and Path(args.resume).resolve() != out.resolve():
         _copy_run_state(Path(args.resume), out, exp['robots'])
@@ -189,16 +193,20 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
           + (f" (RTF {rtf:.1f}x)" if rtf else ''))
     if fe['runs']:
         std = f" ± {fe['std']:.3f}" if fe['std'] is not None else ''
-        print(f"final test of the best controller: {fe['runs']} runs of {fe['eval_s']:g} s, "
-              f"fitness {fe['mean']:.3f}{std} (estimate during learning "
-              f"{summary['best_fitness_estimate']:.3f})")
+        sel = summary['selected']
+        how = (f"chosen by re-test of {sel['pool_size']} pool candidates x "
+               f"{sel['runs_per_candidate']} runs: {sel['retest_mean']:.3f}"
+               if sel['by'] == 'retest' else 'chosen by its estimate')
+        print(f"final test of the selected controller ({how}): {fe['runs']} runs of "
+              f"{fe['eval_s']:g} s, fitness {fe['mean']:.3f}{std}; in-run best estimate "
+              f"{summary['in_run_best']['estimate']:.3f}")
     fb = summary.get('final_evaluation_batch')
     if fb:
         print(f"  (final test in {fe.get('physics', 'pybullet')}; the batch engine's own: "
               f"{fb['runs']} runs, fitness {fb['mean']:.3f})")
     if summary['robots_failed']:
         print(f"robots failed: {', '.join(summary['robots_failed'])}")
-    print(f'results in {out}/ (summary.json, fitness.png, best_controller.yaml, robot_<k>.jsonl)')
+    print(f'results in {out}/ (summary.json, fitness.png, diversity.png, best_controller.yaml, robot_<k>.jsonl)')
 
 
 def inprocess(args: argparse.Namespace) -> int:

@@ -269,7 +269,9 @@ def metrics(summary: dict[str, Any]) -> dict[str, Any]:
     fe = summary['final_evaluation']
     fb = summary.get('final_evaluation_batch') or {}
     return {'final_mean': fe['mean'], 'final_std': fe['std'], 'final_runs': fe['runs'],
-            'final_batch_mean': fb.get('mean'), 'best_estimate': summary['best_fitness_estimate'],
+            'final_batch_mean': fb.get('mean'),
+            'best_estimate': summary['in_run_best']['estimate'],       # Fan's Table 1 measure
+            'selected_retest_mean': summary['selected'].get('retest_mean'),
             'iterations': summary['iterations_completed'], 'evaluations': summary['evaluations'],
             'sim_time_s': summary['sim_time_s'], 'wall_time_s': summary['wall_time_s']}
 

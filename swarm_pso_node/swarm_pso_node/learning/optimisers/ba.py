@@ -16,9 +16,11 @@ the best solution of each of its bats, ``is_pbest=True``). Iteration 0 only
 evaluates the initial positions (velocities 0).
 
 Choices (Fan gives no numbers): fmin = 0, fmax = 2, A0 = 1, r0 = 0.5,
-alpha = gamma = 0.9 (Yang's defaults, the config's); the attraction is written
-(x* - x): the printed (x - x*) accumulated in v pushes bats away from x*, the
-well-known sign slip. ``vmax`` clamps the velocity as in PSO.
+alpha = gamma = 0.9 (Yang's defaults, the config's ``ba_*`` keys). The attraction
+is a documented switch, ``ba_attraction``: ``toward`` (default) writes (x* - x);
+``printed`` uses Fan's Eq. 2 (and Yang's) as printed, (x - x*), which accumulated in
+v pushes bats away from x*, the well-known sign slip. ``vmax`` clamps the velocity
+as in PSO.
 """
 from __future__ import annotations
 
@@ -29,7 +31,7 @@ import numpy as np
 
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
-from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds, diversity
+from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds
 
 
 class BatAgent(BookAgent):
@@ -90,7 +92,8 @@ class BatAgent(BookAgent):
         c = self.config
         evaluated = self.proposal.copy()
         freq = c.ba_fmin + (c.ba_fmax - c.ba_fmin) * self.rng.random(self.ppr)
-        self.v = np.clip(self.v + (self.gbest_pos - self.x) * freq[:, None], -c.vmax, c.vmax)
+        pull = self.gbest_pos - self.x if c.ba_attraction == 'toward' else self.x - self.gbest_pos
+        self.v = np.clip(self.v + pull * freq[:, None], -c.vmax, c.vmax)
         prop = self.x + self.v
         walk = self.rng.random(self.ppr) > self.pulse
         eps = self.rng.uniform(-1.0, 1.0, (self.ppr, self.dim))
@@ -117,7 +120,7 @@ class BatAgent(BookAgent):
         return {'iteration': self.iteration, 'algorithm': 'ba', 'robot_index': self.robot_index,
                 'particles': parts, 'gbest_id': cid_to_list(self.gbest_id),
                 'gbest_value': self.gbest_val, 'neighbours': list(self.neighbours_used),
-                'evaluations': self.evaluations, 'diversity': diversity(evaluated)}
+                'evaluations': self.evaluations}
 
     def best(self) -> tuple[np.ndarray, float, int]:
         known = [(self.merged(c).mean, -j, j) for j, c in enumerate(self.best_id) if c is not None]

@@ -5,6 +5,9 @@ Update (Di Mario & Martinoli 2014, Eq. 2), per particle i and dimension j::
     v_ij = w v_ij + pw r1_ij (x*_ij - x_ij) + nw r2_ij (x*_i'j - x_ij),  r ~ U[0, 1)
     |v_ij| <= vmax,   x_ij += v_ij      (then clipped to [bounds_low, bounds_high] if set)
 
+With ``velocity_form = 'pugh'`` (Pugh & Martinoli 2006, Sec. 2) the inertia multiplies
+the whole sum: v_ij = w (v_ij + pw r1_ij (x*_ij - x_ij) + nw r2_ij (x*_i'j - x_ij)).
+
 Positions and velocities start uniform in [init_low, init_high] (velocities then
 clamped to vmax). Per iteration each robot evaluates its particles' positions
 once (``pso``), ``rep_k`` times averaged (``pso_rep``, lecture "PSO rep"), or once
@@ -35,7 +38,7 @@ import numpy as np
 from ..neighbourhood import ring_particle_neighbours
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
-from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds, diversity
+from .common import BookAgent, cid_from_list, cid_to_list, clip_to_bounds
 
 
 def pso_velocity_update(x: np.ndarray, v: np.ndarray, pbest: np.ndarray, nbest: np.ndarray,
@@ -47,7 +50,10 @@ def pso_velocity_update(x: np.ndarray, v: np.ndarray, pbest: np.ndarray, nbest: 
     """
     r1 = rng.random(x.shape)
     r2 = rng.random(x.shape)
-    v = config.w * v + config.pw * r1 * (pbest - x) + config.nw * r2 * (nbest - x)
+    if config.velocity_form == 'pugh':
+        v = config.w * (v + config.pw * r1 * (pbest - x) + config.nw * r2 * (nbest - x))
+    else:
+        v = config.w * v + config.pw * r1 * (pbest - x) + config.nw * r2 * (nbest - x)
     v = np.clip(v, -config.vmax, config.vmax)
     return clip_to_bounds(x + v, config), v
 
@@ -191,8 +197,7 @@ class PSOAgent(BookAgent):
                 **used[j]})
         return {'iteration': self.iteration, 'algorithm': self.config.algorithm,
                 'robot_index': self.robot_index, 'particles': parts,
-                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations,
-                'diversity': diversity(evaluated)}
+                'neighbours': list(self.neighbours_used), 'evaluations': self.evaluations}
 
     def best(self) -> tuple[np.ndarray, float, int]:
         known = [(self.merged(c).mean, -j, j) for j, c in enumerate(self.pbest_id) if c is not None]
