@@ -92,14 +92,16 @@ def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
                side: float = 1.0, runs: int = 40, eval_s: float = 20.0, randomise_s: float = 3.0,
                seed: int = 0, kind: str = 'recurrent',
                task: str = 'obstacle_avoidance', scatter: bool = False,
-               config: ArenaConfig | None = None) -> np.ndarray:
+               config: ArenaConfig | None = None,
+               fitness_sensing: str = 'measured') -> np.ndarray:
     """F of ``runs`` evaluations (all robots run the run's controller at once, like the
     learners' final test: randomise the pose, then evaluate); returns (runs,) samples
     taken round-robin from the robots. ``task`` aggregation feeds range and bearing
     and scores robots in range / total (the learners' aggregation fitness); ``scatter``
     re-places the robots at random before every run (Pugh 2006 Sec. 6.1). ``config``
     (a run's own arena: noise, slip, heterogeneity, scattering) replaces ``profile``,
-    ``robots``, ``side`` and ``scatter``."""
+    ``robots``, ``side`` and ``scatter``; ``fitness_sensing`` as learning.fitness_sensing
+    (the proximity term from the measured or the original readings)."""
     if config is None:
         period = ArenaConfig().control_period
         every = round(randomise_s / period) + round(eval_s / period) if scatter else 0
@@ -129,7 +131,8 @@ def final_test(weights_for_run, *, profile: str = 'khepera3', robots: int = 4,
                 for k, c in enumerate(cycles):
                     if done[k] is None:
                         cmd[k, 0], cmd[k, 1], done[k] = c.step(
-                            r.proximity[k], r.true_proximity[k],
+                            r.proximity[k], r.proximity[k] if fitness_sensing == 'measured'
+                            else r.true_proximity[k],
                             rab[k][1:] if rab is not None else None)
                 arena.set_wheels(cmd)
                 r = arena.step()

@@ -14,10 +14,11 @@ poses at that moment), updates, and the next round begins. Exchanging costs
 once per evaluation and robot (ask/tell, random pose-randomisation speeds) and once
 per exchange; the control steps are numpy over all robots of all runs.
 
-After learning, every run re-tests the swarm's best (the highest personal-best mean
-in the robots' last messages, as `RobotLearner.swarm_best`) ``final_runs`` times in
-the batch engine and, by default, in the PyBullet arena (the reference physics; the
-numbers reported as the final test). Records and outputs are those of the other
+After learning, every run selects its controller as `RobotLearner` does (the final
+pool of the robots' personal bests, re-tested ``learning.pool_runs`` times each, spread
+over the robots, in the batch engine; the best re-tested mean wins) and tests it
+``final_runs`` times in the batch engine and, by default, in the PyBullet arena (the
+reference physics; the numbers reported as the final test). Records and outputs are those of the other
 engines (robot_<k>.jsonl, then ``collect`` writes summary.json, fitness.png,
 best_controller.yaml).
 
@@ -40,10 +41,11 @@ import yaml
 
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.evaluation import steps_for
-from swarm_pso_node.learning.learner import robot_seeds
+from swarm_pso_node.learning.learner import pbest_diversity, pool_choice, rank_pool, robot_seeds
 from swarm_pso_node.learning.neighbourhood import robot_neighbours
 from swarm_pso_node.learning.optimisers import make_agent
-from swarm_pso_node.learning.protocol import ShareMessage
+from swarm_pso_node.learning.protocol import CandidateReport, ShareMessage
+from swarm_pso_node.learning.stats import RunningStats
 from swarm_pso_node.learning.results import RecordWriter, atomic_write_text
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
 
@@ -76,6 +78,17 @@ def check_supported(exp: dict[str, Any]) -> None:
         raise ValueError(f"the batch engine simulates; world {exp['world']!r} needs --engine ros")
     if exp['learning']['sync'] != 'barrier':
         raise ValueError('the batch engine runs synchronous rounds: learning.sync must be barrier')
+    kind = exp.get('controller', {}).get('kind', 'recurrent')
+    if kind != 'recurrent':
+        raise ValueError(f'the batch engine has the recurrent controller only; controller.kind '
+                         f'{kind!r} needs --engine inprocess or ros')
+    task = exp['learning'].get('task', 'obstacle_avoidance')
+    if task != 'obstacle_avoidance':
+        raise ValueError(f'the batch engine learns obstacle avoidance only; learning.task {task!r} '
+                         'needs --engine inprocess or ros')
+    if experiment.scatter_steps(exp):
+        raise ValueError('the batch engine does not re-place robots (arena.scatter_s); '
+                         'use --engine inprocess or ros')
 
 
 class _Run:
@@ -116,6 +129,14 @@ class _Run:
         self.samples: list[list[float]] = [[] for _ in range(n)]
         self.last_msgs: dict[int, ShareMessage] = {}
         self.steps = 0                      # control steps of simulated time so far
+        self.fitness_measured = learn['fitness_sensing'] == 'measured'
+        self.dim = self.configs[0].optimiser.dim
+        # Final-pool selection (lecture W11), then the final test: as RobotLearner.
+        self.pool: list = []
+        self.pool_slots: list[list[int | None]] = [[] for _ in range(n)]
+        self.pool_samples: list[dict[int, list[float]]] = [{} for _ in range(n)]
+        self.pool_choice: dict[str, Any] | None = None
+        self.in_run_best: dict[str, Any] = {}
         self.best: tuple[list[float], float] | None = None
         self.final_left = [0] * n
         self.final_batch: list[list[float]] = [[] for _ in range(n)]
@@ -139,6 +160,12 @@ class _Run:
             if slot:
                 return self.eval_steps, slot
             self._exchange(positions)
+        if self.phase == 'pool':
+            turn = [(k, slots[0]) for k, slots in enumerate(self.pool_slots) if slots]
+            slot = [(k, np.asarray(self.pool[c][3].position)) for k, c in turn if c is not None]
+            if slot:
+                return self.final_steps, slot
+            self._choose_from_pool()
         if self.phase == 'final':
             slot = [(k, np.asarray(self.best[0])) for k in range(self.n) if self.final_left[k] > 0]
             if slot:
@@ -148,6 +175,13 @@ class _Run:
 
     def end_slot(self, fitness: dict[int, float], slot_steps: int) -> None:
         self.steps += slot_steps
+        if self.phase == 'pool':
+            for k, slots in enumerate(self.pool_slots):
+                if slots:
+                    c = slots.pop(0)                      # None: the robot stood still
+                    if c is not None:
+                        self.pool_samples[k].setdefault(c, []).append(fitness[k])
+            return
         for k, f in fitness.items():
             if self.phase == 'learning':
                 self.agents[k].tell(self.tasks[k], f)
@@ -165,18 +199,20 @@ class _Run:
             msg.epoch = 0
             msgs[k] = msg
         c0 = self.configs[0]
+        diversity = pbest_diversity(msgs, self.dim)
         for k, agent in enumerate(self.agents):
             neighbours = robot_neighbours(self.model, k, positions, n_robots=self.n,
                                           k=c0.neighbourhood_k, radius=c0.neighbourhood_radius)
             iteration = agent.iteration
             if agent.absorb([msgs[j] for j in neighbours]):
-                self._record(k, iteration, neighbours)
+                self._record(k, iteration, neighbours, diversity)
         self.last_msgs = msgs
         self.round_done = [False] * self.n
         if all(a.iteration >= self.iterations for a in self.agents):
             self._start_final()
 
-    def _record(self, k: int, iteration: int, neighbours: list[int]) -> None:
+    def _record(self, k: int, iteration: int, neighbours: list[int],
+                diversity: dict[str, Any]) -> None:
         agent = self.agents[k]
         record = agent.record()
         record.update({
@@ -184,7 +220,7 @@ class _Run:
             'step': self.steps, 'sim_time': self.sim_time, 'wall_time': wall_clock.time(),
             'evaluations': agent.evaluations, 'fitness_samples': self.samples[k],
             'neighbours': [f'robot_{j}' for j in neighbours], 'stale': [],
-            'messages_rejected': 0, 'engine': 'batch'})
+            'messages_rejected': 0, 'swarm_diversity': diversity, 'engine': 'batch'})
         _pos, best_est, best_n = agent.best()
         record['best_estimate'] = best_est
         record['best_samples'] = best_n
@@ -194,29 +230,64 @@ class _Run:
             self.on_record(k, record)
 
     def _start_final(self) -> None:
-        self.best = swarm_best(self.last_msgs, self.agents[0])
+        """Re-test the final pool (spread over the robots), or go to the final test."""
+        learn = self.exp['learning']
+        pool = rank_pool(self.last_msgs)
+        if pool:
+            est, samples, _robot, rep = pool[0]
+            self.in_run_best = {'position': [float(v) for v in rep.position], 'estimate': est,
+                                'samples': int(samples)}
+        else:
+            pos, est, samples = self.agents[0].best()
+            self.in_run_best = {'position': [float(v) for v in pos], 'estimate': float(est),
+                                'samples': int(samples)}
+        size = len(pool) if learn['pool_size'] == 0 else min(learn['pool_size'], len(pool))
+        self.pool = pool[:size]
+        total = size * learn['pool_runs']
+        if total == 0:
+            self._start_final_test(self.in_run_best['position'], self.in_run_best['estimate'])
+            return
+        per_robot = -(-total // self.n)
+        self.pool_slots = [[r // learn['pool_runs'] if r < total else None
+                            for r in range(per_robot * self.n) if r % self.n == k]
+                           for k in range(self.n)]
+        self.phase = 'pool'
+
+    def _choose_from_pool(self) -> None:
+        results = {}
+        for k in range(self.n):
+            reports = []
+            for c in sorted(self.pool_samples[k]):
+                rep = self.pool[c][3]
+                stats = RunningStats()
+                stats.extend(self.pool_samples[k][c])
+                reports.append(CandidateReport(rep.id, np.asarray(rep.position), stats, False))
+            results[k] = ShareMessage(f'robot_{k}', k, 0, self.iterations, 0, True, reports)
+        self.pool_choice = pool_choice(self.pool, results)
+        est, _n, _robot, rep = self.pool[self.pool_choice['index']]
+        self._start_final_test([float(v) for v in rep.position], est)
+
+    def _start_final_test(self, position: list[float], estimate: float) -> None:
+        self.best = (position, estimate)
         runs = self.exp['learning']['final_runs']
         self.final_left = [sum(1 for r in range(runs) if r % self.n == k) for k in range(self.n)]
         self.phase = 'final'
 
-
-def swarm_best(messages: dict[int, ShareMessage], fallback_agent) -> tuple[list[float], float]:
-    """The personal best with the highest mean in the robots' last messages.
-
-    The rule of `RobotLearner.swarm_best`: ties go to the older candidate, then the
-    lower robot index; the agent's own best when nobody shared personal bests.
-    """
-    best = None
-    for i, msg in sorted(messages.items()):
-        for rep in msg.reports:
-            if rep.is_pbest and rep.stats.n > 0:
-                key = (rep.stats.mean, -rep.id.born, -i)
-                if best is None or key > best[0]:
-                    best = (key, rep.position)
-    if best is None:
-        pos, est, _ = fallback_agent.best()
-        return [float(v) for v in pos], float(est)
-    return [float(v) for v in best[1]], float(best[0][0])
+    def final_record(self, k: int, samples: list[float], physics: str) -> dict[str, Any]:
+        """Robot k's final record, as `RobotLearner.final_record` writes it."""
+        choice = self.pool_choice
+        retest = choice['pool'][choice['index']] if choice is not None else None
+        return {'type': 'final', 'robot': f'robot_{k}', 'epoch': 0,
+                'best_position': self.best[0], 'best_fitness_estimate': self.best[1],
+                'best_retest_mean': retest['retest_mean'] if retest else None,
+                'best_retest_runs': retest['retest_runs'] if retest else 0,
+                'selection': choice['by'] if choice is not None else 'estimate',
+                'in_run_best': self.in_run_best,
+                'pool': choice['pool'] if choice is not None else [],
+                'pool_samples': {str(c): v for c, v in sorted(self.pool_samples[k].items())},
+                'samples': samples, 'eval_s': self.exp['learning']['final_eval_s'],
+                'physics': physics, 'batch_samples': self.final_batch[k],
+                'step': self.steps, 'sim_time': self.sim_time}
 
 
 def _group_key(exp: dict[str, Any]) -> tuple:
@@ -290,13 +361,19 @@ def _run_group(runs: list, substeps: int) -> None:
 
     for i in range(len(runs)):
         begin(i)
+    # The fitness term i from what the robots measure, or from the true readings.
+    by_measured = np.repeat([r.fitness_measured for r in runs], n)[:, None]
+    fitness_input = ('measured' if by_measured.all() else 'true' if not by_measured.any()
+                     else 'mixed')
     # Rays parallel to a wall and rays missing a disc give inf/nan that minima discard.
     with np.errstate(divide='ignore', invalid='ignore'):
         while (next_event := int(event.min())) < never:
             while step < next_event:
                 at = step % ring
                 measured, true = world.sense(ir_noise[at])
-                world.step(cycle.step(measured, true), slip[at])
+                fit = (measured if fitness_input == 'measured' else true if fitness_input == 'true'
+                       else np.where(by_measured, measured, true))
+                world.step(cycle.step(measured, fit), slip[at])
                 step += 1
             for i in np.flatnonzero(event == step).tolist():
                 phase(i)
@@ -401,12 +478,8 @@ def _finish(run: _Run, final_physics: str, writers: dict, i: int) -> BatchResult
     else:
         samples = batch_samples
     for k in range(n):
-        mine = [s for r, s in enumerate(samples) if r % n == k]
-        record = {'type': 'final', 'robot': f'robot_{k}', 'epoch': 0,
-                  'best_position': run.best[0], 'best_fitness_estimate': run.best[1],
-                  'samples': mine, 'eval_s': exp['learning']['final_eval_s'],
-                  'physics': final_physics, 'batch_samples': run.final_batch[k],
-                  'step': run.steps, 'sim_time': run.sim_time}
+        record = run.final_record(k, [s for r, s in enumerate(samples) if r % n == k],
+                                  final_physics)
         run.records[k].append(record)
         if (i, k) in writers:
             writers[i, k].write(record)
@@ -431,6 +504,7 @@ class _TestRun:
         seqs = np.random.SeedSequence([exp['seed'], 0x7E57]).spawn(self.n)
         self.cycle_rngs = [np.random.default_rng(q) for q in seqs]
         self.weights = np.asarray(weights, dtype=float)
+        self.fitness_measured = learn['fitness_sensing'] == 'measured'
         self.left = runs
         self.samples: list[float] = []
 
@@ -466,7 +540,8 @@ def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[floa
     learn = exp['learning']
     samples = final_test(lambda run, rng: weights, config=arena_config(exp),
                          runs=learn['final_runs'], eval_s=learn['final_eval_s'],
-                         randomise_s=learn['randomise_s'], seed=exp['seed'])
+                         randomise_s=learn['randomise_s'], seed=exp['seed'],
+                         fitness_sensing=learn['fitness_sensing'])
     return [float(s) for s in samples]
 
 

@@ -135,6 +135,60 @@ def robot_seeds(seed: int, n_robots: int) -> list[np.random.SeedSequence]:
     return np.random.SeedSequence(seed).spawn(n_robots)
 
 
+def pbest_diversity(messages: dict[int, ShareMessage], dim: int) -> dict[str, Any]:
+    """Diversity of the personal bests in these messages (Pugh & Martinoli 2009, Sec. 6):
+    Euclidean and hierarchic social entropy; ``pbests`` and ``robots`` say how many
+    went in."""
+    pbests = [np.asarray(rep.position) for _, m in sorted(messages.items())
+              for rep in m.reports if rep.is_pbest]
+    x = np.array(pbests) if pbests else np.zeros((0, dim))
+    return {'euclidean': euclidean_diversity(x), 'entropic': social_entropy(x),
+            'pbests': len(pbests), 'robots': len(messages)}
+
+
+def rank_pool(messages: dict[int, ShareMessage]) -> list[tuple[float, int, int, CandidateReport]]:
+    """The final pool: every robot's personal bests as (estimate, samples, robot, report),
+    best learning estimate first.
+
+    Every robot ranks the same messages, so all agree on the pool and its order (ties:
+    the older candidate, then the lower robot index).
+    """
+    ranked = []
+    for i, msg in sorted(messages.items()):
+        for rep in msg.reports:
+            if rep.is_pbest and rep.stats.n > 0:
+                ranked.append((rep.stats.mean, rep.stats.n, i, rep))
+    ranked.sort(key=lambda t: (-t[0], t[3].id.born, t[2], t[3].id.particle))
+    seen: set = set()
+    unique = []
+    for t in ranked:            # a candidate reported twice counts once (its best entry)
+        if t[3].id not in seen:
+            seen.add(t[3].id)
+            unique.append(t)
+    return unique
+
+
+def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
+                results: dict[int, ShareMessage]) -> dict[str, Any]:
+    """The pool candidate with the best re-tested mean over everyone's re-test results
+    (merged in robot order): {'by': 'retest' | 'estimate', 'index', 'pool': table}."""
+    stats: dict[tuple[int, int], RunningStats] = {}
+    for i in sorted(results):
+        for rep in results[i].reports:
+            key = (rep.id.particle, rep.id.born)
+            stats[key] = stats.get(key, RunningStats()).merged(rep.stats)
+    table, retests = [], []
+    for est, n, sender, rep in pool:
+        st = stats.get((rep.id.particle, rep.id.born), RunningStats())
+        retests.append(st)
+        table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
+                      'estimate': est, 'estimate_samples': n,
+                      'retest_mean': st.mean if st.n else None, 'retest_runs': st.n})
+    best = best_mean_index(retests)
+    return {'by': 'retest' if best is not None else 'estimate',
+            'index': 0 if best is None else best, 'pool': table}
+
+
 class RobotLearner:
     def __init__(self, config: LearnerConfig,
                  on_iteration: Callable[[dict], None] | None = None) -> None:
@@ -366,20 +420,13 @@ class RobotLearner:
         return inbox
 
     def swarm_diversity(self, key: tuple[int, int]) -> dict[str, Any]:
-        """Diversity of the swarm's personal bests (Pugh & Martinoli 2009, Sec. 6).
-
-        From this round's messages of every robot heard on /swarm/pbest (not only the
-        neighbours) and the own one, of round ``key`` = (iteration, round): ``pbests`` and
-        ``robots`` say how many went in.
-        """
+        """Diversity of the swarm's personal bests in this round's messages of every robot
+        heard on /swarm/pbest (not only the neighbours) and the own one; see
+        ``pbest_diversity``. ``key`` = (iteration, round)."""
         msgs = dict(self.round_msgs.get(key, {}))
         if self.last_share is not None:
             msgs[self.index] = self.last_share
-        pbests = [np.asarray(rep.position) for _, m in sorted(msgs.items())
-                  for rep in m.reports if rep.is_pbest]
-        x = np.array(pbests) if pbests else np.zeros((0, self.config.optimiser.dim))
-        return {'euclidean': euclidean_diversity(x), 'entropic': social_entropy(x),
-                'pbests': len(pbests), 'robots': len(msgs)}
+        return pbest_diversity(msgs, self.config.optimiser.dim)
 
     def _finish_round(self) -> None:
         iteration = self.agent.iteration
@@ -442,24 +489,8 @@ class RobotLearner:
         return messages
 
     def final_pool(self) -> list[tuple[float, int, int, CandidateReport]]:
-        """The swarm's personal bests, best learning estimate first.
-
-        Every robot ranks the same messages, so all agree on the pool and its order
-        (ties: the older candidate, then the lower robot index).
-        """
-        ranked = []
-        for i, msg in sorted(self._final_messages().items()):
-            for rep in msg.reports:
-                if rep.is_pbest and rep.stats.n > 0:
-                    ranked.append((rep.stats.mean, rep.stats.n, i, rep))
-        ranked.sort(key=lambda t: (-t[0], t[3].id.born, t[2], t[3].id.particle))
-        seen: set = set()
-        unique = []
-        for t in ranked:            # a candidate reported twice counts once (its best entry)
-            if t[3].id not in seen:
-                seen.add(t[3].id)
-                unique.append(t)
-        return unique
+        """The swarm's personal bests in every robot's last message (see ``rank_pool``)."""
+        return rank_pool(self._final_messages())
 
     def swarm_best(self) -> tuple[np.ndarray, float]:
         """Best personal best in the robots' last messages (own included), by estimate.
@@ -534,23 +565,8 @@ class RobotLearner:
         return True
 
     def _choose_from_pool(self) -> None:
-        """Best re-tested mean over everyone's samples (merged in robot order)."""
-        stats: dict[tuple[int, int], RunningStats] = {}
-        for i in sorted(self.pool_results):
-            for rep in self.pool_results[i].reports:
-                key = (rep.id.particle, rep.id.born)
-                stats[key] = stats.get(key, RunningStats()).merged(rep.stats)
-        table, retests = [], []
-        for est, n, sender, rep in self.pool:
-            st = stats.get((rep.id.particle, rep.id.born), RunningStats())
-            retests.append(st)
-            table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
-                          'estimate': est, 'estimate_samples': n,
-                          'retest_mean': st.mean if st.n else None, 'retest_runs': st.n})
-        best = best_mean_index(retests)
-        j = 0 if best is None else best
-        self.pool_choice = {'by': 'retest' if best is not None else 'estimate',
-                            'index': j, 'pool': table}
+        self.pool_choice = pool_choice(self.pool, self.pool_results)
+        j = self.pool_choice['index']
         self._start_final_test(np.asarray(self.pool[j][3].position), self.pool[j][0])
 
     def _start_final_test(self, pos: np.ndarray, est: float) -> None:
