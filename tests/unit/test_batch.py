@@ -315,6 +315,22 @@ def test_final_test_in_pybullet_by_default() -> None:
     assert result.final_samples != result.final_samples_batch
 
 
+def test_final_pool_is_re_tested_before_the_final_test() -> None:
+    exp = smoke(**{'learning.pool_size': 3, 'learning.pool_runs': 2})
+    result = run_batch([(exp, 4)], final_physics='batch')[0]
+    finals = [recs[-1] for recs in result.records]
+    assert {f['selection'] for f in finals} == {'retest'}
+    pool = finals[0]['pool']
+    assert len(pool) == 3 and all(c['retest_runs'] == 2 for c in pool)
+    chosen = max(pool, key=lambda c: c['retest_mean'])
+    assert finals[0]['best_retest_mean'] == chosen['retest_mean']
+    # 3 candidates x 2 runs spread over 3 robots: two re-test runs each
+    assert sorted(sum(len(v) for v in f['pool_samples'].values()) for f in finals) == [2, 2, 2]
+    assert finals[0]['in_run_best']['estimate'] == pool[0]['estimate']
+    none = run_batch([(smoke(**{'learning.pool_runs': 0}), 4)], final_physics='batch')[0]
+    assert none.records[0][-1]['selection'] == 'estimate'
+
+
 def test_unsupported_experiments_are_one_line_errors() -> None:
     with pytest.raises(ValueError, match='needs --engine ros'):
         check_supported(smoke(world='hardware'))
@@ -322,6 +338,8 @@ def test_unsupported_experiments_are_one_line_errors() -> None:
         run_batch([(smoke(**{'learning.sync': 'async'}), 1)])
     with pytest.raises(ValueError, match='final_physics'):
         run_batch([(smoke(), 1)], final_physics='webots')
+    with pytest.raises(ValueError, match="controller.kind 'fan2017'"):
+        check_supported(smoke(**{'controller.kind': 'fan2017'}))
 
 
 def test_worker_processes_give_the_same_records() -> None:
