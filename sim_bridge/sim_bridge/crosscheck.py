@@ -80,7 +80,8 @@ def pybullet_samples(exp: dict[str, Any], weights: np.ndarray, runs: int) -> lis
     return [float(x) for x in final_test(lambda _run, _rng: weights, config=arena_config(exp),
                                          runs=runs, eval_s=learn['final_eval_s'],
                                          randomise_s=learn['randomise_s'], seed=exp['seed'],
-                                         fitness_sensing=learn['fitness_sensing'])]
+                                         fitness_sensing=learn['fitness_sensing'],
+                                         kind=exp['controller']['kind'])]
 
 
 def learned_in_pybullet(exp: dict[str, Any]) -> np.ndarray:

@@ -35,17 +35,18 @@ def overlap_and_penetration(w: BatchWorld) -> tuple[float, float]:
 
 
 # ---------------------------------------------------------------- evaluation cycle
-def test_vectorised_cycle_equals_scalar_cycle() -> None:
+@pytest.mark.parametrize('kind', ['recurrent', 'fan2017'])
+def test_vectorised_cycle_equals_scalar_cycle(kind: str) -> None:
     """Same readings -> the same commands and fitness as EvaluationCycle (1e-12)."""
     rng = np.random.default_rng(4)
     rows, s, steps, randomise = 5, 9, 60, 7
     change = 0.5
-    batch = BatchCycle(rows, s, change)
+    batch = BatchCycle(rows, s, change, kind)
     scalars = []
     for r in range(rows):
-        weights = rng.uniform(-20, 20, 2 * (s + 3))
+        weights = rng.uniform(-20, 20, batch.dim)
         cycle = EvaluationCycle(s, 0.128, 0.128 * randomise, 0.128 * (steps - randomise - r),
-                                np.random.default_rng(r), change)
+                                np.random.default_rng(r), change, kind)
         cycle.start(weights)
         scalars.append(cycle)
         batch.start([r], weights, np.asarray(cycle._random_wheels))
@@ -264,6 +265,13 @@ def test_batch_size_invariance_and_repeatability() -> None:
 ALGORITHMS = ['pso', 'pso_nr', 'pso_rep', 'pso_ocba', 'ga_nr', 'ba', 'gwo']
 
 
+def test_fan2017_network_learns_in_the_batch_engine() -> None:
+    exp = smoke(**{'controller.kind': 'fan2017'})
+    result = run_batch([(exp, 2)])[0]
+    assert len(result.best_position) == 30
+    assert len(result.final_samples) == 3 and all(0 <= f <= 1 for f in result.final_samples)
+
+
 @pytest.mark.parametrize('algorithm', ALGORITHMS)
 def test_every_algorithm_runs(algorithm: str) -> None:
     exp = smoke(**{'optimiser.algorithm': algorithm})
@@ -338,8 +346,8 @@ def test_unsupported_experiments_are_one_line_errors() -> None:
         run_batch([(smoke(**{'learning.sync': 'async'}), 1)])
     with pytest.raises(ValueError, match='final_physics'):
         run_batch([(smoke(), 1)], final_physics='webots')
-    with pytest.raises(ValueError, match="controller.kind 'fan2017'"):
-        check_supported(smoke(**{'controller.kind': 'fan2017'}))
+    with pytest.raises(ValueError, match="controller.kind 'aggregation'"):
+        check_supported(smoke(**{'controller.kind': 'aggregation', 'learning.task': 'aggregation'}))
 
 
 def test_worker_processes_give_the_same_records() -> None:

@@ -3,7 +3,7 @@
 Row m of every array is one robot of the batch. Per row the semantics are exactly
 those of `EvaluationCycle` + `NeuralController` + the obstacle-avoidance fitness:
 steps of the row's random wheel speeds (not scored), then steps of the recurrent
-two-neuron controller, commands rate-limited against the row's motor state, F = mean
+two-neuron controller (or Fan et al.'s 2-2 network), commands rate-limited against the row's motor state, F = mean
 over the scored steps of V (1 - sqrt(dv)) (1 - i). A stopped row (an idle robot)
 commands 0 and keeps its motor state, as a waiting `RobotLearner` does. With the same readings, a row gives the same fitness
 as the scalar cycle (tests/unit/test_batch.py checks 1e-12).
@@ -16,7 +16,9 @@ import numpy as np
 
 from swarm_pso_node.learning.controller import controller_dimension
 
-__all__ = ['BatchCycle']
+__all__ = ['BatchCycle', 'KINDS']
+
+KINDS = ('recurrent', 'fan2017')         # controller kinds the batch engine runs
 
 
 class BatchCycle:
@@ -27,15 +29,23 @@ class BatchCycle:
     when, since every step of an evaluation is one call of ``step``.
     """
 
-    def __init__(self, rows: int, n_sensors: int, max_wheel_change: float) -> None:
+    def __init__(self, rows: int, n_sensors: int, max_wheel_change: float,
+                 kind: str = 'recurrent') -> None:
+        if kind not in KINDS:
+            raise ValueError(f'the batch engine has the {" and ".join(KINDS)} controllers, '
+                             f'not {kind!r}')
         self.rows = rows
         self.n_sensors = s = n_sensors
-        self.dim = controller_dimension(n_sensors)
-        # Neuron k's weights over the inputs x = [sensors, 1, previous left, previous
-        # right]: both neurons' recurrent and lateral weights put on the right speed.
-        self.weights = np.zeros((rows, 2, s + 3))
-        self.inputs = np.zeros((rows, s + 3))
-        self.inputs[:, s] = 1.0
+        self.kind = kind
+        self.dim = controller_dimension(n_sensors, kind)
+        # Inputs x = [sensors, constant 1 (recurrent: one bias; fan2017: two), previous
+        # left speed, previous right speed]; row k of `weights` is neuron k over x (the
+        # recurrent net's recurrent and lateral weights put on the right speed).
+        biases = 1 if kind == 'recurrent' else 2
+        self.inputs = np.zeros((rows, s + biases + 2))
+        self.inputs[:, s:s + biases] = 1.0
+        self.weights = np.zeros((rows, 2, s + biases + 2))
+        self.weights_out = np.zeros((rows, 2, 2))   # fan2017: hidden -> output neurons
         self.motor = np.zeros((rows, 2))            # last command (the motors' state)
         self.random_wheels = np.zeros((rows, 2))
         if not (math.isfinite(max_wheel_change) and max_wheel_change >= 0.0):
@@ -54,11 +64,16 @@ class BatchCycle:
         s = self.n_sensors
         if w.shape[1] != self.dim or not np.isfinite(w).all():
             raise ValueError(f'expected {self.dim} finite weights per row, got shape {w.shape}')
-        neurons = w.reshape(len(rows), 2, s + 3)
-        self.weights[rows, :, :s + 1] = neurons[:, :, :s + 1]
-        self.weights[rows, 0, s + 1:] = neurons[:, 0, s + 1:]
-        self.weights[rows, 1, s + 1] = neurons[:, 1, s + 2]
-        self.weights[rows, 1, s + 2] = neurons[:, 1, s + 1]
+        if self.kind == 'recurrent':
+            neurons = w.reshape(len(rows), 2, s + 3)
+            self.weights[rows, :, :s + 1] = neurons[:, :, :s + 1]
+            self.weights[rows, 0, s + 1:] = neurons[:, 0, s + 1:]
+            self.weights[rows, 1, s + 1] = neurons[:, 1, s + 2]
+            self.weights[rows, 1, s + 2] = neurons[:, 1, s + 1]
+        else:                                       # fan2017: the layout of FanController
+            k = 2 * (s + 4)
+            self.weights[rows] = w[:, :k].reshape(len(rows), 2, s + 4)
+            self.weights_out[rows] = w[:, k:].reshape(len(rows), 2, 2)
         self.random_wheels[rows] = random_wheels
         self.total[rows] = 0.0
         self.scored_steps[rows] = 0.0
@@ -68,7 +83,7 @@ class BatchCycle:
 
     def score(self, rows) -> None:
         """From the next step on, ``rows`` run their controller and are scored."""
-        self.inputs[rows, self.n_sensors + 1:] = 0.0    # the recurrent state starts at rest
+        self.inputs[rows, -2:] = 0.0               # the recurrent state starts at rest
         self.randomising[rows] = False
         self.scoring[rows] = 1.0
 
@@ -84,12 +99,14 @@ class BatchCycle:
 
     def step(self, proximity: np.ndarray, true_proximity: np.ndarray) -> np.ndarray:
         """(rows, 2) wheel commands for these readings (true ones in [0, 1])."""
-        s = self.n_sensors
         x = self.inputs
-        x[:, :s] = proximity
+        x[:, :self.n_sensors] = proximity
         # Sigmoid mapped to [-1, 1]: 2 / (1 + e^-a) - 1 == tanh(a / 2).
         speeds = np.tanh(0.5 * np.einsum('mki,mi->mk', self.weights, x, optimize=False))
-        x[:, s + 1:] = speeds               # reset to 0 by `score` at the first scored step
+        if self.kind == 'fan2017':
+            speeds = np.tanh(0.5 * np.einsum('mkj,mj->mk', self.weights_out, speeds,
+                                             optimize=False))
+        x[:, -2:] = speeds                  # reset to 0 by `score` at the first scored step
         cmd = np.where(self.randomising, self.random_wheels, speeds)
         if self.change > 0.0:
             cmd = np.minimum(self.motor + self.change, np.maximum(self.motor - self.change, cmd))

@@ -49,7 +49,7 @@ from swarm_pso_node.learning.stats import RunningStats
 from swarm_pso_node.learning.results import RecordWriter, atomic_write_text
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
 
-from .cycle import BatchCycle
+from .cycle import KINDS, BatchCycle
 from .world import ArenaSpec, BatchWorld
 
 __all__ = ['BatchResult', 'run_batch', 'check_supported', 'BATCH_SUBSTEPS']
@@ -79,9 +79,9 @@ def check_supported(exp: dict[str, Any]) -> None:
     if exp['learning']['sync'] != 'barrier':
         raise ValueError('the batch engine runs synchronous rounds: learning.sync must be barrier')
     kind = exp.get('controller', {}).get('kind', 'recurrent')
-    if kind != 'recurrent':
-        raise ValueError(f'the batch engine has the recurrent controller only; controller.kind '
-                         f'{kind!r} needs --engine inprocess or ros')
+    if kind not in KINDS:
+        raise ValueError(f'the batch engine has the {" and ".join(KINDS)} controllers; '
+                         f'controller.kind {kind!r} needs --engine inprocess or ros')
     task = exp['learning'].get('task', 'obstacle_avoidance')
     if task != 'obstacle_avoidance':
         raise ValueError(f'the batch engine learns obstacle avoidance only; learning.task {task!r} '
@@ -291,7 +291,8 @@ class _Run:
 
 
 def _group_key(exp: dict[str, Any]) -> tuple:
-    return (str(exp['arena']['profile']), exp['robots'], exp['arena']['control_period'])
+    return (str(exp['arena']['profile']), exp['robots'], exp['arena']['control_period'],
+            exp['controller']['kind'])
 
 
 def _arena_spec(exp: dict[str, Any], profile: RobotProfile) -> ArenaSpec:
@@ -313,7 +314,7 @@ def _run_group(runs: list, substeps: int) -> None:
     n, s = exps[0]['robots'], profile.n_sensors
     world = BatchWorld(profile, n, [_arena_spec(e, profile) for e in exps],
                        exps[0]['arena']['control_period'], substeps)
-    cycle = BatchCycle(world.m, s, runs[0].change)
+    cycle = BatchCycle(world.m, s, runs[0].change, exps[0]['controller']['kind'])
     # Noise ring buffers indexed by the global step: a run writes its next evaluation's
     # draws into its own rows when the evaluation starts, every step reads one slice.
     ring = max(r.randomise_steps + max(r.eval_steps, r.final_steps) for r in runs)
@@ -541,7 +542,8 @@ def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[floa
     samples = final_test(lambda run, rng: weights, config=arena_config(exp),
                          runs=learn['final_runs'], eval_s=learn['final_eval_s'],
                          randomise_s=learn['randomise_s'], seed=exp['seed'],
-                         fitness_sensing=learn['fitness_sensing'])
+                         fitness_sensing=learn['fitness_sensing'],
+                         kind=exp['controller']['kind'])
     return [float(s) for s in samples]
 
 
