@@ -127,7 +127,8 @@ def test_claims_verdicts_are_computed_from_the_runs() -> None:
                 for i, x in enumerate(xs)]
     results = (runs({'variant': 'a'}, rng.normal(0.40, 0.02, 30))
                + runs({'variant': 'b'}, rng.normal(0.30, 0.02, 30))
-               + runs({'variant': 'c'}, rng.normal(0.30, 0.02, 30)))
+               + runs({'variant': 'c'}, rng.normal(0.30, 0.02, 30))
+               + runs({'variant': 'd'}, rng.normal(0.20, 0.02, 30)))
     a, b, c = {'variant': 'a'}, {'variant': 'b'}, {'variant': 'c'}
     verdict = lambda **claim: evaluate(claim, results)['verdict']   # noqa: E731
     assert verdict(kind='compare', a=a, b=b, expect='greater') == 'reproduced'
@@ -141,6 +142,18 @@ def test_claims_verdicts_are_computed_from_the_runs() -> None:
     assert verdict(kind='compare', a={'variant': 'z'}, b=b, expect='equal') == 'not evaluated'
     with pytest.raises(ValueError, match='unknown kind'):
         evaluate({'kind': 'vibes'}, results)
+    d = {'variant': 'd'}
+    fan = {'kind': 'fan_ranking', 'order': [a, b, d], 'symbols': ['>>', '>>', '>>']}
+    row = evaluate(fan, results)
+    assert row['verdict'] == 'reproduced' and row['ours'].startswith('#1 a (>>, >>), #2 b (>>)')
+    assert evaluate({**fan, 'symbols': ['>', '>>', '>>']}, results)['verdict'] == 'same ranking'
+    assert evaluate({**fan, 'order': [b, a, d]}, results)['verdict'] == 'not reproduced'
+    assert verdict(kind='ranking', order=[a, {'variant': 'z'}]) == 'not evaluated'
+
+
+def test_fan_symbols_follow_their_rule() -> None:
+    from swarm_pso_node.tools.reproduce import fan_symbol
+    assert [fan_symbol(p) for p in (0.01, 0.05, 0.5, 0.90, 0.95)] == ['>>', '>', '>', '>', '=']
 
 
 def test_every_reproduction_spec_loads() -> None:
@@ -151,4 +164,4 @@ def test_every_reproduction_spec_loads() -> None:
             spec = sweep.load_spec(path, quick=quick)
             assert spec['claims'] and sweep.expand(spec)
             kinds = {c['kind'] for c in spec['claims']}
-            assert kinds <= {'compare', 'value', 'ranking'}
+            assert kinds <= {'compare', 'value', 'ranking', 'fan_ranking'}

@@ -14,7 +14,12 @@ typed in:
 * ``value``: a published mean (``published``); reproduced when it lies in the 95 % CI
   of ours;
 * ``ranking``: configurations listed best first (``order``); "same ranking" when our
-  means are in that order.
+  means are in that order;
+* ``fan_ranking``: Fan et al. 2017's t-test table cell: three configurations ranked best
+  first (``order``) with the published symbols (rank 1 vs 2, 1 vs 3, 2 vs 3) by their
+  rule on the t-test p-value: ">>" p < 0.05, ">" 0.05 <= p <= 0.90, "=" p > 0.90; ours
+  ranks by mean and assigns the symbols from Welch's t-test: "reproduced" when ranking
+  and symbols agree, "same ranking" when only the order does.
 
 A selection is a mapping of configuration values (e.g. ``{variant: nr, robots: 4}``).
 The table "published | ours | verdict" is appended to DIR/report.md and written to
@@ -56,6 +61,12 @@ def _name(where: dict[str, Any]) -> str:
     return ', '.join(f'{k}={v}' for k, v in where.items())
 
 
+def _short(selections: list[dict[str, Any]]) -> list[str]:
+    """Names of selections by what tells them apart (e.g. just the algorithm)."""
+    keys = [k for k in selections[0] if len({str(w.get(k)) for w in selections}) > 1]
+    return [', '.join(str(w[k]) for k in keys) or _name(w) for w in selections]
+
+
 def evaluate(claim: dict[str, Any], results: list[dict[str, Any]]) -> dict[str, Any]:
     """One claim's row: what was published, what we measured, and the verdict."""
     kind = claim.get('kind')
@@ -88,17 +99,40 @@ def evaluate(claim: dict[str, Any], results: list[dict[str, Any]]) -> dict[str, 
                    verdict=('reproduced within CI' if d['ci_low'] <= published <= d['ci_high']
                             else 'not reproduced'), mean=d['mean'])
     elif kind == 'ranking':
-        means = []
-        for where in claim['order']:
-            x = select(results, where, metric)
-            means.append(float(x.mean()) if x.size else float('nan'))
+        data = [select(results, where, metric) for where in claim['order']]
+        if any(x.size < 2 for x in data):
+            return {**row, 'ours': 'too few runs', 'verdict': 'not evaluated'}
+        means = [float(x.mean()) for x in data]
         same = all(m1 > m2 for m1, m2 in zip(means, means[1:]))
-        row.update(published=' > '.join(_name(w) for w in claim['order']),
-                   ours=' , '.join(f'{m:.3f}' for m in means),
+        names = _short(claim['order'])
+        row.update(published=' > '.join(names),
+                   ours=', '.join(f'{n} {m:.3f}' for n, m in zip(names, means)),
                    verdict='same ranking' if same else 'not reproduced')
+    elif kind == 'fan_ranking':
+        data = [(i, select(results, where, metric)) for i, where in enumerate(claim['order'])]
+        if any(x.size < 2 for _, x in data):
+            return {**row, 'ours': 'too few runs', 'verdict': 'not evaluated'}
+        ours = sorted(data, key=lambda t: -t[1].mean())
+        symbols = [fan_symbol(stats.ttest_ind(ours[a][1], ours[b][1], equal_var=False).pvalue)
+                   for a, b in ((0, 1), (0, 2), (1, 2))]
+        names = _short(claim['order'])
+        fmt = lambda order, sym: (f'#1 {order[0]} ({sym[0]}, {sym[1]}), #2 {order[1]} '  # noqa: E731
+                                  f'({sym[2]}), #3 {order[2]}')
+        same_order = [i for i, _ in ours] == [0, 1, 2]
+        row.update(published=fmt(names, claim['symbols']),
+                   ours=fmt([names[i] for i, _ in ours], symbols) + ' (means '
+                   + ', '.join(f'{x.mean():.3f}' for _, x in ours) + ')',
+                   verdict=('reproduced' if same_order and symbols == list(claim['symbols'])
+                            else 'same ranking' if same_order else 'not reproduced'))
     else:
-        raise ValueError(f"claim {row['id']!r}: unknown kind {kind!r} (compare, value, ranking)")
+        raise ValueError(f"claim {row['id']!r}: unknown kind {kind!r} "
+                         '(compare, value, ranking, fan_ranking)')
     return row
+
+
+def fan_symbol(p: float) -> str:
+    """Fan et al. 2017's rule: ">>" p < 0.05, ">" 0.05 <= p <= 0.90, "=" p > 0.90."""
+    return '>>' if p < 0.05 else '>' if p <= 0.90 else '='
 
 
 def claims_table(rows: list[dict[str, Any]]) -> str:
