@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import re
 import subprocess
-from typing import Any
+import time
+from typing import Any, Iterator
 
 import pytest
 import yaml
@@ -24,17 +25,38 @@ def run_tool(env: dict[str, str], *args: str,
 
 
 @pytest.fixture
-def publisher(ros_process: Any) -> helpers.RosProcess:
+def tool_env(ros_env: dict[str, str]) -> Iterator[dict[str, str]]:
+    """The session environment with a DDS domain of this test's own.
+
+    In the session's domain, participants of earlier tests' processes can linger in the
+    discovery caches for a while (their topics were listed, this test's was not yet).
+    """
+    domain_id, lock = helpers.allocate_domain_id()
+    try:
+        yield dict(ros_env, ROS_DOMAIN_ID=str(domain_id))
+    finally:
+        lock.close()
+
+
+@pytest.fixture
+def publisher(ros_process: Any, tool_env: dict[str, str]) -> helpers.RosProcess:
     proc = ros_process(helpers.python_argv(helpers.TESTS_DIR / 'publisher.py',
                                            '--pub', f'{TOPIC}={TYPE}',
-                                           '--rate', str(RATE_HZ)), name='publisher')
+                                           '--rate', str(RATE_HZ)), name='publisher',
+                       env={'ROS_DOMAIN_ID': tool_env['ROS_DOMAIN_ID']})
     proc.wait_for_output('^ready$')
     return proc
 
 
-def test_list_info_echo_hz(publisher: helpers.RosProcess, ros_env: dict[str, str]) -> None:
-    listed = run_tool(ros_env, 'list', '-t', '--spin-time', '2')
-    assert listed.returncode == 0, listed.stderr
+def test_list_info_echo_hz(publisher: helpers.RosProcess, tool_env: dict[str, str]) -> None:
+    ros_env = tool_env
+    # Discovery takes what it takes on a loaded machine: list until the topic shows up.
+    deadline = time.monotonic() + 90
+    while True:
+        listed = run_tool(ros_env, 'list', '-t', '--spin-time', '2')
+        assert listed.returncode == 0, listed.stderr
+        if f'{TOPIC} [{TYPE}]' in listed.stdout.splitlines() or time.monotonic() > deadline:
+            break
     assert f'{TOPIC} [{TYPE}]' in listed.stdout.splitlines(), listed.stdout
 
     info = run_tool(ros_env, 'info', TOPIC, '-v')
