@@ -172,7 +172,12 @@ class RobotLearner:
         if prev is None or (msg.epoch, msg.iteration, msg.round) >= (prev.epoch, prev.iteration, prev.round):
             self.latest[msg.sender_index] = msg
         self.round_msgs.setdefault((msg.iteration, msg.round), {})[msg.sender_index] = msg
-        self.stale.discard(msg.sender_index)
+        # A stale robot rejoins the barrier only once it has caught up: a message of the
+        # round being worked on (or later) counts; an older one (a robot behind after a
+        # freeze or a restart) only updates what we know of it, so nobody waits for it.
+        if (msg.sender_index in self.stale
+                and (msg.iteration, msg.round) >= (self.agent.iteration, self.agent.round)):
+            self.stale.discard(msg.sender_index)
         return True
 
     def on_reading(self, step: int, time: float, proximity: np.ndarray,
