@@ -113,3 +113,25 @@ class TwistStampedTemplate:
         struct.pack_into('<d', buf, self._lin, linear)
         struct.pack_into('<d', buf, self._ang, angular)
         return bytes(buf)
+
+
+_PBEST_KEY = struct.Struct('<IIIIB')     # robot_index, epoch, iteration, round, final
+
+
+def parse_pbest_header(data: bytes) -> tuple[str, int, int, int, int, bool]:
+    """(robot, robot_index, epoch, iteration, round, final) of a serialised PersonalBests.
+
+    Reads only the fixed fields before the candidates (a few microseconds), so a flood of
+    messages can be sorted per sender before any of them is fully deserialised. Raises
+    ValueError (or struct.error) for a truncated or malformed buffer.
+    """
+    if data[:4] != CDR_LE:
+        from swarm_msgs.msg import PersonalBests
+        m = deserialize_message(data, PersonalBests)
+        return m.robot, m.robot_index, m.epoch, m.iteration, m.round, m.final
+    off = _string_end(data, 12)                    # header.frame_id
+    start = _align(off, 4)
+    off = _string_end(data, start)                 # robot
+    robot = bytes(data[start + 4:off - 1]).decode('utf-8', 'replace')
+    idx, epoch, iteration, rnd, final = _PBEST_KEY.unpack_from(data, _align(off, 4))
+    return robot, idx, epoch, iteration, rnd, bool(final)

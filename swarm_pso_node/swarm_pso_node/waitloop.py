@@ -27,15 +27,17 @@ class WaitLoop:
 
     def __init__(self, node: Node) -> None:
         self._node = node
-        self._subs: list[tuple[Subscription, Callable]] = []
-        self._by_ptr: dict[int, tuple[Subscription, Callable]] = {}
+        self._subs: list[tuple[Subscription, Callable, int]] = []
+        self._by_ptr: dict[int, tuple[Subscription, Callable, int]] = {}
         self._services: list[Service] = []
         self._srv_by_ptr: dict[int, Service] = {}
         self._sigint = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = None
 
-    def add(self, sub: Subscription, handler: Callable) -> None:
-        self._subs.append((sub, handler))
+    def add(self, sub: Subscription, handler: Callable, max_per_spin: int = 0) -> None:
+        """Dispatch ``sub``'s messages to ``handler``; at most ``max_per_spin`` per wake-up
+        (0: drain), so a flooded subscription cannot starve the others."""
+        self._subs.append((sub, handler, max_per_spin))
         self._wait_set = None
 
     def add_service(self, srv: Service) -> None:
@@ -46,7 +48,7 @@ class WaitLoop:
     def _build(self) -> None:
         ws = _rclpy.WaitSet(len(self._subs), 1, 0, 0, len(self._services), 0,
                             self._node.context.handle)
-        self._by_ptr = {sub.handle.pointer: (sub, h) for sub, h in self._subs}
+        self._by_ptr = {entry[0].handle.pointer: entry for entry in self._subs}
         self._srv_by_ptr = {srv.handle.pointer: srv for srv in self._services}
         self._wait_set = ws
 
@@ -59,7 +61,7 @@ class WaitLoop:
             self._build()
         ws = self._wait_set
         ws.clear_entities()
-        for sub, _ in self._subs:
+        for sub, _, _ in self._subs:
             ws.add_subscription(sub.handle)
         for srv in self._services:
             ws.add_service(srv.handle)
@@ -69,14 +71,17 @@ class WaitLoop:
             raise KeyboardInterrupt
         handled = 0
         for ptr in ws.get_ready_entities('subscription'):
-            sub, handler = self._by_ptr[ptr]
+            sub, handler, limit = self._by_ptr[ptr]
             # Drain: a ready subscription may hold several messages.
-            while True:
-                taken = sub.handle.take_message(sub.msg_type, sub.raw)
+            take, msg_type, raw = sub.handle.take_message, sub.msg_type, sub.raw
+            n = 0
+            while not limit or n < limit:
+                taken = take(msg_type, raw)
                 if taken is None:
                     break
                 handler(taken[0])
-                handled += 1
+                n += 1
+            handled += n
         if self._services:
             for ptr in ws.get_ready_entities('service'):
                 srv = self._srv_by_ptr[ptr]

@@ -1,5 +1,6 @@
 """The hot-path CDR codecs agree with rclpy's own (de)serialiser."""
 import array
+import struct
 
 import numpy as np
 import pytest
@@ -58,3 +59,18 @@ def test_parse_twist_stamped_matches_deserialize(frame):
     stamp, linear, angular = parse_twist_stamped(bytes(serialize_message(msg)))
     assert stamp_seconds(stamp) == pytest.approx(3.000000005)
     assert (linear, angular) == (-0.25, 1.75)
+
+
+@pytest.mark.parametrize('robot, frame', [('robot_3', ''), ('robot_12', 'some/frame')])
+def test_parse_pbest_header_matches_deserialize(robot, frame):
+    from swarm_msgs.msg import Candidate, PersonalBests
+
+    from swarm_pso_node.cdr import parse_pbest_header
+    msg = PersonalBests(robot=robot, robot_index=int(robot.split('_')[1]), epoch=2,
+                        iteration=41, round=3, final=True)
+    msg.header.frame_id = frame
+    msg.candidates = [Candidate(particle=1, born=0, position=[0.5] * 24, count=2)]
+    data = bytes(serialize_message(msg))
+    assert parse_pbest_header(data) == (robot, msg.robot_index, 2, 41, 3, True)
+    with pytest.raises((ValueError, struct.error)):
+        parse_pbest_header(data[:14])
