@@ -9,6 +9,12 @@
 # <robot>.yaml calibration files from `calibrate`. On the tracking host, start the pose
 # adapter with `--profile tracker` (it turns per-robot PoseStamped into /tracking/poses;
 # edit its topic_pattern for your tracker).
+#
+# Restart policies: hw_bridge always comes back after a crash (on-failure; it reconnects
+# to the robot by itself); the learner is restarted at most 5 times (exit 2, a corrupt
+# checkpoint or bad parameters, would only fail again) and, with resume `auto` (the
+# default), continues from its checkpoint; if its hw_bridge is gone for bridge_timeout_s
+# it stops the wheels and exits 3, and is restarted once the bridge is back.
 name: swarm-robot
 
 x-ros: &ros
@@ -48,7 +54,7 @@ services:
   learner:
     <<: *ros
     depends_on: [hw_bridge]
-    restart: on-failure
+    restart: on-failure:5
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/${ROBOT_NAME:-robot_0}
       --params-file /runs/current/params/learner.yaml
@@ -56,6 +62,7 @@ services:
   tracking:
     <<: *ros
     profiles: [tracker]
+    restart: on-failure
     command: >-
       ros2 run hw_bridge pose_adapter --ros-args -p num_robots:=${ROBOTS:-4}
       -p topic_pattern:=/vrpn_mocap/{robot}/pose

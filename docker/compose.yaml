@@ -5,6 +5,16 @@
 # The one-shot `prepare` service resolves the experiment (CONFIG, 4 robots) into the
 # parameter files every node reads from the shared `runs` volume. For another N, change
 # --robots and add/remove robot_<k> services (each needs its own namespace).
+#
+# Restart policies (what happens when something dies):
+#  * prepare: never (a one-shot; a bad config must stop the swarm, not loop).
+#  * bridge: on-failure, so a crashed bridge comes back (a fresh arena). The learners
+#    notice (no readings for bridge_timeout_s, or the step counter went back), stop their
+#    wheels and exit 3; they are restarted too and resume from their checkpoints. A bridge
+#    that exits 0 (max_steps, docker stop) stays down.
+#  * robot_<k>: on-failure, at most 5 times (exit 2, a corrupt checkpoint or a bad
+#    parameter, would fail again each time). The learner's resume defaults to `auto`: a
+#    restarted learner continues from its checkpoint and never records an iteration twice.
 name: swarm
 
 x-ros: &ros
@@ -24,7 +34,7 @@ x-learner: &learner
   depends_on:
     prepare:
       condition: service_completed_successfully
-  restart: on-failure   # a restarted learner resumes from its checkpoint
+  restart: on-failure:5   # resume: auto, a restarted learner continues from its checkpoint
 
 services:
   prepare:
@@ -42,6 +52,7 @@ services:
     depends_on:
       prepare:
         condition: service_completed_successfully
+    restart: on-failure
     command: ros2 run sim_bridge bridge --ros-args --params-file /runs/current/params/bridge.yaml
 
   robot_0:

@@ -33,7 +33,15 @@ neighbourhood; then the final test of the best controller (40 runs of 20 s).
 
 Prints one line per iteration (best and mean fitness estimate, sim time, real-time factor,
 robots alive) and writes summary.json, robot_<k>.jsonl, fitness.png, best_controller.yaml
-and checkpoints/ into the run folder. Exits 0 when learning and the final test are done.
+and checkpoints/ into the run folder.
+
+Exit codes: 0 learning and the final test are done and every robot finished; 1 done, but
+robot(s) failed (listed in summary.json robots_failed and in the output); 2 bad arguments
+or configuration; 3 incomplete: the bridge died, the learners were stopped, summary.json
+says "complete": false and the --resume command to continue is printed; 4 an output file
+could not be written (full disk, no permission: one line naming it); 130 interrupted.
+A learner restarted by hand with its command line (logs/robot_<k>.log names it) resumes
+from its checkpoint (resume: auto) and never records an iteration twice.
 EOF
 }
 
@@ -73,8 +81,13 @@ if [[ -n "$resume" && -z "$out" ]]; then
   resume_in_place=1
 fi
 [[ -n "$out" ]] || out="$root/runs/$(date +%Y%m%d-%H%M%S)"
-mkdir -p "$out"
+mkdir -p "$out" 2>/dev/null || { echo "run_swarm.sh: cannot create the run folder $out" >&2; exit 4; }
 out="$(cd "$out" && pwd)"
+if [[ -z "$resume" && -z "$deploy" ]] && compgen -G "$out/checkpoints/robot_*.json" >/dev/null; then
+  echo "run_swarm.sh: $out already holds a run (checkpoints/); continue it with" \
+    "--resume $out, or choose another --out" >&2
+  exit 2
+fi
 
 prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config")
 [[ -n "$robots" ]] && prep+=(--robots "$robots")
@@ -82,7 +95,7 @@ prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config"
 [[ -n "$world" ]] && prep+=(--world "$world")
 [[ -n "$resume" ]] && prep+=(--resume "$resume")
 ((${#sets[@]})) && prep+=("${sets[@]}")
-facts="$("${prep[@]}")" || exit 2
+facts="$("${prep[@]}")" || exit $?
 eval "$facts"   # ROBOTS WORLD ITERATIONS DIMENSION PARTICLES ALGORITHM
 echo "run: $ALGORITHM, $ROBOTS robots, D = $DIMENSION, $PARTICLES particles, $ITERATIONS iterations -> $out"
 
@@ -98,8 +111,10 @@ if ((in_process)); then
 fi
 
 # Isolation: one DDS domain per run unless given, and discovery on this machine only.
+claimed_domain=""
 if [[ -z "$domain_id" ]]; then
   domain_id=$(python -m swarm_pso_node.tools.free_domain $$)
+  claimed_domain="$domain_id"
 fi
 export ROS_DOMAIN_ID="$domain_id"
 export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
@@ -107,71 +122,144 @@ logs="$out/logs"
 mkdir -p "$logs"
 
 pids=()
+bridge_pids=()
 learner_pids=()
+# Stop processes by PID: SIGTERM (not SIGINT: background jobs of a non-interactive shell
+# start with SIGINT ignored), then SIGKILL after ~3 s; their /dev/shm files are recorded
+# first, so that those of killed processes can be removed (tools/shm.py).
+stop_pids() {
+  (($#)) || return 0
+  local pid any
+  for pid in "$@"; do kill -TERM "$pid" 2>/dev/null || true; done
+  for _ in 1 2 3 4 5 6 7 8 9 10; do
+    any=0
+    for pid in "$@"; do kill -0 "$pid" 2>/dev/null && any=1; done
+    ((any)) || return 0
+    sleep 0.3
+  done
+  python -m swarm_pso_node.tools.shm snapshot "$out/.shm_files" "$@" 2>/dev/null || true
+  for pid in "$@"; do kill -KILL "$pid" 2>/dev/null || true; done
+}
 cleanup() {
   local code=$?
   trap - EXIT INT TERM
-  # SIGTERM, not SIGINT: background jobs of a non-interactive shell start with SIGINT ignored.
-  for pid in "${pids[@]}"; do kill -TERM "$pid" 2>/dev/null || true; done
-  for _ in 1 2 3 4 5 6 7 8 9 10; do
-    local any=0
-    for pid in "${pids[@]}"; do kill -0 "$pid" 2>/dev/null && any=1; done
-    ((any)) || break
-    sleep 0.3
-  done
-  for pid in "${pids[@]}"; do kill -KILL "$pid" 2>/dev/null || true; done
+  stop_pids "${pids[@]+"${pids[@]}"}"
+  python -m swarm_pso_node.tools.shm clean "$out/.shm_files" 2>/dev/null || true
+  rm -f "$out/.shm_files"
+  if [[ -n "$claimed_domain" ]]; then
+    python -m swarm_pso_node.tools.free_domain --release "$claimed_domain" $$ 2>/dev/null || true
+  fi
+  if ((code == 130)); then
+    echo "run_swarm.sh: interrupted; continue with: scripts/run_swarm.sh --resume $out" >&2
+  fi
   exit "$code"
 }
 trap cleanup EXIT
 trap 'exit 130' INT TERM
+exits="$out/exit_codes.txt"
+: >"$exits"
+if [[ -n "$resume" ]]; then
+  for f in "$logs"/*.log; do
+    [[ -e "$f" ]] && echo "----- run_swarm.sh --resume, $(date -u +%Y-%m-%dT%H:%M:%SZ) -----" >>"$f"
+  done
+else
+  rm -f "$logs"/*.log
+fi
 
 install="$root/ros2_ws/install"
 if [[ "$WORLD" == sim ]]; then
   "$install/sim_bridge/lib/sim_bridge/bridge" --ros-args --params-file "$out/params/bridge.yaml" \
-    >"$logs/bridge.log" 2>&1 &
+    -p "exits_file:=$exits" >>"$logs/bridge.log" 2>&1 &
   pids+=($!)
+  bridge_pids=($!)
   echo "bridge pid $! (log $logs/bridge.log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
 else
   [[ -n "$robots_file" ]] || { echo "run_swarm.sh: --world hardware needs --robots-file" >&2; exit 2; }
   while read -r name cmd; do
     # shellcheck disable=SC2086
     "$install/hw_bridge/lib/hw_bridge/hw_bridge" --ros-args -r __ns:=/"$name" $cmd \
-      >"$logs/hw_bridge_$name.log" 2>&1 &
+      >>"$logs/hw_bridge_$name.log" 2>&1 &
     pids+=($!)
+    bridge_pids+=($!)
     echo "hw_bridge $name pid $!"
   done < <(python -m hw_bridge.robots_file "$robots_file" --robots "$ROBOTS")
 fi
 
-resume_flag=false
-[[ -n "$resume" ]] && resume_flag=true
+declare -A robot_of=()
 for ((k = 0; k < ROBOTS; k++)); do
   extra=()
   [[ "$WORLD" == sim ]] && extra+=(-p use_sim_time:=true)
   [[ -n "$deploy" ]] && extra+=(-p "deploy_controller:=$deploy")
-  "$install/swarm_pso_node/lib/swarm_pso_node/learner" --ros-args -r __ns:=/robot_$k \
-    --params-file "$out/params/learner.yaml" -p resume:=$resume_flag "${extra[@]}" \
-    >"$logs/robot_$k.log" 2>&1 &
+  # resume auto: a learner restarted with this very command line continues from its
+  # checkpoint (and a fresh run, which has none, starts at iteration 0).
+  cmd=("$install/swarm_pso_node/lib/swarm_pso_node/learner" --ros-args -r __ns:=/robot_$k
+       --params-file "$out/params/learner.yaml" -p resume:=auto "${extra[@]}")
+  echo "command: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ${cmd[*]}" >>"$logs/robot_$k.log"
+  "${cmd[@]}" >>"$logs/robot_$k.log" 2>&1 &
   pids+=($!)
   learner_pids+=($!)
+  robot_of[$!]="robot_$k"
 done
 echo "learner pids ${learner_pids[*]} (logs $logs/robot_<k>.log)"
 echo "$$ ${pids[*]}" >"$out/pids"
 
-python -m swarm_pso_node.tools.run monitor "$out" --pids "$(IFS=,; echo "${learner_pids[*]}")" &
+python -m swarm_pso_node.tools.run monitor "$out" --pids "$(IFS=,; echo "${learner_pids[*]}")" \
+  --watch "$(IFS=,; echo "${pids[*]}")" &
 monitor_pid=$!
 pids+=("$monitor_pid")
 
-: >"$out/exit_codes.txt"
-for ((k = 0; k < ROBOTS; k++)); do
-  set +e
-  wait "${learner_pids[$k]}"
-  code=$?
-  set -e
-  echo "robot_$k $code" >>"$out/exit_codes.txt"
+# Follow learners and bridge(s). A learner's exit code goes to exit_codes.txt at once (the
+# bridge reads it: no waiting for a learner that has left). If the sim bridge dies, the
+# run cannot go on: stop the learners (their checkpoints are on disk) and say how to resume.
+record_exit() {   # pid
+  local code
+  set +e; wait "$1"; code=$?; set -e
+  echo "${robot_of[$1]} $code" >>"$exits"
   if ((code != 0)); then
-    echo "robot_$k exited with code $code (see $logs/robot_$k.log)" >&2
+    local why
+    why=$(grep -E '^learner: ' "$logs/${robot_of[$1]}.log" 2>/dev/null | tail -n 1 || true)
+    echo "${robot_of[$1]} exited with code $code (see $logs/${robot_of[$1]}.log)${why:+: $why}" >&2
   fi
+}
+incomplete=""
+running=("${learner_pids[@]}")
+watched=("${bridge_pids[@]}")
+while ((${#running[@]})); do
+  still=()
+  for pid in "${running[@]}"; do
+    if kill -0 "$pid" 2>/dev/null; then still+=("$pid"); else record_exit "$pid"; fi
+  done
+  running=("${still[@]+"${still[@]}"}")
+  alive_bridges=()
+  for pid in "${watched[@]+"${watched[@]}"}"; do
+    if kill -0 "$pid" 2>/dev/null; then alive_bridges+=("$pid"); continue; fi
+    set +e; wait "$pid"; bcode=$?; set -e
+    if [[ "$WORLD" == sim ]] && ((${#running[@]})); then
+      incomplete="the bridge exited with code $bcode while ${#running[@]} learner(s) were running"
+    else
+      echo "run_swarm.sh: hw_bridge pid $pid exited with code $bcode (its learner stops" \
+        "after its bridge_timeout_s without readings)" >&2
+    fi
+  done
+  watched=("${alive_bridges[@]+"${alive_bridges[@]}"}")
+  if [[ -n "$incomplete" ]]; then
+    echo "run_swarm.sh: $incomplete (see $logs/bridge.log): stopping the learners" >&2
+    stop_pids "${running[@]}"
+    for pid in "${running[@]}"; do record_exit "$pid"; done
+    running=()
+    break
+  fi
+  ((${#running[@]})) && sleep 0.2
 done
 wait "$monitor_pid" 2>/dev/null || true
-python -m swarm_pso_node.tools.run collect "$out" --wall $((SECONDS - start)) \
-  --exit-codes "$out/exit_codes.txt"
+# Stop the bridge(s) first: the bridge's exit line (timeouts, invalid commands) goes
+# into the summary.
+stop_pids "${watched[@]+"${watched[@]}"}"
+coll=(python -m swarm_pso_node.tools.run collect "$out" --wall $((SECONDS - start))
+      --exit-codes "$exits")
+[[ -n "$incomplete" ]] && coll+=(--incomplete "$incomplete")
+set +e
+"${coll[@]}"
+status=$?
+set -e
+exit "$status"

@@ -8,3 +8,5 @@ float64 real_time_factor     # simulated seconds per wall second since start
 string[] live_robots         # robots waited for in lockstep
 string[] stale_robots        # robots no longer waited for until they answer again
 uint64 timeouts
+uint64 invalid_commands      # cmd_vel messages rejected (malformed or non-finite)
+uint64 departed              # robots no longer waited for because their learner left

@@ -31,6 +31,11 @@ step s + 1. Rules (the "why" is in the code):
   ``startup_timeout`` passed; robots missing then start stale.
 * With no live robot at all the bridge still steps, one step per ``step_timeout``, so a
   swarm that died does not burn the CPU while it waits for someone to come back.
+* A robot whose learner has left is not waited for at all (no misses, no start-up
+  timeout): either its ``cmd_vel`` publisher, seen before, is gone from the ROS graph, or
+  the launcher listed it in ``exits_file`` (one ``robot_<k> <exit code>`` line per learner
+  that ended; it catches learners that fail before they are ever seen). Checked every
+  ``DEPARTURE_POLL_S``; an answer makes it live again, as after a miss.
 * ``/bridge/reset``: new random poses for the same robots; the step counter and the sim
   time continue (stamps and /clock never go backwards) and the reset readings are
   published as the next step.
@@ -93,6 +98,7 @@ STATUS_PERIOD_S = 0.5          # ~2 Hz wall
 RESEND_FRACTION = 0.2          # re-send readings after this fraction of step_timeout
 STARTUP_RESEND_S = 0.25        # re-send step 0 this often while robots are starting
 SERVICE_POLL_S = 0.02          # services are served at least this often (wall)
+DEPARTURE_POLL_S = 0.25        # look for learners that have left this often (wall)
 _NAME_RE = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
 
 
@@ -126,6 +132,7 @@ class BridgeConfig:
     publish_rab: bool
     raw_transport: bool
     start_paused: bool = False
+    exits_file: str = ''
 
     @property
     def period_ns(self) -> int:
@@ -180,6 +187,9 @@ _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
                             'tools discover the swarm first', {}),
     'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
                             'objects)', {}),
+    'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "
+                       "(written by the launcher); those robots are not waited for ('': none)",
+                   {}),
 }
 
 
@@ -359,6 +369,10 @@ class SimBridge(Node):
         self._wheel_base = float(self.profile.wheel_base)
         self.timeouts = 0
         self.invalid_commands = 0
+        self.departed = 0
+        self._seen_pub = [False] * self.n          # a cmd_vel publisher was seen once
+        self._exits_read = 0                       # bytes of exits_file already handled
+        self._next_departure = 0.0
         self.paused = cfg.start_paused
         self._status_dirty = True
         self._deadline = 0.0
@@ -454,7 +468,8 @@ class SimBridge(Node):
             step_timeout=values['step_timeout'], max_misses=values['max_misses'],
             startup_timeout=values['startup_timeout'], max_steps=values['max_steps'],
             max_sim_time=values['max_sim_time'], publish_rab=values['publish_rab'],
-            raw_transport=values['raw_transport'], start_paused=values['start_paused'])
+            raw_transport=values['raw_transport'], start_paused=values['start_paused'],
+            exits_file=values['exits_file'])
 
     def _reject_changes(self, params: list[Parameter]) -> SetParametersResult:
         # Read once at start: a runtime change would silently not apply.
@@ -616,8 +631,52 @@ class SimBridge(Node):
         m.live_robots = self.live_names()
         m.stale_robots = self.stale_names()
         m.timeouts = self.timeouts
+        m.invalid_commands = self.invalid_commands
+        m.departed = self.departed
         self.status_pub.publish(m)
         self._status_dirty = False
+
+    # ---------------------------------------------------------------- departures
+    def _departures(self) -> list[int]:
+        """Robots whose learner has left since the last look (see the module docstring)."""
+        gone = []
+        for k, name in enumerate(self.names):
+            if self.count_publishers(f'/{name}/cmd_vel') > 0:
+                self._seen_pub[k] = True
+            elif self._seen_pub[k]:
+                self._seen_pub[k] = False
+                gone.append(k)
+        path = self.cfg.exits_file
+        if path:
+            try:
+                with open(path, 'rb') as f:
+                    f.seek(self._exits_read)
+                    chunk = f.read()
+            except OSError:
+                chunk = b''
+            # Whole lines only: the launcher may be half-way through writing one.
+            cut = chunk.rfind(b'\n') + 1
+            self._exits_read += cut
+            for line in chunk[:cut].decode(errors='replace').splitlines():
+                name = line.split()[0] if line.split() else ''
+                if name in self.names and self.names.index(name) not in gone:
+                    gone.append(self.names.index(name))
+        return gone
+
+    def _retire(self, now: float) -> None:
+        """Stop waiting for robots whose learner has left."""
+        self._next_departure = now + DEPARTURE_POLL_S
+        gone = [k for k in self._departures() if self._live[k]]
+        for k in gone:
+            self._live[k] = False
+            self._misses[k] = 0
+            self.departed += 1
+            self._status_dirty = True
+            if not self._answered[k]:
+                self._pending -= 1
+        if gone:
+            self.get_logger().info(f'{[self.names[k] for k in gone]}: learner left, no longer '
+                                   'waited for')
 
     # ------------------------------------------------------------------ stepping
     def _begin_wait(self, now: float) -> None:
@@ -721,10 +780,13 @@ class SimBridge(Node):
                 self.srv_loop.spin_once(0.0)
                 next_service = now + SERVICE_POLL_S
                 continue        # a service may have reset or paused: re-check first
+            if now >= self._next_departure:
+                self._retire(now)
+                continue        # robots may have been retired: re-check the step first
             if self._status_dirty or now >= next_status:
                 self._publish_status(now)
                 next_status = now + STATUS_PERIOD_S
-            wake = min(next_status, next_service)
+            wake = min(next_status, next_service, self._next_departure)
             if not self.paused:
                 wake = min(wake, self._resend_at, self._deadline)
             loop.spin_once(max(wake - now, 0.0))

@@ -17,7 +17,8 @@ import numpy as np
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.drive import twist_to_wheels, wheels_to_twist
 from swarm_pso_node.learning.learner import RobotLearner
-from swarm_pso_node.learning.results import RecordWriter, load_checkpoint, save_checkpoint
+from swarm_pso_node.learning.results import (RecordWriter, load_checkpoint, read_records,
+                                             save_checkpoint)
 
 from .arena import Arena, ArenaConfig
 
@@ -61,12 +62,17 @@ def run_in_process(exp: dict[str, Any], out_dir: str | Path | None = None,
         learners = [RobotLearner(experiment.learner_config(exp, k, n_sensors,
                                                            max_wheel_change=change),
                                  on_iteration=iteration_hook(k)) for k in range(n)]
+        final_written = [False] * n
         if resume:
             for k, lr in enumerate(learners):
                 lr.restore(load_checkpoint(out / 'checkpoints' / f'robot_{k}.json'))
+                kinds = [r.get('type') for r in read_records(out / f'robot_{k}.jsonl')]
+                last_it = max((i for i, t in enumerate(kinds) if t == 'iteration'), default=-1)
+                if lr.agent.iteration >= lr.config.iterations and 'final' in kinds[last_it + 1:]:
+                    lr.phase = 'done'            # finished, final test recorded: not again
+                    final_written[k] = True
         wheels = np.zeros((n, 2))
         readings = arena.reset(seed=exp['seed'])      # as the bridge does at start
-        final_written = [False] * n
         # Like the learner nodes, which subscribe to poses only when they need them.
         tracking = exp['optimiser']['neighbourhood'] in ('closest_k', 'radius')
         while not all(lr.finished for lr in learners):

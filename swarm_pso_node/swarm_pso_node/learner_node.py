@@ -8,6 +8,19 @@ after every iteration into ``output_dir``.
 
 Parameters are declared from ``learning.experiment.PARAMETERS`` (the same table the
 launcher validates experiment files with), plus the node's own ones below.
+
+Exit codes: 0 done (or SIGINT/SIGTERM: wheels stopped, records intact), 2 bad
+configuration or an unusable checkpoint, 3 lost the bridge (no readings or
+``/bridge/status`` for ``bridge_timeout_s`` wall seconds, or the bridge restarted: the
+wheels are stopped and the checkpoint of the last finished iteration is on disk, so a
+restart with ``resume: auto`` continues), 4 cannot write records or checkpoint (disk
+full, unwritable output: one line naming the path; what was written is intact).
+
+Intake of ``/swarm/pbest`` is bounded: messages are taken as raw bytes, sorted per
+claimed sender by their header alone (``cdr.parse_pbest_header``) and only the newest
+of each sender is deserialised and validated, once per control step; messages under
+this robot's own name that it did not send, senders of many messages per step (a
+flood) and every other rejection are counted on ``status`` and in the records.
 """
 from __future__ import annotations
 
@@ -15,6 +28,8 @@ import math
 import re
 import struct
 import sys
+import time
+from collections import deque
 from pathlib import Path
 
 import numpy as np
@@ -23,9 +38,10 @@ from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from swarm_msgs.msg import LearnerStatus, PersonalBests, Proximity, TrackedPoses
+from rclpy.serialization import deserialize_message, serialize_message
+from swarm_msgs.msg import BridgeStatus, LearnerStatus, PersonalBests, Proximity, TrackedPoses
 
-from .cdr import TwistStampedTemplate, parse_proximity, stamp_seconds
+from .cdr import TwistStampedTemplate, parse_pbest_header, parse_proximity, stamp_seconds
 from .convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
 from .learning.drive import wheels_to_twist
@@ -33,7 +49,7 @@ from .learning.learner import RobotLearner
 from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, load_controller,
                                read_records, save_checkpoint)
 from .learning.robot_profile import load_profile
-from .node_main import run_node
+from .node_main import NodeExit, run_node
 from .qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from .waitloop import WaitLoop
 
@@ -44,14 +60,34 @@ LEARNER_KEYS = {'': ('robots', 'seed'), 'arena': ('profile', 'control_period'),
 NODE_PARAMS = {
     'robot_index': experiment.Param(-1, 'index k of robot_<k>; -1: from the namespace', -1, 199),
     'output_dir': experiment.Param('', "run folder for records and checkpoints ('' = none)"),
-    'resume': experiment.Param(False, 'continue from output_dir/checkpoints/robot_<k>.json'),
+    'resume': experiment.Param('auto', 'auto: continue from output_dir/checkpoints/robot_<k>.json '
+                               'when it exists; always: it must exist; never: start over '
+                               '(refused when robot_<k>.jsonl already holds records); '
+                               'true/false mean always/never',
+                               choices=('auto', 'always', 'never')),
+    'bridge_timeout_s': experiment.Param(30.0, 'wall s without readings or /bridge/status after '
+                                         'which the learner stops its wheels and exits with '
+                                         'code 3 (0: wait forever)', 0.0, 86400.0),
     'deploy_controller': experiment.Param('', "best_controller.yaml to run without learning ('' = learn)"),
     'exit_when_done': experiment.Param(True, 'exit 0 after the final test'),
 }
 
 
+EXIT_BRIDGE_LOST = 3
+EXIT_OUTPUT = 4
+FLOOD_PER_STEP = 10       # messages of one claimed sender between two readings: a flood
+MAX_TRACKED_NAMES = 256   # bound on the per-name bookkeeping of unknown senders
+STATUS_PERIOD_S = 1.0     # status is re-published at least this often (wall)
+
+
 class ConfigError(Exception):
     """A parameter problem reported as one line, exit code 2."""
+
+
+def _output_error(robot: str, path: Path | str, exc: OSError) -> NodeExit:
+    where = exc.filename or path
+    return NodeExit(EXIT_OUTPUT, f'{robot}: cannot write {where}: {exc.strerror or exc}; '
+                                 'stopping (records written so far are intact)')
 
 
 def _descriptor(name: str, p: experiment.Param) -> ParameterDescriptor:
@@ -96,10 +132,16 @@ class Learner(Node):
             raise ConfigError(str(exc)) from None
         self.out = Path(own['output_dir']) if own['output_dir'] else None
         self.exit_when_done = own['exit_when_done']
+        self.bridge_timeout = own['bridge_timeout_s']
         self.checkpoint_path = self.out / 'checkpoints' / f'{self.robot}.json' if self.out else None
-        self.records = RecordWriter(self.out / f'{self.robot}.jsonl') if self.out else None
-        if own['resume']:
-            self._resume()
+        self.already_done = False
+        self._last_written = -1
+        try:
+            self.records = RecordWriter(self.out / f'{self.robot}.jsonl') if self.out else None
+        except OSError as exc:
+            raise _output_error(self.robot, self.out / f'{self.robot}.jsonl', exc) from None
+        if deploy is None:
+            self._start_or_resume(own['resume'])
 
         self.cmd_pub = self.create_publisher(TwistStamped, 'cmd_vel', COMMAND_QOS)
         self.pbest_pub = self.create_publisher(PersonalBests, '/swarm/pbest', PBEST_QOS)
@@ -109,8 +151,11 @@ class Learner(Node):
         # The hot path works on serialised bytes (swarm_pso_node.cdr): see DESIGN section 11.
         self.loop.add(self.create_subscription(Proximity, 'proximity', noop, SENSOR_QOS, raw=True),
                       self._on_proximity)
-        self.loop.add(self.create_subscription(PersonalBests, '/swarm/pbest', noop, PBEST_SUB_QOS),
-                      self._on_pbest)
+        self.loop.add(self.create_subscription(PersonalBests, '/swarm/pbest', noop, PBEST_SUB_QOS,
+                                               raw=True), self._intake, max_per_spin=1024)
+        # Liveness: a paused bridge sends no readings but its status at ~2 Hz.
+        self.loop.add(self.create_subscription(BridgeStatus, '/bridge/status', noop, STATUS_QOS,
+                                               raw=True), self._on_bridge_status)
         if config.optimiser.neighbourhood in ('closest_k', 'radius'):
             # Only communication-range neighbourhoods need positions; not taking a poses
             # message every step keeps the lockstep hot path short.
@@ -119,7 +164,17 @@ class Learner(Node):
         self.cmd_template = TwistStampedTemplate(f'{self.robot}/base_link')
         self.cmd = self.cmd_template.set(b'\x00' * 8, 0.0, 0.0)
         self.last_stamp = None
+        self.last_step = -1
+        self.last_input_wall = time.monotonic()
         self.readings_rejected = 0
+        self.poses_rejected = 0
+        self.own_name_rejected = 0
+        self.pbest_superseded = 0
+        self.flood_senders: set[str] = set()
+        self._pending: dict[int, tuple[tuple, bytes]] = {}     # sender -> (key, raw message)
+        self._step_counts: dict[str, int] = {}                 # claimed sender -> messages
+        self._sent: deque[bytes] = deque(maxlen=8)             # own messages (DDS echoes them)
+        self._next_status = 0.0
         self.done = False
         self.stop_after_answer = False
         self._published_phase = None
@@ -147,6 +202,8 @@ class Learner(Node):
 
     def _declare(self, full: str, p: experiment.Param):
         value = self.declare_parameter(full, p.default, _descriptor(full, p)).value
+        if full == 'resume' and isinstance(value, bool):
+            value = 'always' if value else 'never'       # the former boolean parameter
         try:
             return p.check(full, value)
         except ValueError as exc:
@@ -164,7 +221,22 @@ class Learner(Node):
             raise ConfigError(f'robot index {index} but only {robots} robots')
         return index
 
-    def _resume(self) -> None:
+    def _start_or_resume(self, mode: str) -> None:
+        """resume auto/always/never (NODE_PARAMS): never append an iteration twice."""
+        have_ck = self.checkpoint_path is not None and self.checkpoint_path.exists()
+        written = [r for r in read_records(self.records.path)] if self.records else []
+        self._last_written = max([int(r['iteration']) for r in written
+                                  if r.get('type') == 'iteration'], default=-1)
+        if mode == 'always' or (mode == 'auto' and have_ck):
+            self._resume(written)
+        elif self._last_written >= 0:
+            why = ('resume is never' if mode == 'never'
+                   else f'there is no checkpoint {self.checkpoint_path}')
+            raise ConfigError(f'{self.records.path} already holds iterations 0..'
+                              f'{self._last_written} but {why}: starting over would record '
+                              'them twice (use another output_dir)')
+
+    def _resume(self, written: list[dict]) -> None:
         if self.checkpoint_path is None:
             raise ConfigError('resume needs output_dir')
         try:
@@ -173,16 +245,37 @@ class Learner(Node):
         except (CheckpointError, ValueError, KeyError) as exc:
             raise ConfigError(f'cannot resume: {exc}') from None
         last = state.get('last_record')
-        if last is not None and self.records is not None:
-            written = {(r.get('epoch'), r.get('iteration')) for r in read_records(self.records.path)
-                       if r.get('type') == 'iteration'}
-            if (last.get('epoch'), last.get('iteration')) not in written:
-                self.records.write(last)
+        try:
+            if last is not None and self.records is not None:
+                # A kill between checkpoint and record: the record is in the checkpoint.
+                if int(last.get('iteration', -1)) > self._last_written:
+                    self.records.write(last)
+                    self._last_written = int(last['iteration'])
+            kinds = [r.get('type') for r in written]
+            last_it = max((i for i, t in enumerate(kinds) if t == 'iteration'), default=-1)
+            if (self.learner.agent.iteration >= self.learner.config.iterations
+                    and 'final' in kinds[last_it + 1:]):
+                self.already_done = True    # learning and final test were done: do not repeat
+                self.get_logger().info(f'{self.robot}: already finished (its final test is in '
+                                       f'{self.records.path}); nothing to do')
+                return
+            if self.records is not None:
+                self.records.write({'type': 'resume', 'robot': self.robot,
+                                    'epoch': self.learner.epoch,
+                                    'iteration': self.learner.agent.iteration,
+                                    'checkpoint': str(self.checkpoint_path),
+                                    'wall_time': time.time()})
+        except OSError as exc:
+            raise _output_error(self.robot, self.records.path, exc) from None
         self.get_logger().info(f'resumed from {self.checkpoint_path} at iteration '
                                f'{self.learner.agent.iteration}, epoch {self.learner.epoch}')
 
     # ------------------------------------------------------------- handlers
+    def _on_bridge_status(self, _data: bytes) -> None:
+        self.last_input_wall = time.monotonic()
+
     def _on_proximity(self, data: bytes) -> None:
+        self.last_input_wall = time.monotonic()
         try:
             stamp, step, values, true = parse_proximity(data)
         except (ValueError, struct.error):
@@ -197,7 +290,12 @@ class Learner(Node):
         if stamp == self.last_stamp:
             self.cmd_pub.publish(self.cmd)        # a re-sent reading: answer it again
             return
+        if step < self.last_step:
+            self.stop_wheels()
+            self._bridge_lost(f'the bridge restarted (step {step} after {self.last_step})')
         self.last_stamp = stamp
+        self.last_step = step
+        self._absorb_pending()
         if self.stop_after_answer:
             left, right = 0.0, 0.0
             self.done = True
@@ -208,7 +306,9 @@ class Learner(Node):
         if self.learner.outbox:
             ros_stamp = s_to_stamp(stamp_seconds(stamp))
             for share in self.learner.outbox:
-                self.pbest_pub.publish(share_to_msg(share, ros_stamp))
+                raw = bytes(serialize_message(share_to_msg(share, ros_stamp)))
+                self._sent.append(raw)
+                self.pbest_pub.publish(raw)
             self.learner.outbox.clear()
         v, w = wheels_to_twist(left, right, self.profile.max_speed, self.profile.wheel_base)
         self.cmd = self.cmd_template.set(stamp, v, w)
@@ -220,15 +320,52 @@ class Learner(Node):
             # Answer one more reading with a stop so the bridge keeps a stopped robot.
             self.stop_after_answer = True
 
-    def _on_pbest(self, msg: PersonalBests) -> None:
-        if msg.robot_index == self.index and msg.robot == self.robot:
-            return
+    def _intake(self, data: bytes) -> None:
+        """Sort one raw /swarm/pbest message by its header; the newest per sender waits."""
         try:
-            share = msg_to_share(msg)
-        except (ValueError, TypeError):
+            robot, idx, epoch, iteration, rnd, final = parse_pbest_header(data)
+        except (ValueError, struct.error, UnicodeError):
             self.learner.rejected += 1
             return
-        self.learner.on_message(share)
+        counts = self._step_counts
+        if robot in counts or len(counts) < MAX_TRACKED_NAMES:
+            counts[robot] = counts.get(robot, 0) + 1
+        if robot == self.robot or idx == self.index:
+            if data not in self._sent:
+                self.own_name_rejected += 1       # not ours: someone speaks in our name
+            return
+        if not 0 <= idx < self.learner.config.n_robots or robot != f'robot_{idx}':
+            self.learner.rejected += 1
+            return
+        key = (epoch, iteration, rnd, final)
+        cur = self._pending.get(idx)
+        if cur is not None:
+            self.pbest_superseded += 1
+            if key < cur[0]:
+                return                            # older than the one waiting: drop it
+        self._pending[idx] = (key, data)
+
+    def _absorb_pending(self) -> None:
+        """Once per control step: validate and use the newest message of each sender."""
+        if self._step_counts:
+            for name, count in self._step_counts.items():
+                if count > FLOOD_PER_STEP and len(self.flood_senders) < MAX_TRACKED_NAMES:
+                    if name not in self.flood_senders:
+                        self.flood_senders.add(name)
+                        self.get_logger().warning(
+                            f'{self.robot}: {count} /swarm/pbest messages from {name!r} in one '
+                            'control step: flood (only its newest message is used)')
+            self._step_counts.clear()
+        if not self._pending:
+            return
+        pending, self._pending = self._pending, {}
+        for _key, data in pending.values():
+            try:
+                share = msg_to_share(deserialize_message(data, PersonalBests))
+            except (ValueError, TypeError, RuntimeError):
+                self.learner.rejected += 1
+                continue
+            self.learner.on_message(share)
 
     def _on_poses(self, msg: TrackedPoses) -> None:
         n = self.learner.config.n_robots
@@ -237,24 +374,62 @@ class Learner(Node):
             m = re.fullmatch(r'robot_(\d+)', p.name)
             if m and int(m.group(1)) < n and math.isfinite(p.x) and math.isfinite(p.y):
                 positions[int(m.group(1))] = (p.x, p.y)
+            else:
+                self.poses_rejected += 1
         self.learner.on_poses(stamp_to_s(msg.header.stamp), positions)
 
+    def rejections(self) -> dict:
+        return {'messages_rejected': self.learner.rejected + self.readings_rejected
+                + self.poses_rejected + self.own_name_rejected,
+                'pbest_rejected': self.learner.rejected,
+                'readings_rejected': self.readings_rejected,
+                'poses_rejected': self.poses_rejected,
+                'own_name_rejected': self.own_name_rejected,
+                'pbest_superseded': self.pbest_superseded,
+                'flood_senders': sorted(self.flood_senders)}
+
+    def _bridge_lost(self, why: str) -> None:
+        it = self.learner.agent.iteration
+        kept = (f'checkpoint of iteration {it - 1} kept in {self.checkpoint_path}'
+                if self.checkpoint_path is not None and self.checkpoint_path.exists()
+                else 'no checkpoint yet')
+        raise NodeExit(EXIT_BRIDGE_LOST,
+                       f'{self.robot}: lost the bridge ({why}) in iteration {it}: wheels '
+                       f'stopped, {kept}; exit {EXIT_BRIDGE_LOST} (restart to resume)')
+
     def _on_iteration(self, record: dict) -> None:
-        if record['type'] == 'deploy':
+        path = self.records.path if self.records is not None else self.out
+        try:
+            if record['type'] == 'deploy':
+                if self.records is not None:
+                    self.records.write(record)
+                return
+            record['rejections'] = self.rejections()
+            if int(record['iteration']) <= self._last_written:
+                self.get_logger().warning(f'{self.robot}: iteration {record["iteration"]} is '
+                                          'already recorded; not writing it twice')
+                return
+            # Checkpoint first, with the record inside: a kill between the two writes is
+            # repaired on resume instead of leaving a gap in robot_<k>.jsonl.
+            if self.checkpoint_path is not None:
+                path = self.checkpoint_path
+                save_checkpoint(self.checkpoint_path,
+                                {**self.learner.checkpoint(), 'last_record': record})
             if self.records is not None:
+                path = self.records.path
                 self.records.write(record)
-            return
-        # Checkpoint first, with the record inside: a kill between the two writes is
-        # repaired on resume instead of leaving a gap in robot_<k>.jsonl.
-        if self.checkpoint_path is not None:
-            save_checkpoint(self.checkpoint_path, {**self.learner.checkpoint(), 'last_record': record})
-        if self.records is not None:
-            self.records.write(record)
+                self._last_written = int(record['iteration'])
+        except OSError as exc:
+            raise _output_error(self.robot, path, exc) from None
         self._publish_status()
 
     def _write_final(self) -> None:
         if self.learner.final_best is not None and self.records is not None:
-            self.records.write(self.learner.final_record())
+            try:
+                self.records.write({**self.learner.final_record(),
+                                    'rejections': self.rejections()})
+            except OSError as exc:
+                raise _output_error(self.robot, self.records.path, exc) from None
         self._publish_status()
         self.get_logger().info(f'{self.robot}: done')
 
@@ -272,14 +447,30 @@ class Learner(Node):
         _, est, n = lr.agent.best()
         s.best_fitness = float(est) if n > 0 and math.isfinite(est) else float('nan')
         s.neighbours = [f'robot_{k}' for k in lr.neighbours]
-        s.messages_rejected = lr.rejected + self.readings_rejected
+        r = self.rejections()
+        s.messages_rejected = r['messages_rejected']
+        s.readings_rejected = r['readings_rejected']
+        s.poses_rejected = r['poses_rejected']
+        s.own_name_rejected = r['own_name_rejected']
+        s.pbest_superseded = r['pbest_superseded']
+        s.flood_senders = r['flood_senders']
         self.status_pub.publish(s)
         self._published_phase = lr.phase
+        self._next_status = time.monotonic() + STATUS_PERIOD_S
 
     # ------------------------------------------------------------------ run
     def run(self) -> None:
+        if self.already_done and self.exit_when_done:
+            return
+        timeout = self.bridge_timeout
         while rclpy.ok(context=self.context) and not (self.done and self.exit_when_done):
             self.loop.spin_once(0.2)
+            now = time.monotonic()
+            if now >= self._next_status:
+                self._publish_status()
+            if timeout and not self.done and now - self.last_input_wall > timeout:
+                self.stop_wheels()
+                self._bridge_lost(f'no readings or /bridge/status for {timeout:g} s')
 
     def stop_wheels(self) -> None:
         """Best effort: command a stop (the context may already be shutting down)."""

@@ -1,7 +1,9 @@
 """The common ``main()`` of every node: exit codes, signals and a bounded teardown.
 
 Exit 0 on SIGINT/SIGTERM or a normal end, 2 with one line on stderr (``<prog>: error:
-...``) for bad arguments or parameters, never a traceback. Fast DDS 2.14 (the PyPI Jazzy wheels) can busy-spin
+...``) for bad arguments or parameters, never a traceback; a node may end itself with
+``NodeExit(code, message)`` (one line on stderr, that exit code; the learner uses 3 for
+"lost the bridge" and 4 for "cannot write its output"). Fast DDS 2.14 (the PyPI Jazzy wheels) can busy-spin
 forever inside ``DomainParticipant::set_listener`` while ``rmw_destroy_node`` tears a
 participant down (seen here when many learners finish together; eProsima/Fast-DDS#6513).
 rclpy holds the GIL in that call, so a Python timer cannot help: faulthandler's watchdog
@@ -28,6 +30,14 @@ PARAMETER_ERRORS = (InvalidParameterValueException, InvalidParameterTypeExceptio
 N = TypeVar('N', bound=Node)
 
 
+class NodeExit(Exception):
+    """End the node with ``code`` and one line ``<prog>: <message>`` on stderr."""
+
+    def __init__(self, code: int, message: str) -> None:
+        super().__init__(message)
+        self.code = code
+
+
 def run_node(prog: str, make: Callable[[], N], run: Callable[[N], int | None], *,
              cleanup: Callable[[N], None] | None = None,
              config_errors: tuple[type[BaseException], ...] = (),
@@ -47,6 +57,9 @@ def run_node(prog: str, make: Callable[[], N], run: Callable[[N], int | None], *
     except config_errors + PARAMETER_ERRORS as exc:
         print(f'{prog}: error: invalid configuration: {exc}'.replace('\n', ' '), file=sys.stderr)
         code = 2
+    except NodeExit as exc:
+        print(f'{prog}: {exc}'.replace('\n', ' '), file=sys.stderr, flush=True)
+        code = exc.code
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
     finally:

@@ -266,6 +266,29 @@ def test_dead_robot_never_stalls_the_swarm(start, observer: Observer) -> None:
                                and len(observer.latest_status().live_robots) == 4, 60)
 
 
+def test_learners_that_left_are_not_waited_for(start, observer: Observer,
+                                              tmp_path: Path) -> None:
+    bridge, responder = start
+    robots = [responder(k) for k in range(2)]
+    # robot_2 "failed at start" (the launcher lists it); it is never seen on the graph.
+    exits = tmp_path / 'exit_codes.txt'
+    exits.write_text('robot_2 2\n')
+    # Timeouts so long that waiting for a missing robot would blow the test's deadlines.
+    proc = bridge('robots:=3', 'startup_timeout:=900.0', 'step_timeout:=60.0',
+                  'max_misses:=100', f'exits_file:={exits}')
+    proc.wait_for_output(r'start: 2/3 robot\(s\) live', timeout=120)
+    assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 60)
+    # A learner that ends cleanly leaves the graph: not waited for from then on.
+    robots[1].send_signal(signal.SIGINT)
+    robots[1].proc.wait(timeout=30)
+    before = observer.proximity[0][-1].step
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 90)
+    proc.wait_for_output(r"\['robot_1'\]: learner left", timeout=10)
+    assert observer.spin_until(lambda: observer.latest_status().departed == 2, 10)
+    assert observer.latest_status().timeouts == 0
+    assert observer.latest_status().invalid_commands == 0
+
+
 def test_late_robot_joins_after_startup_timeout(start, observer: Observer) -> None:
     bridge, responder = start
     responder(0)
@@ -317,10 +340,16 @@ def test_pause_and_reset(start, observer: Observer) -> None:
 
 # ------------------------------------------------------------ free run, limits, signals
 def test_free_run_and_max_steps(start, observer: Observer) -> None:
+    from std_srvs.srv import SetBool
     bridge, responder = start
     responder(0)
+    # The run lasts ~1 s of wall time: start paused and let it go only once the observer
+    # has discovered the bridge (on a loaded machine discovery alone can take longer).
     proc = bridge('robots:=1', 'mode:=free_run', 'real_time_factor:=20.0', 'max_steps:=150',
-                  'startup_timeout:=60.0')
+                  'startup_timeout:=60.0', 'start_paused:=true')
+    assert observer.spin_until(lambda: observer.status and observer.node.count_publishers(
+        '/robot_0/proximity') >= 1, 90)
+    assert observer.call(observer.pause, SetBool.Request(data=False)).success
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 10, 90)
     assert all(stamp_ns(m) == m.step * PERIOD_NS for m in observer.proximity[0])
     assert proc.proc.wait(timeout=90) == 0

@@ -126,11 +126,39 @@ def test_lying_neighbours_are_rejected_and_counted(learner, rclpy_context):
         bridge.pbest_pub.publish(bad)
     impostor = PersonalBests(robot='robot_7', robot_index=7)
     bridge.pbest_pub.publish(impostor)
-    assert bridge.spin_until(lambda: node.learner.rejected >= 3, 5)
-    for k in range(3):          # the next phase change publishes the status with the counter
+    # Someone else speaking under the learner's own name.
+    own = PersonalBests(robot='robot_0', robot_index=0, iteration=0, round=0)
+    bridge.pbest_pub.publish(own)
+    assert bridge.spin_until(lambda: node.learner.rejected >= 1 and node.own_name_rejected >= 1, 10)
+    # Per sender only the newest message is validated, at the next control step: the two
+    # bad robot_1 messages cost one validation (rejected) and one is superseded.
+    for k in range(3):
         bridge.step(k)
+    assert node.learner.rejected >= 2
+    assert node.learner.rejected + node.pbest_superseded >= 3
     assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].messages_rejected >= 3, 5)
+    st = bridge.status[-1]
+    assert st.own_name_rejected == 1 and st.messages_rejected >= 3
     assert 1 not in node.learner.latest
+
+
+def test_a_flood_is_latest_only_and_counted(learner, rclpy_context):
+    node, thread, _ = learner
+    bridge = FakeBridge(rclpy_context)
+    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1)
+    bridge.step(0)
+    msg = PersonalBests(robot='robot_1', robot_index=1, iteration=0, round=0)
+    c = Candidate(particle=1, born=0, is_pbest=True, count=1, mean=0.5, m2=0.0)
+    c.position = [0.0] * 24
+    msg.candidates = [c]
+    for _ in range(40):
+        bridge.pbest_pub.publish(msg)
+    assert bridge.spin_until(lambda: node.pbest_superseded >= 20, 10)
+    bridge.step(1)
+    assert node.flood_senders == {'robot_1'}
+    assert 1 in node.learner.latest                  # the newest one was used
+    assert bridge.spin_until(lambda: bridge.status and list(bridge.status[-1].flood_senders)
+                             == ['robot_1'], 10)
 
 
 @pytest.mark.parametrize('args,text', [

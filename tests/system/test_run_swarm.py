@@ -196,7 +196,9 @@ def test_a_killed_learner_does_not_stop_the_run(tmp_path, ros_env):
     _wait_for(lambda: len(_records(out, 1)) >= 1, 120, 'robot_1 to finish an iteration')
     os.kill(pids[1], signal.SIGKILL)
     log = _finish(proc)
-    assert proc.returncode == 0, log
+    # The others finished the run; the exit code says that a robot failed.
+    assert proc.returncode == 1, log
+    assert 'robots failed: robot_1' in log
     summary = json.loads((out / 'summary.json').read_text())
     assert summary['robots_failed'] == ['robot_1']
     for k in (0, 2):
@@ -221,7 +223,12 @@ def test_a_restarted_learner_resumes_without_going_back(tmp_path, ros_env, ros_p
     _wait_for(lambda: any(r.get('epoch') == 1 for r in _records(out, 2)), 120,
               'the resumed robot_2 to finish an iteration')
     log = _finish(proc)
-    assert proc.returncode == 0, log
+    # The launcher's own robot_2 was killed. The others do not wait for the restarted
+    # one while it is behind, so it may still be learning when they are done: exit 1.
+    assert proc.returncode in (0, 1), log
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['robots_failed'] in ([], ['robot_2'])
+    assert [r['robot'] for r in summary['restarts']] == ['robot_2']
     recs = [r for r in _records(out, 2) if r['type'] == 'iteration']
     its = [r['iteration'] for r in recs]
     assert its[:len(before)] == before

@@ -148,3 +148,21 @@ def test_compose_commands_modules_exist_in_the_repository() -> None:
         base = ROOT / PACKAGE_DIRS.get(top, top) / Path(*module.split('.'))
         assert base.with_suffix('.py').is_file() or (base / '__main__.py').is_file(), \
             f'{file}:{service}: module {module} is not in the repository'
+
+
+def test_restart_policies_make_sense() -> None:
+    """Learners restart a bounded number of times (resume: auto continues from the
+    checkpoint; exit 2 would fail again); bridges restart on failure; one-shots never."""
+    for path in COMPOSE_FILES:
+        doc = yaml.safe_load(path.read_text())
+        anchors = doc.get('x-learner', {})
+        for name, service in doc['services'].items():
+            policy = str(service.get('restart', anchors.get('restart') if name.startswith(
+                'robot_') else None))
+            if name == 'prepare':
+                assert policy in ('no', 'None'), (path.name, name, policy)
+            elif name.startswith('robot_') or name == 'learner':
+                assert re.fullmatch(r'on-failure:\d+', policy), (path.name, name, policy)
+                assert 'resume:=never' not in str(service.get('command')), name
+            else:
+                assert policy == 'on-failure', (path.name, name, policy)

@@ -22,17 +22,27 @@ import yaml
 
 def atomic_write_text(path: str | Path, text: str) -> None:
     """Write via a temporary file, fsync, rename: a crash leaves the old or the new file."""
+    atomic_write_bytes(path, text.encode())
+
+
+def atomic_write_bytes(path: str | Path, data: bytes) -> None:
+    """As ``atomic_write_text``; an OSError (full disk, no permission) names ``path``."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.tmp')
+    tmp = None
     try:
-        with os.fdopen(fd, 'w') as f:
-            f.write(text)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f'.{path.name}.', suffix='.tmp')
+        with os.fdopen(fd, 'wb') as f:
+            f.write(data)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        if tmp is not None and os.path.exists(tmp):
+            os.unlink(tmp)
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
-        if os.path.exists(tmp):
+        if tmp is not None and os.path.exists(tmp):
             os.unlink(tmp)
         raise
 
@@ -59,17 +69,46 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
 
 
 class RecordWriter:
-    """Append-only JSON lines, flushed per record so a killed robot loses nothing written."""
+    """Append-only JSON lines, fsynced per record so a killed robot loses nothing written.
+
+    Unbuffered: a failed write (full disk) leaves nothing pending that a later close
+    would try again. A torn last line (killed mid-write, disk full) is ended first, so
+    the next record starts on a line of its own; readers skip the torn one.
+    """
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        self.path.parent.mkdir(parents=True, exist_ok=True)
-        self._f = open(self.path, 'a')
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._f = open(self.path, 'ab', buffering=0)
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from None
+        self._torn = False
+        try:
+            if not self.path.is_file():
+                raise OSError('not a regular file')
+            with open(self.path, 'rb') as f:
+                f.seek(0, os.SEEK_END)
+                if f.tell() > 0:
+                    f.seek(-1, os.SEEK_END)
+                    self._torn = f.read(1) != b'\n'
+        except OSError:
+            pass
 
     def write(self, record: dict[str, Any]) -> None:
-        self._f.write(json.dumps(record, default=_jsonable) + '\n')
-        self._f.flush()
-        os.fsync(self._f.fileno())
+        data = (json.dumps(record, default=_jsonable) + '\n').encode()
+        if self._torn:
+            data = b'\n' + data
+        try:
+            view = memoryview(data)
+            while view:
+                n = self._f.write(view)
+                self._torn = True
+                view = view[n:]
+            self._torn = False
+            os.fsync(self._f.fileno())
+        except OSError as exc:
+            raise OSError(exc.errno, exc.strerror, str(self.path)) from None
 
     def close(self) -> None:
         self._f.close()
@@ -86,8 +125,11 @@ def _jsonable(x: Any) -> Any:
 def read_records(path: str | Path) -> list[dict[str, Any]]:
     """Records of one robot; a torn last line (robot killed mid-write) is skipped."""
     out = []
+    path = Path(path)
+    if not path.is_file():
+        return out            # absent, or not a regular file (e.g. a device): no records
     try:
-        lines = Path(path).read_text().splitlines()
+        lines = path.read_text().splitlines()
     except FileNotFoundError:
         return out
     for line in lines:
@@ -140,13 +182,16 @@ def plot_fitness(rows: list[dict[str, Any]], path: str | Path, title: str) -> No
     ax.grid(alpha=0.3)
     ax.legend(loc='lower right')
     fig.tight_layout()
-    fig.savefig(path)
+    import io
+    buf = io.BytesIO()
+    fig.savefig(buf, format='png')
     plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
 
 
 def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
-            wall_time_s: float = float('nan'), profile: dict[str, Any] | None = None
-            ) -> dict[str, Any]:
+            wall_time_s: float = float('nan'), profile: dict[str, Any] | None = None,
+            extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write summary.json, fitness.png and best_controller.yaml from the records."""
     out = Path(out_dir)
     exp = yaml.safe_load((out / 'experiment.yaml').read_text())
@@ -191,6 +236,13 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'wall_time_s': wall_time_s,
         'real_time_factor': sim_time / wall_time_s if wall_time_s and wall_time_s > 0 else None,
         'robots_failed': sorted(robots_failed),
+        # Learners that resumed from their checkpoint (one 'resume' record each).
+        'restarts': [{k: r.get(k) for k in ('robot', 'epoch', 'iteration', 'wall_time')}
+                     for recs in records.values() for r in recs if r.get('type') == 'resume'],
+        # Rejected / superseded inputs per robot, as of its last record.
+        'rejections': {robot: [r for r in recs if 'rejections' in r][-1]['rejections']
+                       for robot, recs in records.items() if any('rejections' in r for r in recs)},
+        **(extra or {}),
         'fitness_per_iteration': rows,
         'config': exp,
     }

@@ -1,12 +1,18 @@
 """The Python half of scripts/run_swarm.sh: prepare a run, follow it, collect results.
 
     python -m swarm_pso_node.tools.run prepare --out DIR [--config F] [--robots N] [--seed S] [--set k=v ...]
-    python -m swarm_pso_node.tools.run monitor DIR --pids P0,P1,...
+    python -m swarm_pso_node.tools.run monitor DIR --pids P0,P1,... [--watch P,...]
     python -m swarm_pso_node.tools.run collect DIR --wall SECONDS [--exit-codes FILE]
+                                                   [--incomplete REASON]
     python -m swarm_pso_node.tools.run inprocess DIR
 
 The shell script owns the processes (it starts them and kills them by PID); this
 module only writes and reads files, so it never imports rclpy.
+
+Exit codes (also those of run_swarm.sh): 0 done and every robot finished; 1 done but
+robot(s) failed (``robots_failed`` in summary.json); 2 bad arguments or configuration;
+3 incomplete (the bridge died: summary.json says ``complete: false``, continue with the
+printed ``--resume`` command); 4 an output file could not be written (one line naming it).
 """
 from __future__ import annotations
 
@@ -21,6 +27,8 @@ import yaml
 from ..learning import experiment
 from ..learning.results import CheckpointError, atomic_write_text, collect, read_records
 from ..learning.robot_profile import load_profile
+
+EXIT_OK, EXIT_ROBOTS_FAILED, EXIT_CONFIG, EXIT_INCOMPLETE, EXIT_OUTPUT = 0, 1, 2, 3, 4
 
 
 def _profile_dict(profile) -> dict[str, Any]:
@@ -145,9 +153,17 @@ def monitor(args: argparse.Namespace) -> int:
     exp = yaml.safe_load((out / 'experiment.yaml').read_text())
     n, iterations = exp['robots'], exp['learning']['iterations']
     pids = [int(p) for p in args.pids.split(',')] if args.pids else []
+    watch = [int(p) for p in args.watch.split(',')] if args.watch else []
     start = time.monotonic() - args.elapsed
-    printed = -1
+    # A resumed run: the iterations already on disk were printed by the earlier run.
+    old = iteration_table({f'robot_{k}': read_records(out / f'robot_{k}.jsonl') for k in range(n)})
+    printed = max((r['iteration'] for r in old), default=-1)
+    next_snapshot = 0.0
     while True:
+        if watch and time.monotonic() >= next_snapshot:
+            from . import shm
+            shm.snapshot(out / '.shm_files', watch)      # see tools/shm.py
+            next_snapshot = time.monotonic() + 2.0
         alive = sum(_alive(p) for p in pids)
         records = {f'robot_{k}': read_records(out / f'robot_{k}.jsonl') for k in range(n)}
         for row in iteration_table(records):
@@ -161,23 +177,54 @@ def monitor(args: argparse.Namespace) -> int:
         time.sleep(args.interval)
 
 
+def _bridge_summary(out: Path) -> dict[str, Any] | None:
+    """The bridge's exit line (``{"event": "bridge_summary", ...}``) from its log."""
+    import json
+    try:
+        lines = (out / 'logs' / 'bridge.log').read_text(errors='replace').splitlines()
+    except OSError:
+        return None
+    for line in reversed(lines):
+        if line.startswith('{"event": "bridge_summary"'):
+            try:
+                return json.loads(line)
+            except ValueError:
+                return None
+    return None
+
+
 def collect_cmd(args: argparse.Namespace) -> int:
     out = Path(args.dir)
     failed = []
+    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
     if args.exit_codes and Path(args.exit_codes).is_file():
         for line in Path(args.exit_codes).read_text().splitlines():
             robot, code = line.split()
-            # A learner whose last record is its final test did its job, even if DDS
-            # teardown then had to be cut short (see swarm_pso_node.node_main).
+            # A learner whose last record is the final test of all the run's iterations
+            # did its job, even if DDS teardown then had to be cut short (see
+            # swarm_pso_node.node_main); an older final test (a resumed run that asks
+            # for more iterations) does not count.
             records = read_records(out / f'{robot}.jsonl')
-            finished = bool(records) and records[-1].get('type') == 'final'
-            if int(code) != 0 and not finished:
+            its = [r['iteration'] for r in records if r.get('type') == 'iteration']
+            finished = (bool(records) and records[-1].get('type') == 'final'
+                        and bool(its) and max(its) + 1 >= exp['learning']['iterations'])
+            if int(code) != 0 and not finished and robot not in failed:
                 failed.append(robot)
-    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
+    bridge = _bridge_summary(out)
+    extra: dict[str, Any] = {'complete': not args.incomplete}
+    if args.incomplete:
+        extra['incomplete_reason'] = args.incomplete
+    if bridge is not None:
+        extra['bridge'] = {k: bridge.get(k) for k in ('steps', 'timeouts', 'invalid_commands',
+                                                       'departed', 'rtf')}
     summary = collect(out, robots_failed=failed, wall_time_s=args.wall,
-                      profile=_profile_dict(load_profile(exp['arena']['profile'])))
+                      profile=_profile_dict(load_profile(exp['arena']['profile'])), extra=extra)
     print_summary(summary, out)
-    return 0
+    if args.incomplete:
+        print(f'run incomplete: {args.incomplete}; continue it with:\n'
+              f'  scripts/run_swarm.sh --resume {out}', flush=True)
+        return EXIT_INCOMPLETE
+    return EXIT_ROBOTS_FAILED if failed else EXIT_OK
 
 
 def print_summary(summary: dict[str, Any], out: Path) -> None:
@@ -193,6 +240,15 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
               f"{summary['best_fitness_estimate']:.3f})")
     if summary['robots_failed']:
         print(f"robots failed: {', '.join(summary['robots_failed'])}")
+    if summary.get('restarts'):
+        print('restarts: ' + ', '.join(f"{r['robot']} at iteration {r['iteration']}"
+                                       for r in summary['restarts']))
+    flood = sorted({s for r in summary.get('rejections', {}).values()
+                    for s in r.get('flood_senders', [])})
+    rejected = sum(r.get('messages_rejected', 0) for r in summary.get('rejections', {}).values())
+    if rejected or flood:
+        print(f'rejected inputs: {rejected}' + (f"; flood senders: {', '.join(flood)}"
+                                                if flood else ''))
     print(f'results in {out}/ (summary.json, fitness.png, best_controller.yaml, robot_<k>.jsonl)')
 
 
@@ -244,11 +300,13 @@ def main(argv: list[str] | None = None) -> int:
     m.add_argument('--pids', default='')
     m.add_argument('--interval', type=float, default=0.5)
     m.add_argument('--elapsed', type=float, default=0.0, help='wall seconds already spent')
+    m.add_argument('--watch', default='', help='PIDs whose /dev/shm files to record')
     m.set_defaults(func=monitor)
     c = sub.add_parser('collect', help='write summary.json, fitness.png, best_controller.yaml')
     c.add_argument('dir')
     c.add_argument('--wall', type=float, default=float('nan'))
     c.add_argument('--exit-codes')
+    c.add_argument('--incomplete', metavar='REASON', help='the run did not finish: why')
     c.set_defaults(func=collect_cmd)
     i = sub.add_parser('inprocess', help='run a prepared experiment in one process')
     i.add_argument('dir')
@@ -259,7 +317,12 @@ def main(argv: list[str] | None = None) -> int:
         return args.func(args)
     except ValueError as exc:
         print(f'run_swarm: {exc}', file=sys.stderr)
-        return 2
+        return EXIT_CONFIG
+    except OSError as exc:
+        # Full disk, read-only or unwritable output: one line naming the path.
+        where = f' {exc.filename}' if exc.filename else ''
+        print(f'run_swarm: cannot write{where}: {exc.strerror or exc}', file=sys.stderr)
+        return EXIT_OUTPUT
 
 
 if __name__ == '__main__':

@@ -1,0 +1,131 @@
+"""Flood /swarm/pbest with valid-looking personal bests (a fault-injection tool).
+
+    python -m swarm_pso_node.tools.flood --rate 35000 --duration 20 [--senders robot_1,robot_9]
+
+Stands in for a misbehaving or hostile process on the swarm's domain: it publishes
+well-formed ``PersonalBests`` messages (the right dimension, plausible statistics,
+iteration 0) under the given sender names as fast as ``--rate`` asks, for at most
+``--duration`` seconds and ``--count`` messages, then prints one JSON line with what it
+sent. It is bounded on purpose (at most 600 s and 50 million messages) and refuses to
+run unless discovery is limited to this machine (ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST,
+which it sets when unset): it is a test tool, not something to point at a network.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+
+MAX_DURATION_S = 600.0
+MAX_COUNT = 50_000_000
+
+
+def _messages(senders: list[str], dim: int, particles: int, vary: bool) -> list[bytes]:
+    import numpy as np
+    from rclpy.serialization import serialize_message
+    from swarm_msgs.msg import Candidate, PersonalBests
+    out = []
+    rng = np.random.default_rng(0)
+    for variant in range(16 if vary else 1):
+        for name in senders:
+            msg = PersonalBests()
+            msg.robot = name
+            try:
+                msg.robot_index = int(name.rsplit('_', 1)[1])
+            except (IndexError, ValueError):
+                msg.robot_index = 0
+            msg.epoch = 0
+            msg.iteration = 0
+            msg.round = variant
+            cands = []
+            for p in range(particles):
+                c = Candidate()
+                c.particle = p
+                c.born = 0
+                c.is_pbest = True
+                c.position = rng.uniform(-1, 1, dim)
+                c.count = 1
+                c.mean = 0.1
+                c.m2 = 0.0
+                cands.append(c)
+            msg.candidates = cands
+            out.append(bytes(serialize_message(msg)))
+    return out
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(prog='flood', description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument('--rate', type=float, default=35000.0, help='messages per second (target)')
+    ap.add_argument('--duration', type=float, default=10.0, help=f'seconds (<= {MAX_DURATION_S:g})')
+    ap.add_argument('--count', type=int, default=MAX_COUNT, help='stop after this many messages')
+    ap.add_argument('--senders', default='robot_1',
+                    help='comma-separated sender names to claim (default robot_1)')
+    ap.add_argument('--dim', type=int, default=24, help='candidate dimension (smoke: 24)')
+    ap.add_argument('--particles', type=int, default=2, help='candidates per message')
+    ap.add_argument('--vary', action='store_true',
+                    help='cycle through 16 different messages per sender (not byte-identical)')
+    ap.add_argument('--wait-subscribers', type=float, default=30.0,
+                    help='wait up to this long for a subscriber before flooding')
+    args = ap.parse_args(argv)
+    if not 0 < args.duration <= MAX_DURATION_S:
+        ap.error(f'--duration must be in (0, {MAX_DURATION_S:g}]')
+    if not 0 < args.count <= MAX_COUNT:
+        ap.error(f'--count must be in [1, {MAX_COUNT}]')
+    if args.rate <= 0:
+        ap.error('--rate must be > 0')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    if os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] != 'LOCALHOST':
+        print('flood: refusing to run unless ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST',
+              file=sys.stderr)
+        return 2
+
+    import rclpy
+    from rclpy.node import Node
+    from swarm_msgs.msg import PersonalBests
+
+    from ..qos import PBEST_QOS
+    rclpy.init()
+    node = Node('pbest_flood')
+    try:
+        pub = node.create_publisher(PersonalBests, '/swarm/pbest', PBEST_QOS)
+        payloads = _messages([s for s in args.senders.split(',') if s], args.dim,
+                             args.particles, args.vary)
+        deadline = time.monotonic() + args.wait_subscribers
+        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+            time.sleep(0.05)
+        print(json.dumps({'event': 'flood_start', 'subscribers': pub.get_subscription_count(),
+                          'rate': args.rate}), flush=True)
+        sent = 0
+        start = time.monotonic()
+        end = start + args.duration
+        batch = max(1, int(args.rate / 1000))        # publish in ~1 ms batches
+        n = len(payloads)
+        publish = pub.publish
+        while sent < args.count:
+            now = time.monotonic()
+            if now >= end:
+                break
+            due = min(args.count, int((now - start) * args.rate) + batch)
+            while sent < due:
+                publish(payloads[sent % n])
+                sent += 1
+            slack = start + sent / args.rate - time.monotonic()
+            if slack > 0:
+                time.sleep(slack)
+        elapsed = time.monotonic() - start
+        print(json.dumps({'event': 'flood_done', 'sent': sent, 'seconds': round(elapsed, 3),
+                          'rate': round(sent / elapsed, 1) if elapsed > 0 else None}),
+              flush=True)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

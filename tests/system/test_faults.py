@@ -1,0 +1,168 @@
+"""Fault suite (CI-sized): what an operator sees when something breaks mid-run.
+
+Each test injects one fault into a real multi-process run of configs/smoke.yaml and
+checks the launcher's exit code and words, summary.json and the records. The longer
+scenarios with timings (flood, freeze) are in ``scripts/chaos.sh``; the ones here wait
+for progress (records on disk) rather than for time, with generous deadlines.
+"""
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from test_run_swarm import (_finish, _launch, _learner_pids, _records,  # noqa: F401
+                            _kill_launchers, _wait_for, RUN, SMOKE, _env)
+
+
+def _iterations(out: Path, k: int) -> list[int]:
+    return [r['iteration'] for r in _records(out, k) if r['type'] == 'iteration']
+
+
+def _pids(out: Path) -> list[int]:
+    _learner_pids(out)
+    return [int(p) for p in (out / 'pids').read_text().split()]
+
+
+def test_bridge_killed_launcher_exits_incomplete_with_resume_hint(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=60')
+    pids = _pids(out)
+    _wait_for(lambda: len(_iterations(out, 0)) >= 2, 180, 'robot_0 to finish 2 iterations')
+    os.kill(pids[1], signal.SIGKILL)          # launcher, bridge, learners...
+    log = _finish(proc, timeout=120)
+    assert proc.returncode == 3, log
+    assert f'--resume {out}' in log, log
+    assert 'bridge exited' in log, log
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['complete'] is False and 'bridge' in summary['incomplete_reason']
+    assert 'Traceback' not in log
+    # The learners were stopped, not left behind.
+    for pid in pids[2:]:
+        assert not os.path.exists(f'/proc/{pid}') or \
+            Path(f'/proc/{pid}/stat').read_text().split(')')[-1].split()[0] == 'Z'
+    # Resume in place: the records go on without a gap or a repeat.
+    again = subprocess.run(['bash', str(RUN), '--resume', str(out), '--domain-id',
+                            ros_env['ROS_DOMAIN_ID'], '--set', 'learning.iterations=' +
+                            str(max(_iterations(out, 0)) + 3)],
+                           env=_env(ros_env), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stdout + again.stderr
+    for k in range(3):
+        its = _iterations(out, k)
+        assert its == list(range(len(its))), its
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['complete'] is True
+    assert {r['robot'] for r in summary['restarts']} == {'robot_0', 'robot_1', 'robot_2'}
+    # Only the new iterations are printed.
+    first = [ln for ln in again.stdout.splitlines() if ln.startswith('iter ')]
+    assert first and int(first[0].split()[1].split('/')[0]) > 1, again.stdout
+
+
+def test_restarted_learner_records_no_iteration_twice(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=40', '--set', 'learning.eval_s=5.0')
+    pids = _pids(out)
+    _wait_for(lambda: len(_iterations(out, 1)) >= 1, 180, 'robot_1 to finish an iteration')
+    cmd = [a.decode() for a in Path(f'/proc/{pids[3]}/cmdline').read_bytes().split(b'\0') if a]
+    os.kill(pids[3], signal.SIGKILL)
+    before = _iterations(out, 1)
+    # The same command line as the launcher's: resume auto picks up the checkpoint.
+    again = subprocess.Popen(cmd, env=_env(ros_env), stdout=subprocess.PIPE,
+                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        _wait_for(lambda: len(_iterations(out, 1)) > len(before), 180,
+                  'the restarted robot_1 to finish an iteration')
+        log = _finish(proc)
+        again.wait(timeout=120)
+    finally:
+        if again.poll() is None:
+            os.killpg(again.pid, signal.SIGKILL)
+            again.wait()
+    its = _iterations(out, 1)
+    assert len(its) == len(set(its)) and its == sorted(its), its
+    assert its[:len(before)] == before
+    summary = json.loads((out / 'summary.json').read_text())
+    assert [r['robot'] for r in summary['restarts']] == ['robot_1']
+    resumed = [r for r in _records(out, 1) if r['type'] == 'iteration' and r['epoch'] == 1]
+    assert resumed and summary['restarts'][0]['iteration'] == resumed[0]['iteration']
+    assert 'restarts: robot_1' in log
+    # The launcher's own robot_1 was killed, but its restarted copy finished the job.
+    assert summary['robots_failed'] == [] or summary['robots_failed'] == ['robot_1']
+
+
+def test_corrupt_checkpoint_on_resume_is_a_failure(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=2')
+    log = _finish(proc)
+    assert proc.returncode == 0, log
+    (out / 'checkpoints' / 'robot_1.json').write_text('{"format": 1, "agent": ')
+    res = subprocess.run(['bash', str(RUN), '--resume', str(out), '--domain-id',
+                          ros_env['ROS_DOMAIN_ID'], '--set', 'learning.iterations=3'],
+                         env=_env(ros_env), capture_output=True, text=True, timeout=300)
+    text = res.stdout + res.stderr
+    assert res.returncode == 1, text
+    assert 'robot_1 exited with code 2' in text and 'corrupt checkpoint' in text, text
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['robots_failed'] == ['robot_1']
+    for k in (0, 2):
+        assert _iterations(out, k) == [0, 1, 2]
+    assert 'Traceback' not in text
+
+
+def test_fresh_run_into_a_run_folder_is_refused(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    (out / 'checkpoints').mkdir(parents=True)
+    (out / 'checkpoints' / 'robot_0.json').write_text('{}')
+    res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--out', str(out),
+                          '--in-process'], env=_env(ros_env), capture_output=True, text=True,
+                         timeout=120)
+    assert res.returncode == 2 and '--resume' in res.stderr, res.stderr
+
+
+def test_unwritable_records_one_line_and_nonzero(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    out.mkdir()
+    (out / 'robot_0.jsonl').symlink_to('/dev/full')       # every write: ENOSPC
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=2')
+    log = _finish(proc)
+    assert proc.returncode == 1, log
+    robot0 = (out / 'logs' / 'robot_0.log').read_text()
+    assert 'Traceback' not in robot0 and 'Traceback' not in log
+    assert f'cannot write {out}/robot_0.jsonl: No space left on device' in robot0, robot0
+    assert 'robot_0 exited with code 4' in log
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['robots_failed'] == ['robot_0']
+    for k in (1, 2):
+        assert _iterations(out, k) == [0, 1]
+
+
+@pytest.mark.parametrize('what', ['summary.json', 'fitness.png'])
+def test_collect_on_a_full_disk_names_the_path(tmp_path, ros_env, what):
+    out = tmp_path / 'run'
+    res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--out', str(out),
+                          '--in-process'], env=_env(ros_env), capture_output=True, text=True,
+                         timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+    # Fill the "disk" for that one file: the temporary file of the atomic write is made
+    # in the run folder, so a directory that refuses new files is the full disk here.
+    code = (
+        'import errno, sys, tempfile\n'
+        'from swarm_pso_node.tools import run\n'
+        'real = tempfile.mkstemp\n'
+        'def full(*a, **k):\n'
+        f'    if k.get("prefix", "").startswith(".{what}"):\n'
+        '        raise OSError(errno.ENOSPC, "No space left on device")\n'
+        '    return real(*a, **k)\n'
+        'tempfile.mkstemp = full\n'
+        f'sys.exit(run.main(["collect", "{out}"]))\n')
+    before = (out / 'robot_0.jsonl').read_bytes()
+    res = subprocess.run([sys.executable, '-c', code], env=_env(ros_env),
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 4, res.stdout + res.stderr
+    assert res.stderr.strip() == f'run_swarm: cannot write {out}/{what}: No space left on device'
+    assert (out / 'robot_0.jsonl').read_bytes() == before
