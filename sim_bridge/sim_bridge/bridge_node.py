@@ -877,6 +877,7 @@ class SimBridge(Node):
                                 if steps else 0.0),
             'timeouts': self.timeouts,
             'invalid_commands': self.invalid_commands,
+            'departed': self.departed,
             'raw_transport': self.cfg.raw_transport,
             # Where a step's wall time goes: physics + rays, filling and publishing the
             # messages, and the rest (waiting for answers + handling them).

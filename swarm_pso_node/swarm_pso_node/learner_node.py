@@ -78,6 +78,8 @@ EXIT_OUTPUT = 4
 FLOOD_PER_STEP = 10       # messages of one claimed sender between two readings: a flood
 MAX_TRACKED_NAMES = 256   # bound on the per-name bookkeeping of unknown senders
 STATUS_PERIOD_S = 1.0     # status is re-published at least this often (wall)
+PBEST_POLL_S = 0.001      # /swarm/pbest is taken at most this often (wall)
+RESEND_STEPS = 4          # while waiting, the last message is re-sent every this many steps
 
 
 class ConfigError(Exception):
@@ -151,8 +153,10 @@ class Learner(Node):
         # The hot path works on serialised bytes (swarm_pso_node.cdr): see DESIGN section 11.
         self.loop.add(self.create_subscription(Proximity, 'proximity', noop, SENSOR_QOS, raw=True),
                       self._on_proximity)
+        # Polled at most every PBEST_POLL_S: a flood costs a bounded number of wake-ups.
         self.loop.add(self.create_subscription(PersonalBests, '/swarm/pbest', noop, PBEST_SUB_QOS,
-                                               raw=True), self._intake, max_per_spin=1024)
+                                               raw=True), self._intake, max_per_spin=1024,
+                      min_interval_s=PBEST_POLL_S)
         # Liveness: a paused bridge sends no readings but its status at ~2 Hz.
         self.loop.add(self.create_subscription(BridgeStatus, '/bridge/status', noop, STATUS_QOS,
                                                raw=True), self._on_bridge_status)
@@ -174,6 +178,7 @@ class Learner(Node):
         self._pending: dict[int, tuple[tuple, bytes]] = {}     # sender -> (key, raw message)
         self._step_counts: dict[str, int] = {}                 # claimed sender -> messages
         self._sent: deque[bytes] = deque(maxlen=8)             # own messages (DDS echoes them)
+        self._resend_step = 0
         self._next_status = 0.0
         self.done = False
         self.stop_after_answer = False
@@ -310,6 +315,14 @@ class Learner(Node):
                 self._sent.append(raw)
                 self.pbest_pub.publish(raw)
             self.learner.outbox.clear()
+            self._resend_step = step + RESEND_STEPS
+        elif (self._sent and step >= self._resend_step
+              and self.learner.phase in ('waiting', 'final_wait')):
+            # A message lost on the way (a flood can push it out of a reader's history)
+            # would cost the others a barrier timeout: re-send while waiting. Receivers
+            # keep one message per sender, so a copy changes nothing.
+            self.pbest_pub.publish(self._sent[-1])
+            self._resend_step = step + RESEND_STEPS
         v, w = wheels_to_twist(left, right, self.profile.max_speed, self.profile.wheel_base)
         self.cmd = self.cmd_template.set(stamp, v, w)
         self.cmd_pub.publish(self.cmd)

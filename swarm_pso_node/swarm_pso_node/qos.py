@@ -14,8 +14,11 @@ PBEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # The reader needs a deep history: the topic has no key, so KEEP_LAST counts samples of
 # all writers together and depth 1 would drop one of two robots' messages that arrive
-# between two takes (a barrier would then time out).
-PBEST_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=256,
+# between two takes (a barrier would then time out). 4096: under a flood of 35k msg/s a
+# robot's message stays ~0.1 s in the history before newer ones push it out, longer
+# than a learner on a loaded 2-core machine is kept from running (with 256, ~7 ms, the
+# swarm's messages were lost and robots went stale); learners re-send while waiting too.
+PBEST_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4096,
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
 

@@ -9,6 +9,7 @@ here with ``add_service`` (then no executor is needed at all).
 """
 from __future__ import annotations
 
+import time
 from typing import Callable
 
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
@@ -29,15 +30,23 @@ class WaitLoop:
         self._node = node
         self._subs: list[tuple[Subscription, Callable, int]] = []
         self._by_ptr: dict[int, tuple[Subscription, Callable, int]] = {}
+        self._interval: dict[int, float] = {}      # id(sub) -> min seconds between polls
+        self._due: dict[int, float] = {}
         self._services: list[Service] = []
         self._srv_by_ptr: dict[int, Service] = {}
         self._sigint = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = None
 
-    def add(self, sub: Subscription, handler: Callable, max_per_spin: int = 0) -> None:
+    def add(self, sub: Subscription, handler: Callable, max_per_spin: int = 0,
+            min_interval_s: float = 0.0) -> None:
         """Dispatch ``sub``'s messages to ``handler``; at most ``max_per_spin`` per wake-up
-        (0: drain), so a flooded subscription cannot starve the others."""
+        (0: drain), so a flooded subscription cannot starve the others; with
+        ``min_interval_s`` it is waited on at most that often (its messages queue in the
+        DDS history meanwhile), so a flood cannot turn into one wake-up per message."""
         self._subs.append((sub, handler, max_per_spin))
+        if min_interval_s > 0:
+            self._interval[id(sub)] = min_interval_s
+            self._due[id(sub)] = 0.0
         self._wait_set = None
 
     def add_service(self, srv: Service) -> None:
@@ -61,7 +70,13 @@ class WaitLoop:
             self._build()
         ws = self._wait_set
         ws.clear_entities()
+        now = time.monotonic() if self._due else 0.0
         for sub, _, _ in self._subs:
+            due = self._due.get(id(sub))
+            if due is not None and now < due:
+                if timeout_s < 0 or due - now < timeout_s:
+                    timeout_s = due - now          # wake up when it may be polled again
+                continue
             ws.add_subscription(sub.handle)
         for srv in self._services:
             ws.add_service(srv.handle)
@@ -72,6 +87,10 @@ class WaitLoop:
         handled = 0
         for ptr in ws.get_ready_entities('subscription'):
             sub, handler, limit = self._by_ptr[ptr]
+            if self._due:
+                interval = self._interval.get(id(sub))
+                if interval is not None:
+                    self._due[id(sub)] = time.monotonic() + interval
             # Drain: a ready subscription may hold several messages.
             take, msg_type, raw = sub.handle.take_message, sub.msg_type, sub.raw
             n = 0

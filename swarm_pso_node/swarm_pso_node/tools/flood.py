@@ -100,6 +100,7 @@ def main(argv: list[str] | None = None) -> int:
                           'rate': args.rate}), flush=True)
         sent = 0
         start = time.monotonic()
+        done = False
         end = start + args.duration
         batch = max(1, int(args.rate / 1000))        # publish in ~1 ms batches
         n = len(payloads)
@@ -115,13 +116,15 @@ def main(argv: list[str] | None = None) -> int:
             slack = start + sent / args.rate - time.monotonic()
             if slack > 0:
                 time.sleep(slack)
-        elapsed = time.monotonic() - start
-        print(json.dumps({'event': 'flood_done', 'sent': sent, 'seconds': round(elapsed, 3),
-                          'rate': round(sent / elapsed, 1) if elapsed > 0 else None}),
-              flush=True)
+        done = True
     except KeyboardInterrupt:
         pass
     finally:
+        if 'start' in locals():
+            elapsed = time.monotonic() - start
+            print(json.dumps({'event': 'flood_done', 'sent': sent, 'seconds': round(elapsed, 3),
+                              'rate': round(sent / elapsed, 1) if elapsed > 0 else None,
+                              'interrupted': not done}), flush=True)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
