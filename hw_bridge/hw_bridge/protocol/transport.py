@@ -25,6 +25,12 @@ import serial
 
 from .errors import AnswerTimeout, LinkError, ProtocolError
 
+try:      # pyserial's flush() calls tcdrain, whose error is not an OSError
+    import termios
+    _TTY_ERRORS: tuple[type[BaseException], ...] = (termios.error,)
+except ImportError:          # not POSIX
+    _TTY_ERRORS = ()
+
 _TERMINATORS = b'\r\n'
 
 
@@ -97,7 +103,7 @@ class SerialLink:
         try:
             written = port.write(data)
             port.flush()
-        except (serial.SerialException, OSError) as exc:
+        except (serial.SerialException, OSError, *_TTY_ERRORS) as exc:
             raise LinkError(f'write to {self.port} failed: {exc}') from exc
         if written is not None and written != len(data):
             raise LinkError(f'short write to {self.port}: {written} of {len(data)} bytes')
