@@ -181,3 +181,24 @@ def test_sigterm_and_sigint_exit_0(ros_process):
         proc.wait_for_output(r'robot_0: pso_nr', timeout=30)
         proc.send_signal(sig)
         assert proc.proc.wait(timeout=20) == 0, proc.output()
+
+
+def test_lost_bridge_stops_and_exits_3(ros_process, tmp_path):
+    # No bridge at all: after bridge_timeout_s of wall time without readings or
+    # /bridge/status the learner says so in one line and exits 3 (the deadline below is
+    # a generous upper bound, not a timing check).
+    proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0',
+                        '-p', 'bridge_timeout_s:=2.0', '-p', f'output_dir:={tmp_path}'])
+    assert proc.proc.wait(timeout=90) == 3, proc.output()
+    out = proc.output()
+    lines = [ln for ln in out.splitlines() if 'lost the bridge' in ln]
+    assert len(lines) == 1 and 'no readings or /bridge/status for 2 s' in lines[0], out
+    assert 'Traceback' not in out
+
+
+def test_restarted_with_resume_never_refuses_to_record_twice(ros_process, tmp_path):
+    (tmp_path / 'robot_0.jsonl').write_text('{"type": "iteration", "iteration": 0}\n')
+    proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0',
+                        '-p', 'resume:=never', '-p', f'output_dir:={tmp_path}'])
+    assert proc.proc.wait(timeout=60) == 2, proc.output()
+    assert 'would record them twice' in proc.output()

@@ -55,6 +55,9 @@ def test_bridge_killed_launcher_exits_incomplete_with_resume_hint(tmp_path, ros_
     for k in range(3):
         its = _iterations(out, k)
         assert its == list(range(len(its))), its
+        # The pre-crash log is kept; the resumed run appends to it.
+        text = (out / 'logs' / f'robot_{k}.log').read_text()
+        assert text.count('command: ') == 2 and '----- run_swarm.sh --resume' in text
     summary = json.loads((out / 'summary.json').read_text())
     assert summary['complete'] is True
     assert {r['robot'] for r in summary['restarts']} == {'robot_0', 'robot_1', 'robot_2'}
