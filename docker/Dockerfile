@@ -2,7 +2,7 @@
 # hardware bridge. Build from the repository root (the build context):
 #   docker build -f docker/Dockerfile -t swarm-learning:jazzy .
 # Everything ROS comes from the distribution's apt packages (ros2 topic, launch, SROS2
-# included), unlike the PyPI-wheel venv used for development (DESIGN section 2).
+# included), unlike the PyPI-wheel venv used for development (docs/architecture.md section 2).
 FROM ros:jazzy-ros-base
 
 SHELL ["/bin/bash", "-o", "pipefail", "-c"]

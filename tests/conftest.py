@@ -3,7 +3,7 @@
 Run the tests with ``bash scripts/test.sh`` (sets up the env); plain ``python -m pytest``
 works too after ``source scripts/env.sh``.
 
-Isolation (DESIGN section 10), applied for the whole session at start-up:
+Isolation (docs/architecture.md section 9), applied for the whole session at start-up:
   * ``ROS_DOMAIN_ID``: a domain of our own in 1..101, reserved with a lock file so
     concurrent sessions (other developers, CI, pytest-xdist workers) never share one.
     It prefers the id inherited from scripts/test.sh; ``SWARM_TEST_DOMAIN_ID=<n>`` forces

@@ -63,7 +63,7 @@ def ros_subprocess_env(base: Mapping[str, str], *, udp_only: bool = True,
     """Environment for a ROS subprocess started by a test.
 
     ``udp_only`` sets FASTDDS_BUILTIN_TRANSPORTS=UDPv4: a process killed with SIGKILL
-    would otherwise leave its Fast DDS shared-memory segments in /dev/shm (DESIGN 10).
+    would otherwise leave its Fast DDS shared-memory segments in /dev/shm (docs/architecture.md section 9).
     ``tests/`` is put on PYTHONPATH so helper scripts can ``import helpers``.
     """
     env = dict(base)

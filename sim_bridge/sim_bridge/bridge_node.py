@@ -1,4 +1,4 @@
-"""The simulation bridge: the PyBullet arena behind the topic contract (DESIGN 4, 5).
+"""The simulation bridge: the PyBullet arena behind the topic contract (docs/architecture.md sections 4, 5).
 
 The bridge runs without a namespace and owns simulated time:
 
@@ -46,7 +46,7 @@ possible) with each robot's latest command, whatever its stamp; a command older 
 ``step_timeout`` wall seconds is replaced by a stop (watchdog), and a robot silent for
 ``max_misses * step_timeout`` is reported stale.
 
-Performance (DESIGN 11): no executor. The hot path is a ``WaitLoop`` over the cmd_vel
+Performance (docs/architecture.md section 10): no executor. The hot path is a ``WaitLoop`` over the cmd_vel
 subscriptions only; the services (reset, pause and the parameter services) have a wait
 set of their own, polled every ``SERVICE_POLL_S`` wall seconds. By default
 (``raw_transport``) the bridge publishes pre-serialised CDR bytes patched in place each

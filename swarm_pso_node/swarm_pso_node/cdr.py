@@ -1,7 +1,7 @@
 """Hand-rolled CDR codecs for the messages of the lockstep hot path (learner and bridge).
 
 Deserialising a Proximity into a Python message object and serialising a TwistStamped
-cost tens of microseconds each, per robot and step (DESIGN section 11); reading the few
+cost tens of microseconds each, per robot and step (docs/architecture.md section 10); reading the few
 fields we need straight from the bytes, and patching a pre-serialised command, is much
 cheaper. Only little-endian CDR (what Fast DDS writes on x86/ARM) takes the fast path;
 anything else goes through rclpy's generic (de)serialiser.

@@ -154,7 +154,7 @@ class Learner(Node):
         self.status_pub = self.create_publisher(LearnerStatus, 'status', STATUS_QOS)
         self.loop = WaitLoop(self)
         noop = lambda _msg: None  # noqa: E731  (messages are taken by the wait loop)
-        # The hot path works on serialised bytes (swarm_pso_node.cdr): see DESIGN section 11.
+        # The hot path works on serialised bytes (swarm_pso_node.cdr): see docs/architecture.md section 10.
         self.loop.add(self.create_subscription(Proximity, 'proximity', noop, SENSOR_QOS, raw=True),
                       self._on_proximity)
         # Polled at most every PBEST_POLL_S: a flood costs a bounded number of wake-ups.

@@ -1,4 +1,4 @@
-"""QoS profiles of the topic contract (DESIGN section 4), in one place."""
+"""QoS profiles of the topic contract (docs/architecture.md section 4), in one place."""
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy)
 
 # Sensors and commands: reliable, small depth; lockstep means at most a step or two in flight.

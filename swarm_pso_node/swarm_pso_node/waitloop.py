@@ -1,7 +1,7 @@
 """A lean receive loop on rclpy's low-level wait set.
 
 The lockstep hot path (bridge <-> learners) is dominated by executor overhead when
-callbacks run through ``SingleThreadedExecutor`` (DESIGN section 11: ~250-420 us per
+callbacks run through ``SingleThreadedExecutor`` (docs/architecture.md section 10: ~250-420 us per
 round trip vs ~150 us with a wait set and ``take``). Nodes that need speed register
 their subscriptions here and pull messages themselves; services and timers that are
 not on the hot path are served by ``spin_once(node, 0)`` between waits, or registered

@@ -1,4 +1,4 @@
-"""The ANN controller, the fitness and the evaluation cycle (DESIGN section 6)."""
+"""The ANN controller, the fitness and the evaluation cycle (docs/architecture.md section 6)."""
 import math
 
 import numpy as np

@@ -1,4 +1,4 @@
-"""The ROS-free library parts never import rclpy or message packages (DESIGN section 3).
+"""The ROS-free library parts never import rclpy or message packages (docs/architecture.md section 3).
 
 Checked twice: statically (every import statement in every library file, including those
 inside functions, plus importlib.import_module / __import__ calls with a literal name),

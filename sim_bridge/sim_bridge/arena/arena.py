@@ -4,7 +4,7 @@ Physics model (why it is built this way)
 ----------------------------------------
 * Every robot is a single rigid body (a base-only PyBullet multibody) in a world
   without gravity and without a floor: there are no wheel/floor contacts to solve,
-  which is what makes a wheeled URDF ~8x dearer (DESIGN section 11).
+  which is what makes a wheeled URDF ~8x dearer (docs/architecture.md section 10).
 * Its collision shape is a vertical capsule of the robot's radius with a 1 cm shaft.
   All body centres and all rays lie in the plane z = height / 2, where the capsule
   is exactly the robot's disc. Measured alternatives: a cylinder costs ~1.5-2 us per
@@ -20,8 +20,8 @@ Physics model (why it is built this way)
   `stepSimulation`, which removes the velocity component into the obstacle before the
   positions are integrated. Robots are therefore "infinitely strong" against free
   space (a robot can push a stopped one) but cannot enter static walls.
-* Setting velocities directly can tip bodies and push them into walls (DESIGN
-  section 11). Here the inertia about x and y is made enormous, the velocity set each
+* Setting velocities directly can tip bodies and push them into walls (docs/architecture.md
+  section 10). Here the inertia about x and y is made enormous, the velocity set each
   substep has no z or roll/pitch component, contacts are created before touching
   (contactBreakingThreshold > closing distance per substep) and 80 % of a penetration
   is corrected per substep (contactERP). Measured: three robots pushing in a row into

@@ -1,4 +1,4 @@
-"""Run outputs (DESIGN section 7): records, checkpoints, summary, plot, best controller.
+"""Run outputs (docs/architecture.md section 7): records, checkpoints, summary, plot, best controller.
 
 Layout of a run folder::
 

@@ -1,6 +1,6 @@
 """Topic inspection on rclpy's graph API: a small stand-in for ``ros2 topic``.
 
-ros2cli is not installable from the PyPI wheels (DESIGN section 2), so this gives the
+ros2cli is not installable from the PyPI wheels (docs/architecture.md section 2), so this gives the
 everyday subset: ``list``, ``info``, ``echo`` and ``hz``. Run it as ``scripts/topic ...``
 (which sources scripts/env.sh) or ``python -m swarm_pso_node.tools.topic ...``.
 

@@ -1,4 +1,4 @@
-"""Per-robot optimisers, selected by name (DESIGN section 6).
+"""Per-robot optimisers, selected by name (docs/architecture.md section 6).
 
 ``make_agent(config, robot_index, rng)`` builds the agent of one robot; with
 ``config.homogeneous`` every robot runs a replica of the population-level
