@@ -176,14 +176,17 @@ def test_contacts_never_let_robots_into_walls_or_each_other(poses, wheels) -> No
         assert worst_overlap <= 2 * OVERLAP_TOLERANCE
 
 
-def test_random_controllers_in_many_arenas_stay_valid() -> None:
-    w = world(4, arenas=16, noise=0.03, slip=0.1)
+@pytest.mark.parametrize('arenas, robots, side, steps', [(16, 4, 1.0, 400), (48, 5, 0.8, 1500)])
+def test_random_controllers_in_many_arenas_stay_valid(arenas, robots, side, steps) -> None:
+    """Random controllers crash into walls and each other (chains, corners): after every
+    step no robot is in a wall and no two robots overlap (nor ever pass through)."""
+    w = world(robots, side=side, arenas=arenas, noise=0.03, slip=0.1)
     cycle = BatchCycle(w.m, 9, 0.5)
     rng = np.random.default_rng(1)
     cycle.start(list(range(w.m)), rng.uniform(-20, 20, (w.m, 24)), rng.uniform(-1, 1, (w.m, 2)))
     worst = 0.0
     with np.errstate(divide='ignore', invalid='ignore'):
-        for t in range(400):
+        for t in range(steps):
             if t == 10:
                 cycle.score(list(range(w.m)))
             measured, true = w.sense(0.03 * rng.standard_normal((w.m, 9)))
@@ -192,6 +195,22 @@ def test_random_controllers_in_many_arenas_stay_valid() -> None:
             worst = max(worst, overlap)
             assert outside <= 1e-12
     assert worst <= 2 * OVERLAP_TOLERANCE
+
+
+@pytest.mark.parametrize('chain', [
+    [(0.44, -0.44), (0.33, -0.44), (0.25, -0.44), (-0.3, 0.3)],      # pushed into a corner
+    [(-0.44, 0.44), (-0.44, 0.32), (-0.44, 0.21), (0.3, -0.3)],      # along a wall
+    [(0.0, 0.0), (0.0, 0.0), (0.3, 0.3), (-0.3, -0.3)],              # coincident centres
+])
+def test_chains_at_walls_are_resolved_without_passing_through(chain) -> None:
+    w = world(4)
+    w.set_poses(np.array([[x, y, 0.0] for x, y in chain]))
+    order = np.argsort(w.pos.real)
+    w._resolve_contacts()
+    overlap, outside = overlap_and_penetration(w)
+    assert overlap <= 2 * OVERLAP_TOLERANCE and outside <= 1e-12
+    if chain[0] != chain[1]:
+        assert np.array_equal(np.argsort(w.pos.real), order)       # nobody jumped over
 
 
 def drive(specs: list[ArenaSpec], n: int, steps: int) -> np.ndarray:

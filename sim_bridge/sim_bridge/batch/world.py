@@ -336,16 +336,18 @@ class BatchWorld:
                     break
                 if last_move is not None:
                     # Secant step: the separation the last move of a pair really gained
-                    # (walls, chains) tells how far to move it now.
+                    # (walls, chains) tells how far to move it now; never more than the
+                    # overlap itself, so no robot can be pushed through another.
                     mobility = np.where(last_move > 0.0, np.clip(
-                        (dist - last_dist) / np.maximum(last_move, 1e-300), 0.25, 2.0), mobility)
+                        (dist - last_dist) / np.maximum(last_move, 1e-300), 1.0, 2.0), mobility)
                 # Only pairs still overlapping move (what a run's robots do must not
                 # depend on how long other runs of the batch take to converge).
                 move = np.where(overlap > OVERLAP_TOLERANCE,
                                 overlap / mobility + 0.5 * OVERLAP_TOLERANCE, 0.0)
                 last_dist, last_move = dist, move
-                # Coincident centres (probability zero): a fixed direction, not 0 / 0.
-                push = -move * np.where(dist > 0.0, rel / np.maximum(dist, 1e-300), 1.0)
+                # Coincident centres: opposite fixed directions for the two robots.
+                push = -move * np.where(dist > 0.0, rel / np.maximum(dist, 1e-300),
+                                        np.where(la < lj, 1.0, -1.0))
                 pos = (pos + np.bincount(la, weights=push.real, minlength=robots.size)
                        + 1j * np.bincount(la, weights=push.imag, minlength=robots.size))
                 if (np.maximum(np.abs(pos.real), np.abs(pos.imag)) > lim).any():
