@@ -21,7 +21,7 @@ import argparse
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 import yaml
 
@@ -265,31 +265,39 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     print(f'results in {out}/ (summary.json, fitness.png, diversity.png, best_controller.yaml, robot_<k>.jsonl)')
 
 
-def inprocess(args: argparse.Namespace) -> int:
-    from sim_bridge.inprocess import run_in_process
-    out = Path(args.dir)
+def _prepared(out: Path) -> dict[str, Any]:
+    """The validated experiment of a prepared run folder."""
     exp = yaml.safe_load((out / 'experiment.yaml').read_text())
     for k in ('dimension', 'particles'):
         exp.pop(k, None)
-    exp = experiment.validate(exp)
+    return experiment.validate(exp)
+
+
+def _progress_printer(exp: dict[str, Any], start: float) -> Callable[[dict], None]:
+    """A record sink that prints the progress line once every robot reported an iteration."""
+    from ..learning.results import iteration_table
     n, iterations = exp['robots'], exp['learning']['iterations']
-    start = time.monotonic()
     seen: dict[int, list[dict]] = {}
 
     def on_iteration(record: dict) -> None:
         rows = seen.setdefault(record['iteration'], [])
         rows.append(record)
         if len(rows) == n:
-            from ..learning.results import iteration_table
             row = iteration_table({r['robot']: [r] for r in rows})[0]
             print(progress_line(row, iterations, time.monotonic() - start, n, n), flush=True)
+    return on_iteration
 
+
+def inprocess(args: argparse.Namespace) -> int:
+    from sim_bridge.inprocess import run_in_process
+    out = Path(args.dir)
+    exp = _prepared(out)
+    start = time.monotonic()
     try:
-        run_in_process(exp, out, on_iteration, resume=args.resume)
+        run_in_process(exp, out, _progress_printer(exp, start), resume=args.resume)
     except CheckpointError as exc:
         raise ValueError(f'cannot resume: {exc}') from None
-    wall_s = time.monotonic() - start
-    summary = collect(out, wall_time_s=wall_s,
+    summary = collect(out, wall_time_s=time.monotonic() - start,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])))
     print_summary(summary, out)
     return 0
@@ -299,26 +307,13 @@ def batch(args: argparse.Namespace) -> int:
     """Run a prepared experiment with the batch engine (final test in PyBullet)."""
     from sim_bridge.batch import check_supported, run_batch
     out = Path(args.dir)
-    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
-    for k in ('dimension', 'particles'):
-        exp.pop(k, None)
-    exp = experiment.validate(exp)
+    exp = _prepared(out)
     check_supported(exp)
-    n, iterations = exp['robots'], exp['learning']['iterations']
     start = time.monotonic()
-    seen: dict[int, list[dict]] = {}
-
-    def on_iteration(_run: int, record: dict) -> None:
-        rows = seen.setdefault(record['iteration'], [])
-        rows.append(record)
-        if len(rows) == n:
-            from ..learning.results import iteration_table
-            row = iteration_table({r['robot']: [r] for r in rows})[0]
-            print(progress_line(row, iterations, time.monotonic() - start, n, n), flush=True)
-
-    for k in range(n):                        # a fresh run: no records of an earlier one
+    printer = _progress_printer(exp, start)
+    for k in range(exp['robots']):            # a fresh run: no records of an earlier one
         (out / f'robot_{k}.jsonl').unlink(missing_ok=True)
-    run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=on_iteration)
+    run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=lambda _run, r: printer(r))
     summary = collect(out, wall_time_s=time.monotonic() - start,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])))
     print_summary(summary, out)
