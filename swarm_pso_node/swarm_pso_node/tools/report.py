@@ -142,23 +142,28 @@ def plot_curves(results: list[dict[str, Any]], path: Path, title: str) -> None:
     for r in results:
         if r.get('status') == 'ok' and r.get('curve'):
             curves.setdefault(label(r['config']), []).append([c['best'] for c in r['curve']])
-    fig, ax = plt.subplots(figsize=(7, 4.2), dpi=100)
-    for name, runs in curves.items():
+    many = len(curves) > 6
+    fig, ax = plt.subplots(figsize=(11 if many else 7, 4.6), dpi=100)
+    colours = plt.cm.tab20(np.linspace(0, 1, 20)) if len(curves) > 10 else [None] * len(curves)
+    for (name, runs), colour in zip(curves.items(), itertools.cycle(colours)):
         length = min(len(c) for c in runs)
         y = np.array([c[:length] for c in runs])
         mean = y.mean(axis=0)
         it = np.arange(1, length + 1)
-        ax.plot(it, mean, label=f'{name} (n={len(runs)})')
+        line, = ax.plot(it, mean, label=f'{name} (n={len(runs)})', color=colour)
         if len(runs) > 1:
             half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
-            ax.fill_between(it, mean - half, mean + half, alpha=0.2)
+            ax.fill_between(it, mean - half, mean + half, alpha=0.2, color=line.get_color())
     from matplotlib.ticker import MaxNLocator
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlabel('iteration')
     ax.set_ylabel('best personal-best estimate')
     ax.set_title(title)
     ax.grid(alpha=0.3)
-    ax.legend(fontsize=7, loc='lower right')
+    if many:
+        ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5))
+    else:
+        ax.legend(fontsize=7, loc='lower right')
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
