@@ -41,7 +41,8 @@ import yaml
 
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.evaluation import steps_for
-from swarm_pso_node.learning.learner import pbest_diversity, pool_choice, rank_pool, robot_seeds
+from swarm_pso_node.learning.learner import (final_record, pbest_diversity, pool_choice, rank_pool,
+                                              robot_seeds)
 from swarm_pso_node.learning.neighbourhood import robot_neighbours
 from swarm_pso_node.learning.optimisers import make_agent
 from swarm_pso_node.learning.protocol import CandidateReport, ShareMessage
@@ -275,19 +276,11 @@ class _Run:
 
     def final_record(self, k: int, samples: list[float], physics: str) -> dict[str, Any]:
         """Robot k's final record, as `RobotLearner.final_record` writes it."""
-        choice = self.pool_choice
-        retest = choice['pool'][choice['index']] if choice is not None else None
-        return {'type': 'final', 'robot': f'robot_{k}', 'epoch': 0,
-                'best_position': self.best[0], 'best_fitness_estimate': self.best[1],
-                'best_retest_mean': retest['retest_mean'] if retest else None,
-                'best_retest_runs': retest['retest_runs'] if retest else 0,
-                'selection': choice['by'] if choice is not None else 'estimate',
-                'in_run_best': self.in_run_best,
-                'pool': choice['pool'] if choice is not None else [],
-                'pool_samples': {str(c): v for c, v in sorted(self.pool_samples[k].items())},
-                'samples': samples, 'eval_s': self.exp['learning']['final_eval_s'],
-                'physics': physics, 'batch_samples': self.final_batch[k],
-                'step': self.steps, 'sim_time': self.sim_time}
+        record = final_record(f'robot_{k}', 0, self.best, self.pool_choice, self.in_run_best,
+                              self.pool_samples[k], samples, self.exp['learning']['final_eval_s'],
+                              self.steps, self.sim_time)
+        record.update(physics=physics, batch_samples=self.final_batch[k])
+        return record
 
 
 def _group_key(exp: dict[str, Any]) -> tuple:

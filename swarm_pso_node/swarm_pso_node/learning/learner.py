@@ -189,6 +189,25 @@ def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
             'index': 0 if best is None else best, 'pool': table}
 
 
+def final_record(robot: str, epoch: int, best: tuple[list[float], float],
+                 choice: dict[str, Any] | None, in_run_best: dict[str, Any],
+                 pool_samples: dict[int, list[float]], samples: list[float], eval_s: float,
+                 step: int, sim_time: float) -> dict[str, Any]:
+    """A robot's 'final' record: what was tested (``best_*``), how it was chosen
+    (``selection``: by re-test of the final pool or by estimate; ``choice`` from
+    ``pool_choice``), the in-run best estimate and the final test's samples."""
+    retest = choice['pool'][choice['index']] if choice is not None else None
+    return {'type': 'final', 'robot': robot, 'epoch': epoch,
+            'best_position': best[0], 'best_fitness_estimate': best[1],
+            'best_retest_mean': retest['retest_mean'] if retest else None,
+            'best_retest_runs': retest['retest_runs'] if retest else 0,
+            'selection': choice['by'] if choice is not None else 'estimate',
+            'in_run_best': in_run_best,
+            'pool': choice['pool'] if choice is not None else [],
+            'pool_samples': {str(j): v for j, v in sorted(pool_samples.items())},
+            'samples': samples, 'eval_s': eval_s, 'step': step, 'sim_time': sim_time}
+
+
 class RobotLearner:
     def __init__(self, config: LearnerConfig,
                  on_iteration: Callable[[dict], None] | None = None) -> None:
@@ -594,18 +613,9 @@ class RobotLearner:
         controller was chosen by re-test of the final pool or by that estimate.
         """
         assert self.final_best is not None
-        choice = self.pool_choice
-        retest = choice['pool'][choice['index']] if choice is not None else None
-        return {'type': 'final', 'robot': self.name, 'epoch': self.epoch,
-                'best_position': self.final_best[0], 'best_fitness_estimate': self.final_best[1],
-                'best_retest_mean': retest['retest_mean'] if retest else None,
-                'best_retest_runs': retest['retest_runs'] if retest else 0,
-                'selection': choice['by'] if choice is not None else 'estimate',
-                'in_run_best': self.in_run_best,
-                'pool': choice['pool'] if choice is not None else [],
-                'pool_samples': {str(j): v for j, v in sorted(self.pool_samples.items())},
-                'samples': self.final_samples, 'eval_s': self.config.final_eval_s,
-                'step': self.step, 'sim_time': self.time}
+        return final_record(self.name, self.epoch, self.final_best, self.pool_choice,
+                            self.in_run_best, self.pool_samples, self.final_samples,
+                            self.config.final_eval_s, self.step, self.time)
 
     # --------------------------------------------------------------- deploy
     def _deploy_step(self, prox: np.ndarray, true: np.ndarray,
