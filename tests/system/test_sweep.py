@@ -120,17 +120,27 @@ def test_killed_sweep_resumes_without_losing_or_repeating_runs(tmp_path: Path) -
         assert iterations == [0, 1]                                      # each once
 
 
-def test_reproduce_quick_writes_the_claims_table(tmp_path: Path) -> None:
-    out = tmp_path / 'dimario2014'
-    res = subprocess.run(['bash', str(ROOT / 'scripts' / 'reproduce'), 'dimario2014', '--quick',
+REPRODUCTIONS = sorted(p.stem for p in (ROOT / 'experiments').glob('*.yaml'))
+
+
+@pytest.mark.parametrize('name', REPRODUCTIONS)
+def test_reproduce_quick_writes_the_claims_table(tmp_path: Path, name: str) -> None:
+    out = tmp_path / name
+    res = subprocess.run(['bash', str(ROOT / 'scripts' / 'reproduce'), name, '--quick',
                           '--out', str(out), '--workers', '2', '--no-progress'],
-                         capture_output=True, text=True, timeout=600, stdin=subprocess.DEVNULL)
+                         capture_output=True, text=True, timeout=900, stdin=subprocess.DEVNULL)
     assert res.returncode == 0, res.stderr
     text = (out / 'report.md').read_text()
-    assert '## Published vs ours' in text and 'Command: `scripts/reproduce dimario2014' in text
+    assert '## Published vs ours' in text and f'Command: `scripts/reproduce {name}' in text
     claims = json.loads((out / 'claims.json').read_text())
-    assert [c['id'] for c in claims][:3] == ['F6a', 'F6b', 'F6c']
-    assert {c['verdict'] for c in claims} <= {'reproduced', 'not reproduced', 'not evaluated'}
+    spec = yaml.safe_load((ROOT / 'experiments' / f'{name}.yaml').read_text())
+    assert [c['id'] for c in claims] == [c['id'] for c in spec['claims']]
+    assert {c['verdict'] for c in claims} <= {'reproduced', 'reproduced within CI', 'same ranking',
+                                              'not reproduced', 'not evaluated'}
+    assert any(c['verdict'] != 'not evaluated' for c in claims)         # the quick runs count
+
+
+def test_reproduce_of_an_unknown_name_is_a_one_line_error() -> None:
     bad = subprocess.run(['bash', str(ROOT / 'scripts' / 'reproduce'), 'nosuchpaper'],
                          capture_output=True, text=True, timeout=120)
     assert bad.returncode == 2 and 'no reproduction' in bad.stderr

@@ -71,6 +71,14 @@ CLAIMS = {
         'optimiser.ga_crossover': 0.2, 'optimiser.ga_mutation': 0.15,
         'optimiser.ga_mutation_range': 20.0, 'arena.heterogeneity': 'offset',
         'learning.fitness_sensing': 'original', 'dimension': 22, 'particles_per_robot': 1},
+    # Lecture W11 Benchmark 1 (after Di Mario CEC 2014): D 24, 24 particles, 500
+    # evaluations per particle; Di Mario 2014 Table I benchmark column; rep10; OCBA 2/4/10.
+    'lecture_noise.yaml': {
+        'benchmark.function': 'rosenbrock', 'benchmark.dim': 24, 'benchmark.budget': 500,
+        'optimiser.population': 24, 'optimiser.w': 0.6, 'optimiser.pw': 2.0,
+        'optimiser.nw': 2.0, 'optimiser.vmax': 5.12, 'optimiser.init_low': -5.12,
+        'optimiser.init_high': 5.12, 'optimiser.reevaluations': 1, 'optimiser.rep_k': 10,
+        'optimiser.ocba_n0': 2, 'optimiser.ocba_delta': 4, 'optimiser.ocba_budget': 10},
     # Not a paper: a few seconds for CI (header: 3 robots, 2 iterations, short evaluations).
     'smoke.yaml': {'robots': 3, 'learning.iterations': 2, 'learning.eval_s': 2.0},
 }

@@ -165,3 +165,60 @@ def test_every_reproduction_spec_loads() -> None:
             assert spec['claims'] and sweep.expand(spec)
             kinds = {c['kind'] for c in spec['claims']}
             assert kinds <= {'compare', 'value', 'ranking', 'fan_ranking'}
+
+
+def test_exclude_leaves_configurations_out(tmp_path: Path) -> None:
+    path = write_spec(tmp_path, grid={'robots': [2, 3], 'optimiser.algorithm': ['pso', 'pso_nr']},
+                      exclude=[{'robots': 3, 'optimiser.algorithm': ['pso_nr', 'ga_nr']}], seeds=1)
+    configs = {(r.config['robots'], r.config['optimiser.algorithm'])
+               for r in sweep.expand(sweep.load_spec(path))}
+    assert configs == {(2, 'pso'), (2, 'pso_nr'), (3, 'pso')}
+    with pytest.raises(sweep.SpecError, match='leaves no configuration'):
+        sweep.load_spec(write_spec(tmp_path, exclude=[{'robots': 3}]))
+    with pytest.raises(sweep.SpecError, match='exclude must be'):
+        sweep.load_spec(write_spec(tmp_path, exclude={'robots': 3}))
+
+
+def test_the_metric_must_be_the_engines(tmp_path: Path) -> None:
+    assert sweep.load_spec(write_spec(tmp_path))['metric'] == 'final_mean'
+    assert sweep.load_spec(write_spec(tmp_path, engine='functions'))['metric'] == 'true_value'
+    with pytest.raises(sweep.SpecError, match="metric 'true_value' is not one of the batch"):
+        sweep.load_spec(write_spec(tmp_path, metric='true_value'))
+
+
+def test_functions_engine_runs_are_deterministic_and_spend_the_budget(tmp_path: Path) -> None:
+    path = write_spec(tmp_path, base='configs/lecture_noise.yaml', engine='functions',
+                      set=['benchmark.dim=4', 'benchmark.budget=12', 'optimiser.population=4',
+                           'robots=2'],
+                      grid={'optimiser.algorithm': ['pso', 'pso_nr', 'pso_rep', 'pso_ocba']}, seeds=2)
+    spec = sweep.load_spec(path)
+    runs = sweep.expand(spec)
+    items = [(r.key, r.config, r.exp, r.seed) for r in runs]
+    first = sweep.run_chunk('functions', items, str(tmp_path / 'a'))
+    again = sweep.run_chunk('functions', items[::-1], str(tmp_path / 'b'))[::-1]
+    assert [r['metrics'] for r in first] == [r['metrics'] for r in again]
+    iterations = {r['config']['optimiser.algorithm']: r['metrics']['iterations'] for r in first}
+    assert iterations == {'pso': 12, 'pso_nr': 6, 'pso_rep': 1, 'pso_ocba': 1}   # 12 // 1, 2, 10, 10
+    for r in first:
+        m = r['metrics']
+        assert 0.0 <= m['true_value'] <= 1.0
+        assert m['overestimation'] == pytest.approx(m['true_value'] - m['estimate'])
+        assert m['evaluations'] <= 12 * 4
+        assert r['curve'][-1]['evaluations_per_particle'] == m['evaluations'] / 4
+        assert (tmp_path / 'a' / 'runs' / r['key'] / 'benchmark.json').is_file()
+
+
+def test_not_less_and_not_greater_claims() -> None:
+    from swarm_pso_node.tools.reproduce import evaluate
+    rng = np.random.default_rng(7)
+    results = [{'status': 'ok', 'config': {'variant': v}, 'seed': i, 'metrics': {'true_value': float(x)}}
+               for v, mu in (('low', 0.1), ('high', 0.3), ('same', 0.1))
+               for i, x in enumerate(rng.normal(mu, 0.02, 20))]
+    verdict = lambda a, b, expect: evaluate(  # noqa: E731
+        {'kind': 'compare', 'a': {'variant': a}, 'b': {'variant': b}, 'expect': expect},
+        results, 'true_value')['verdict']
+    assert verdict('high', 'low', 'not_less') == 'reproduced'       # larger: "does not help"
+    assert verdict('same', 'low', 'not_less') == 'reproduced'
+    assert verdict('low', 'high', 'not_less') == 'not reproduced'
+    assert verdict('low', 'high', 'not_greater') == 'reproduced'
+    assert verdict('high', 'low', 'not_greater') == 'not reproduced'

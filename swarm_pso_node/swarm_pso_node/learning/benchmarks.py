@@ -24,7 +24,6 @@ from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
-from scipy.optimize import brentq
 
 Domain = tuple[float, float]
 
@@ -83,6 +82,7 @@ def _rastrigin_1d_max(lo: float, hi: float) -> float:
     g'' = 2 + 40 pi^2 cos(2 pi x), so each such piece holds at most one critical
     point, found by bracketing; the max is at a critical point or an end.
     """
+    from scipy.optimize import brentq    # imported here: the experiment schema imports this module
     def g(x: float) -> float:
         return x * x - 10.0 * math.cos(2.0 * math.pi * x) + 10.0
 

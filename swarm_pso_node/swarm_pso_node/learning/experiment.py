@@ -16,6 +16,7 @@ from typing import Any
 
 import yaml
 
+from .benchmarks import BENCHMARKS
 from .controller import CONTROLLER_KINDS, controller_dimension
 from .evaluation import TASKS, steps_for
 from .learner import LearnerConfig
@@ -171,6 +172,18 @@ PARAMETERS: dict[str, dict[str, Param]] = {
                         0.0, 100.0),
         'gwo_iterations': Param(0, 'gwo: iterations over which a reaches 0 (0: learning.iterations)',
                                 0, 100000),
+    },
+    'benchmark': {       # the functions engine only (scripts/sweep --engine functions)
+        'function': Param('sphere', 'noisy benchmark function, normalised to [0, 1] and minimised '
+                          '(lecture W11)', choices=tuple(BENCHMARKS)),
+        'dim': Param(24, 'dimension D', 1, 100000),
+        'sigma': Param(0.0, 'std of the additive Gaussian noise N(0, sigma)', 0.0, 100.0),
+        'bernoulli_amplitude': Param(0.0, 'Bernoulli noise: A added with probability p (A < 0: '
+                                     'bad solutions look good)', -100.0, 100.0),
+        'bernoulli_p': Param(0.0, 'Bernoulli noise: probability p', 0.0, 1.0),
+        'budget': Param(500, 'evaluations per particle; iterations = budget // the algorithm\'s '
+                        'evaluations per particle per iteration (equal-budget comparisons)',
+                        1, 10**7),
     },
 }
 

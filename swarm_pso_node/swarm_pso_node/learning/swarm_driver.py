@@ -184,3 +184,54 @@ def retest_final_pool(agents: Sequence[Agent], fitness: Fitness, runs: int,
     return {'best_position': pos.tolist(), 'best_estimate': float(est),
             'retest_mean': stats[j].mean,
             'best_true': None if true_fitness is None else float(true_fitness(pos))}
+
+
+def benchmark_config(exp: dict) -> OptimiserConfig:
+    """The optimiser of a resolved experiment run on its ``benchmark`` section.
+
+    Positions start and stay in the function's domain (the lecture's set-up); the
+    swarm's robots are ``robots`` agents sharing over ``optimiser.neighbourhood``.
+    """
+    from .benchmarks import BENCHMARKS
+    b = exp['benchmark']
+    lo, hi = BENCHMARKS[b['function']].domain
+    o = dict(exp['optimiser'])
+    if o['homogeneous']:
+        o.update(shared_seed=exp['seed'], neighbourhood='global')
+    o['gwo_iterations'] = o['gwo_iterations'] or benchmark_iterations(exp)
+    return OptimiserConfig.from_dict({**o, 'dim': b['dim'], 'n_robots': exp['robots'],
+                                      'bounds_low': lo, 'bounds_high': hi})
+
+
+def benchmark_iterations(exp: dict) -> int:
+    """Iterations that spend ``benchmark.budget`` evaluations per particle (at least 1)."""
+    o = exp['optimiser']
+    per = OptimiserConfig(algorithm=o['algorithm'], reevaluations=o['reevaluations'],
+                          rep_k=o['rep_k'], ocba_budget=o['ocba_budget']).evaluations_per_iteration
+    return max(1, exp['benchmark']['budget'] // per)
+
+
+def run_benchmark(exp: dict) -> dict:
+    """One run of the functions engine: the experiment's optimiser on its noisy benchmark.
+
+    Returns run_function_swarm's result plus 'benchmark' (the section) and 'metrics':
+    ``true_value`` (noise-free value of the returned best, in [0, 1], lower is better),
+    ``estimate`` (its noisy estimate), ``overestimation`` (true - estimate: how much
+    better the best looks than it is), ``iterations`` and ``evaluations``.
+    """
+    from .benchmarks import NoisyBenchmark
+    b = exp['benchmark']
+    bench = NoisyBenchmark(b['function'], b['dim'], sigma=b['sigma'],
+                           bernoulli_amplitude=b['bernoulli_amplitude'], bernoulli_p=b['bernoulli_p'])
+    iterations = benchmark_iterations(exp)
+    out = run_function_swarm(benchmark_config(exp), bench.fitness, iterations, exp['seed'],
+                             true_fitness=bench.true_value,
+                             k=exp['learning']['neighbourhood_k'],
+                             radius=exp['learning']['neighbourhood_radius'])
+    final = out['final']
+    estimate = -final['best_estimate']                 # the optimisers maximise -f
+    out['benchmark'] = dict(b)
+    out['metrics'] = {'true_value': final['best_true'], 'estimate': estimate,
+                      'overestimation': final['best_true'] - estimate,
+                      'iterations': iterations, 'evaluations': final['evaluations']}
+    return out

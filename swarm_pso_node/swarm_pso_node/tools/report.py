@@ -1,16 +1,18 @@
 """The report of a sweep: results.csv, statistics, figures and report.md.
 
-    scripts/report DIR [--metric final_mean] [--title TEXT]
+    scripts/report DIR [--metric METRIC] [--title TEXT]
 
 Reads DIR/sweep.json and DIR/runs/*/result.json (written by scripts/sweep) and writes:
 
 * ``results.csv``: one row per run (configuration values, seed, status, metrics);
 * ``report.md``: per configuration n, mean, std, min, max and the 95 % confidence
-  interval of the mean (Student t) of ``--metric``; every pair of configurations
+  interval of the mean (Student t) of ``--metric`` (default: the spec's ``metric``);
+  every pair of configurations that differ in one value only (one factor at a time)
   compared with Welch's t-test (as Fan et al. 2017) and the Mann-Whitney U test, both
   Holm-corrected over the pairs, with the Vargha-Delaney effect size A12;
-* ``learning_curves.png``: best personal-best estimate per iteration, mean over the
-  seeds with its 95 % confidence band, one line per configuration;
+* ``learning_curves.png``: best personal-best estimate per iteration (functions engine:
+  true value of the best per evaluation spent), mean over the seeds with its 95 %
+  confidence band, one line per configuration;
 * ``final_boxplot.png``: box plots of the metric per configuration (as Fan et al.'s
   Figs. 3-11).
 
@@ -18,7 +20,9 @@ Metrics (per run): ``final_mean`` (the final test of the swarm's best, reference
 physics), ``final_batch_mean`` (the batch engine's own final test), ``best_estimate``
 (the in-run estimate of the best: Fan et al.'s Table 1 measure), ``selected_retest_mean``
 (the final-pool re-test of the selected controller), ``iterations``, ``evaluations``,
-``sim_time_s``, ``wall_time_s``.
+``sim_time_s``, ``wall_time_s``; of the functions engine (lower is better):
+``true_value`` (noise-free value of the returned best), ``estimate``, ``overestimation``
+(true value - estimate), ``iterations``, ``evaluations``.
 """
 from __future__ import annotations
 
@@ -35,9 +39,7 @@ import numpy as np
 from scipy import stats
 
 from ..learning.results import atomic_write_text
-
-METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
-           'iterations', 'evaluations', 'sim_time_s', 'wall_time_s')
+from .sweep import METRICS
 
 
 def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]]]:
@@ -107,9 +109,20 @@ def compare(a: np.ndarray, b: np.ndarray) -> dict[str, float]:
             'a12': float(mwu.statistic) / (a.size * b.size)}
 
 
-def pairwise(data: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+def pairwise(data: dict[str, np.ndarray],
+             configs: dict[str, dict[str, Any]] | None = None) -> list[dict[str, Any]]:
+    """Welch, Mann-Whitney and A12 for pairs of configurations, Holm-corrected over the pairs.
+
+    With ``configs`` (label -> configuration values) only pairs that differ in exactly one
+    value are compared (one factor at a time): in a grid of many configurations the other
+    pairs confound several factors and would only dilute the correction.
+    """
     rows = []
     for (na, a), (nb, b) in itertools.combinations(data.items(), 2):
+        if configs is not None:
+            ca, cb = configs[na], configs[nb]
+            if sum(ca.get(k) != cb.get(k) for k in set(ca) | set(cb)) != 1:
+                continue
         if a.size > 1 and b.size > 1:
             rows.append({'a': na, 'b': nb, **compare(a, b)})
     for key in ('welch_p', 'mwu_p'):
@@ -134,14 +147,19 @@ def write_csv(results: list[dict[str, Any]], path: Path) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
-def plot_curves(results: list[dict[str, Any]], path: Path, title: str) -> None:
+def plot_curves(results: list[dict[str, Any]], path: Path, title: str,
+                functions: bool = False) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     curves: dict[str, list[list[float]]] = {}
+    xs: dict[str, list[float]] = {}
     for r in results:
         if r.get('status') == 'ok' and r.get('curve'):
-            curves.setdefault(label(r['config']), []).append([c['best'] for c in r['curve']])
+            name = label(r['config'])
+            curves.setdefault(name, []).append([c['best'] for c in r['curve']])
+            xs.setdefault(name, [c.get('evaluations_per_particle', c['iteration'] + 1)
+                                 for c in r['curve']])
     many = len(curves) > 6
     fig, ax = plt.subplots(figsize=(11 if many else 7, 4.6), dpi=100)
     colours = plt.cm.tab20(np.linspace(0, 1, 20)) if len(curves) > 10 else [None] * len(curves)
@@ -149,21 +167,26 @@ def plot_curves(results: list[dict[str, Any]], path: Path, title: str) -> None:
         length = min(len(c) for c in runs)
         y = np.array([c[:length] for c in runs])
         mean = y.mean(axis=0)
-        it = np.arange(1, length + 1)
+        it = np.asarray(xs[name][:length]) if functions else np.arange(1, length + 1)
         line, = ax.plot(it, mean, label=f'{name} (n={len(runs)})', color=colour)
         if len(runs) > 1:
             half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
             ax.fill_between(it, mean - half, mean + half, alpha=0.2, color=line.get_color())
     from matplotlib.ticker import MaxNLocator
     ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    ax.set_xlabel('iteration')
-    ax.set_ylabel('best personal-best estimate')
+    if functions:          # equal budgets: compare at equal evaluations, values span decades
+        ax.set_xlabel('evaluations per particle')
+        ax.set_ylabel('true value of the best (lower is better)')
+        ax.set_yscale('log')
+    else:
+        ax.set_xlabel('iteration')
+        ax.set_ylabel('best personal-best estimate')
     ax.set_title(title)
     ax.grid(alpha=0.3)
     if many:
         ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5))
     else:
-        ax.legend(fontsize=7, loc='lower right')
+        ax.legend(fontsize=7, loc='upper right' if functions else 'lower right')
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -192,18 +215,20 @@ def _fmt(x: Any, digits: int = 3) -> str:
     return str(x)
 
 
-def report(out: Path, metric: str = 'final_mean', title: str | None = None) -> dict[str, Any]:
+def report(out: Path, metric: str | None = None, title: str | None = None) -> dict[str, Any]:
     """Write results.csv, report.md and the figures; return the statistics."""
-    if metric not in METRICS:
-        raise ValueError(f'unknown metric {metric!r} (one of {", ".join(METRICS)})')
     meta, results = load_results(out)
     spec = meta['spec']
+    metric = metric or spec.get('metric', 'final_mean')
+    if metric not in METRICS:
+        raise ValueError(f'unknown metric {metric!r} (one of {", ".join(METRICS)})')
     title = title or spec.get('name', out.name)
     data = groups(results, metric)
     table = {name: describe(x) for name, x in data.items()}
-    pairs = pairwise(data)
+    configs = {label(r['config']): r['config'] for r in results}
+    pairs = pairwise(data, configs)
     write_csv(results, out / 'results.csv')
-    plot_curves(results, out / 'learning_curves.png', title)
+    plot_curves(results, out / 'learning_curves.png', title, functions=spec['engine'] == 'functions')
     if data:
         plot_box(data, out / 'final_boxplot.png', metric, title)
     failed = [r for r in results if r.get('status') != 'ok']
@@ -222,8 +247,8 @@ def report(out: Path, metric: str = 'final_mean', title: str | None = None) -> d
                      f"{_fmt(d['min'])} | {_fmt(d['max'])} | [{_fmt(d['ci_low'])}, {_fmt(d['ci_high'])}] |")
     if pairs:
         lines += ['', '## Pairwise comparisons', '',
-                  'Welch\'s t-test and Mann-Whitney U (two-sided), p-values Holm-corrected over '
-                  'the pairs; A12 = P(a > b) (0.5: no effect; 0.56 / 0.64 / 0.71: small / medium '
+                  'Pairs of configurations that differ in one value. Welch\'s t-test and '
+                  'Mann-Whitney U (two-sided), p-values Holm-corrected over these pairs; A12 = P(a > b) (0.5: no effect; 0.56 / 0.64 / 0.71: small / medium '
                   '/ large).', '',
                   '| a | b | Welch t | p (Holm) | U | p (Holm) | A12 |', '|---|---|---|---|---|---|---|']
         for p in pairs:
@@ -243,7 +268,8 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='scripts/report', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument('dir', help='a sweep folder (scripts/sweep --out DIR)')
-    ap.add_argument('--metric', default='final_mean', choices=METRICS)
+    ap.add_argument('--metric', choices=METRICS, help="metric of the tables and box plots "
+                    "(default: the spec's metric, else final_mean)")
     ap.add_argument('--title', help='report title (default: the spec name)')
     args = ap.parse_args(argv)
     try:

@@ -10,7 +10,8 @@ typed in:
 
 * ``compare``: configuration ``a`` vs ``b`` with Welch's t-test (two-sided, alpha 0.05
   unless given): ``expect: greater`` / ``less`` holds when the difference has that sign
-  and p < alpha; ``expect: equal`` holds when p >= alpha;
+  and p < alpha; ``expect: equal`` holds when p >= alpha; ``not_greater`` /
+  ``not_less`` (e.g. "does not help") hold unless a is significantly greater / less;
 * ``value``: a published mean (``published``); reproduced when it lies in the 95 % CI
   of ours;
 * ``ranking``: configurations listed best first (``order``); "same ranking" when our
@@ -22,6 +23,7 @@ typed in:
   and symbols agree, "same ranking" when only the order does.
 
 A selection is a mapping of configuration values (e.g. ``{variant: nr, robots: 4}``).
+Claims compare the spec's ``metric`` unless they name their own (``metric:``).
 The table "published | ours | verdict" is appended to DIR/report.md and written to
 DIR/claims.json.
 """
@@ -67,10 +69,14 @@ def _short(selections: list[dict[str, Any]]) -> list[str]:
     return [', '.join(str(w[k]) for k in keys) or _name(w) for w in selections]
 
 
-def evaluate(claim: dict[str, Any], results: list[dict[str, Any]]) -> dict[str, Any]:
+EXPECT = {'greater': '>', 'less': '<', 'equal': '=', 'not_greater': '<=', 'not_less': '>='}
+
+
+def evaluate(claim: dict[str, Any], results: list[dict[str, Any]],
+             metric: str = 'final_mean') -> dict[str, Any]:
     """One claim's row: what was published, what we measured, and the verdict."""
     kind = claim.get('kind')
-    metric = claim.get('metric', 'final_mean')
+    metric = claim.get('metric', metric)
     alpha = float(claim.get('alpha', 0.05))
     row = {'id': claim.get('id', ''), 'claim': claim.get('text', ''), 'kind': kind}
     if kind == 'compare':
@@ -80,12 +86,16 @@ def evaluate(claim: dict[str, Any], results: list[dict[str, Any]]) -> dict[str, 
         test = stats.ttest_ind(a, b, equal_var=False)
         diff = a.mean() - b.mean()
         expect = claim['expect']
-        if expect == 'equal':
-            held = test.pvalue >= alpha
-        else:
-            held = test.pvalue < alpha and (diff > 0 if expect == 'greater' else diff < 0)
-        sign = {'greater': '>', 'less': '<', 'equal': '='}[expect]
-        row.update(published=f"{_name(claim['a'])} {sign} {_name(claim['b'])}",
+        if expect not in EXPECT:
+            raise ValueError(f"claim {row['id']!r}: expect must be one of {', '.join(EXPECT)}")
+        significant = test.pvalue < alpha
+        held = {'equal': not significant,
+                'greater': significant and diff > 0, 'less': significant and diff < 0,
+                'not_greater': not (significant and diff > 0),
+                'not_less': not (significant and diff < 0)}[expect]
+        sign = EXPECT[expect]
+        name_a, name_b = _short([claim['a'], claim['b']])
+        row.update(published=f'{name_a} {sign} {name_b}',
                    ours=f"{_ours(a)} vs {_ours(b)}; Welch p = {test.pvalue:.3g}",
                    verdict='reproduced' if held else 'not reproduced', p=float(test.pvalue),
                    diff=float(diff))
@@ -162,7 +172,7 @@ def reproduce(name: str, out: Path, *, quick: bool, engine: str | None, workers:
     wall = time.monotonic() - start
     report_tool.report(out, title=f"{spec['name']}: {spec.get('paper', '')}".strip(': '))
     _meta, results = report_tool.load_results(out)
-    rows = [evaluate(c, results) for c in spec['claims']]
+    rows = [evaluate(c, results, spec['metric']) for c in spec['claims']]
     atomic_write_text(out / 'claims.json', json.dumps(rows, indent=2))
     text = (out / 'report.md').read_text()
     header = (f"Command: `{command}`; sweep wall time {wall / 60:.1f} min on "

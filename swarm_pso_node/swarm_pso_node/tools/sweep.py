@@ -1,6 +1,6 @@
 """Sweeps: a grid of configurations x seeds, run by an engine on a local pool or on Ray.
 
-    scripts/sweep SPEC.yaml --out DIR [--engine batch|inprocess|ros] [--workers N]
+    scripts/sweep SPEC.yaml --out DIR [--engine batch|inprocess|ros|functions] [--workers N]
                  [--ray [ADDRESS]] [--resume] [--seeds N] [--quick]
 
 A spec (YAML) names a base experiment, fixed overrides, a grid of overrides and the
@@ -15,8 +15,11 @@ seeds; every key is an experiment key as for ``--set`` (validated the same way):
     grid:                                # every variant x grid combination is one
       robots: [4, 10]                    # configuration
     seeds: 30                            # 30 seeds 1..30, or a list of seeds
+    exclude:                             # optional: configurations left out of the product
+      - {variant: doubled_iterations, robots: 10}      # (a list of values matches any)
     quick: {set: [learning.iterations=2, learning.final_runs=4], seeds: 2}   # --quick
     engine: batch                        # default engine (--engine overrides)
+    metric: final_mean                   # what the report and the claims compare by default
 
 Each run lives in DIR/runs/<key>/, key = hash of its resolved configuration and seed,
 with the engine's usual outputs (summary.json, robot_<k>.jsonl, fitness.png,
@@ -25,6 +28,11 @@ folder is written under a temporary name and renamed when complete, so a sweep k
 at any point and started again with ``--resume`` skips finished runs and redoes the
 rest; a failed run is recorded with its error (status 'failed') and retried on resume.
 DIR/sweep.json holds the resolved spec, the git commit and the package versions.
+
+Engines: ``batch`` (many arenas in one vectorised step, final test in PyBullet),
+``inprocess`` (PyBullet, one process), ``ros`` (the real processes through
+scripts/run_swarm.sh) and ``functions`` (the optimiser on the experiment's noisy
+benchmark function, section ``benchmark``: no robots, lecture W11).
 
 Executors: a local process pool (``--workers``, default the number of cores) or Ray
 tasks (``--ray``: a local Ray instance started and stopped here; ``--ray HOST:PORT`` or
@@ -55,9 +63,15 @@ from ..learning import experiment
 from ..learning.results import atomic_write_text, collect, read_records
 
 ROOT = Path(__file__).resolve().parents[3]      # the repository (packages are symlinked)
-ENGINES = ('batch', 'inprocess', 'ros')
-SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 'seeds', 'quick',
-             'engine', 'chunk', 'claims'}
+ENGINES = ('batch', 'inprocess', 'ros', 'functions')
+SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 'exclude', 'seeds',
+             'quick', 'engine', 'chunk', 'metric', 'claims'}
+#: Per-run metrics in result.json: of the robot engines (see ``metrics``) and of the
+#: functions engine (``swarm_driver.run_benchmark``; lower is better there).
+ROBOT_METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
+                 'iterations', 'evaluations', 'sim_time_s', 'wall_time_s')
+FUNCTION_METRICS = ('true_value', 'estimate', 'overestimation', 'iterations', 'evaluations')
+METRICS = tuple(dict.fromkeys(ROBOT_METRICS + FUNCTION_METRICS))
 PACKAGES = ('numpy', 'scipy', 'pybullet', 'ray', 'matplotlib', 'PyYAML', 'ros-jazzy-rclpy')
 
 
@@ -126,12 +140,23 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
     engine = engine or spec.get('engine', 'batch')
     if engine not in ENGINES:
         raise SpecError(f'unknown engine {engine!r} (one of {", ".join(ENGINES)})')
+    metric = spec.get('metric', 'true_value' if engine == 'functions' else 'final_mean')
+    allowed = FUNCTION_METRICS if engine == 'functions' else ROBOT_METRICS
+    if metric not in allowed:
+        raise SpecError(f'{path}: metric {metric!r} is not one of the {engine} engine\'s '
+                        f'({", ".join(allowed)})')
+    exclude = spec.get('exclude', []) or []
+    if not isinstance(exclude, list) or not all(isinstance(e, dict) and e for e in exclude):
+        raise SpecError(f'{path}: exclude must be a list of non-empty mappings '
+                        '(configuration values to leave out)')
     resolved = {'name': spec.get('name', path.stem), 'description': spec.get('description', ''),
                 'paper': spec.get('paper', ''), 'base': str(base), 'set': fixed,
-                'variants': variants, 'grid': grid, 'claims': spec.get('claims', []) or [],
+                'variants': variants, 'grid': grid, 'exclude': exclude,
+                'claims': spec.get('claims', []) or [], 'metric': metric,
                 'seeds': seed_list, 'engine': engine, 'quick': quick,
                 'chunk': int(spec.get('chunk', 16)), 'spec_file': str(path.resolve())}
-    expand(resolved)                          # every key and value checked now
+    if not expand(resolved):                  # every key and value checked now
+        raise SpecError(f'{path}: exclude leaves no configuration to run')
     return resolved
 
 
@@ -153,11 +178,20 @@ def expand(spec: dict[str, Any]) -> list[Run]:
         except ValueError as exc:
             raise SpecError(f"{spec['name']}: {exc}") from None
         config = ({'variant': variant} if variant is not None else {}) | dict(zip(keys, values))
+        if any(excluded(config, e) for e in spec.get('exclude', [])):
+            continue
         label = ' '.join(f'{k}={v}' for k, v in config.items())
         for seed in spec['seeds']:
             exp = experiment.validate({**base, 'seed': seed})
             runs.append(Run(run_key(exp), config, label, exp, seed))
     return runs
+
+
+def excluded(config: dict[str, Any], rule: dict[str, Any]) -> bool:
+    """Does an ``exclude`` entry match a configuration (a list value matches any of it)?"""
+    def matches(key: str, want: Any) -> bool:
+        return config.get(key) in (want if isinstance(want, list) else [want])
+    return all(key in config and matches(key, want) for key, want in rule.items())
 
 
 def _yaml_scalar(v: Any) -> str:
@@ -183,6 +217,8 @@ def run_chunk(engine: str, runs: list[tuple[str, dict, dict, int]], out: str) ->
         try:
             if engine == 'batch':
                 results.extend(_run_batch_chunk([item], root))
+            elif engine == 'functions':
+                results.append(_run_function(item, root))
             else:
                 results.append(_run_single(engine, item, root))
         except Exception as exc:
@@ -229,6 +265,35 @@ def _run_single(engine: str, item: tuple[str, dict, dict, int], root: Path) -> d
     return _finish(root, tmp, item, time.monotonic() - start, engine)
 
 
+def _run_function(item: tuple[str, dict, dict, int], root: Path) -> dict:
+    from ..learning.swarm_driver import benchmark_config, run_benchmark
+    key, config, exp, seed = item
+    tmp = _tmp_dir(root, key)
+    start = time.monotonic()
+    out = run_benchmark(exp)
+    particles = benchmark_config(exp).particles_total
+    atomic_write_text(tmp / 'config.yaml', yaml.safe_dump(exp, sort_keys=False))
+    atomic_write_text(tmp / 'benchmark.json', json.dumps(
+        {k: out[k] for k in ('algorithm', 'seed', 'config', 'benchmark', 'metrics', 'rejected')}
+        | {'best_position': out['final']['best_position'],
+           'wall_time_s': time.monotonic() - start}, indent=1))
+    result = {'status': 'ok', 'key': key, 'config': config, 'seed': seed, 'engine': 'functions',
+              'metrics': out['metrics'], 'curve': [
+                  {'iteration': h['iteration'], 'best': h['best_true'],
+                   'estimate': -h['best_estimate'],
+                   'evaluations_per_particle': h['evaluations'] / particles}
+                  for h in out['history']]}
+    return _publish(root, tmp, key, result)
+
+
+def _publish(root: Path, tmp: Path, key: str, result: dict) -> dict:
+    atomic_write_text(tmp / 'result.json', json.dumps(result, indent=2))
+    final = root / key
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(tmp, final)                     # the run appears complete or not at all
+    return result
+
+
 def _finish(root: Path, tmp: Path, item: tuple[str, dict, dict, int], wall: float,
             engine: str) -> dict:
     from .run import _profile_dict
@@ -246,11 +311,7 @@ def _finish(root: Path, tmp: Path, item: tuple[str, dict, dict, int], wall: floa
                   {'iteration': r['iteration'], 'best': r['best'], 'mean': r['mean']}
                   for r in summary['fitness_per_iteration']],
               'robots_with_records': sum(1 for v in records.values() if v)}
-    atomic_write_text(tmp / 'result.json', json.dumps(result, indent=2))
-    final = root / key
-    shutil.rmtree(final, ignore_errors=True)
-    os.replace(tmp, final)                     # the run appears complete or not at all
-    return result
+    return _publish(root, tmp, key, result)
 
 
 def _write_failure(root: Path, item: tuple[str, dict, dict, int], exc: Exception) -> dict:
@@ -298,7 +359,11 @@ def pending(spec: dict[str, Any], out: Path, resume: bool) -> tuple[list[Run], l
 
 
 def chunks(spec: dict[str, Any], runs: list[Run], workers: int) -> list[list[Run]]:
-    """Work units: batch-engine runs of one shape in groups; other engines one run each."""
+    """Work units: batch-engine runs of one shape in groups (functions runs: in groups of
+    ``chunk``, they take about a second each); the other engines one run each."""
+    if spec['engine'] == 'functions':
+        size = max(1, min(spec['chunk'], math.ceil(len(runs) / max(1, 4 * workers))))
+        return [runs[i:i + size] for i in range(0, len(runs), size)]
     if spec['engine'] != 'batch':
         return [[r] for r in runs]
     by_shape: dict[tuple, list[Run]] = {}

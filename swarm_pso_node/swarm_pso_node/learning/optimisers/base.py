@@ -85,6 +85,21 @@ class OptimiserConfig:
         np_ = self.population or max(self.dim, self.n_robots)
         return math.ceil(np_ / self.n_robots)
 
+    @property
+    def evaluations_per_iteration(self) -> int:
+        """Evaluations one particle costs per iteration (its first iteration aside).
+
+        The lecture's (W11) budget accounting: pso 1, pso_nr 1 + N_re, pso_rep k,
+        pso_ocba its iteration budget; the GA re-evaluates kept parents like pso_nr.
+        """
+        if self.algorithm in ('pso_nr', 'ga_nr'):
+            return 1 + self.reevaluations
+        if self.algorithm == 'pso_rep':
+            return self.rep_k
+        if self.algorithm in ('pso_ocba', 'pso_ocba_central'):
+            return self.ocba_budget
+        return 1
+
     def validate(self) -> None:
         """Raise ValueError with a readable message for any out-of-range field."""
         def need(cond: bool, text: str) -> None:
