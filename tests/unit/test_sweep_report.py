@@ -164,7 +164,7 @@ def test_every_reproduction_spec_loads() -> None:
             spec = sweep.load_spec(path, quick=quick)
             assert spec['claims'] and sweep.expand(spec)
             kinds = {c['kind'] for c in spec['claims']}
-            assert kinds <= {'compare', 'value', 'ranking', 'fan_ranking'}
+            assert kinds <= {'compare', 'value', 'bound', 'ranking', 'fan_ranking'}
 
 
 def test_exclude_leaves_configurations_out(tmp_path: Path) -> None:

@@ -14,6 +14,9 @@ typed in:
   ``not_less`` (e.g. "does not help") hold unless a is significantly greater / less;
 * ``value``: a published mean (``published``); reproduced when it lies in the 95 % CI
   of ours;
+* ``bound``: one configuration's mean against a number (``than``) with a one-sample
+  t-test: ``expect: greater`` / ``less`` holds when significant in that direction
+  (e.g. "the diversity increases": normalised diversity greater than 1);
 * ``ranking``: configurations listed best first (``order``); "same ranking" when our
   means are in that order;
 * ``fan_ranking``: Fan et al. 2017's t-test table cell: three configurations ranked best
@@ -108,6 +111,18 @@ def evaluate(claim: dict[str, Any], results: list[dict[str, Any]],
         row.update(published=f"{published:g} ({_name(claim['select'])})", ours=_ours(x),
                    verdict=('reproduced within CI' if d['ci_low'] <= published <= d['ci_high']
                             else 'not reproduced'), mean=d['mean'])
+    elif kind == 'bound':
+        x = select(results, claim['select'], metric)
+        if x.size < 2:
+            return {**row, 'ours': 'too few runs', 'verdict': 'not evaluated'}
+        than, expect = float(claim['than']), claim['expect']
+        if expect not in ('greater', 'less'):
+            raise ValueError(f"claim {row['id']!r}: a bound expects greater or less")
+        test = stats.ttest_1samp(x, than, alternative=expect)
+        row.update(published=f"{_name(claim['select'])}: {metric} {EXPECT[expect]} {than:g}",
+                   ours=f'{_ours(x)}; one-sided p = {test.pvalue:.3g}',
+                   verdict='reproduced' if test.pvalue < alpha else 'not reproduced',
+                   p=float(test.pvalue))
     elif kind == 'ranking':
         data = [select(results, where, metric) for where in claim['order']]
         if any(x.size < 2 for x in data):
@@ -136,7 +151,7 @@ def evaluate(claim: dict[str, Any], results: list[dict[str, Any]],
                             else 'same ranking' if same_order else 'not reproduced'))
     else:
         raise ValueError(f"claim {row['id']!r}: unknown kind {kind!r} "
-                         '(compare, value, ranking, fan_ranking)')
+                         '(compare, value, bound, ranking, fan_ranking)')
     return row
 
 

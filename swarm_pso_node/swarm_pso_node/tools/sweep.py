@@ -69,6 +69,8 @@ SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 
 #: Per-run metrics in result.json: of the robot engines (see ``metrics``) and of the
 #: functions engine (``swarm_driver.run_benchmark``; lower is better there).
 ROBOT_METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
+                 'diversity_euclidean_early', 'diversity_euclidean_final',
+                 'diversity_entropic_early', 'diversity_entropic_final', 'mean_neighbours',
                  'iterations', 'evaluations', 'sim_time_s', 'wall_time_s')
 FUNCTION_METRICS = ('true_value', 'estimate', 'overestimation', 'iterations', 'evaluations')
 METRICS = tuple(dict.fromkeys(ROBOT_METRICS + FUNCTION_METRICS))
@@ -307,7 +309,7 @@ def _finish(root: Path, tmp: Path, item: tuple[str, dict, dict, int], wall: floa
                           profile=_profile_dict(load_profile(exp['arena']['profile'])))
     records = {f'robot_{k}': read_records(tmp / f'robot_{k}.jsonl') for k in range(exp['robots'])}
     result = {'status': 'ok', 'key': key, 'config': config, 'seed': seed, 'engine': engine,
-              'metrics': metrics(summary), 'curve': [
+              'metrics': metrics(summary, records), 'curve': [
                   {'iteration': r['iteration'], 'best': r['best'], 'mean': r['mean']}
                   for r in summary['fitness_per_iteration']],
               'robots_with_records': sum(1 for v in records.values() if v)}
@@ -325,14 +327,29 @@ def _write_failure(root: Path, item: tuple[str, dict, dict, int], exc: Exception
     return result
 
 
-def metrics(summary: dict[str, Any]) -> dict[str, Any]:
-    """The numbers a report compares, from a run's summary.json."""
+def metrics(summary: dict[str, Any], records: dict[str, list[dict]] | None = None) -> dict[str, Any]:
+    """The numbers a report compares, from a run's summary.json and robot records.
+
+    Diversities are normalised by the first iteration's, as Pugh & Martinoli 2009 Sec.
+    6.2 do (1: unchanged): ``early`` after a tenth of the iterations, ``final`` at the
+    last. ``mean_neighbours``: neighbours per robot and iteration (Pugh 2006 Table 2).
+    """
     fe = summary['final_evaluation']
     fb = summary.get('final_evaluation_batch') or {}
+    div = summary.get('diversity_per_iteration') or []
+    diversity = {}
+    for kind in ('euclidean', 'entropic'):
+        first = div[0][kind] if div else 0.0
+        for when, row in (('early', div[len(div) // 10] if div else None),
+                          ('final', div[-1] if div else None)):
+            diversity[f'diversity_{kind}_{when}'] = row[kind] / first if row and first > 0 else None
+    counts = [len(r['neighbours']) for rs in (records or {}).values() for r in rs
+              if r.get('type') == 'iteration' and isinstance(r.get('neighbours'), list)]
     return {'final_mean': fe['mean'], 'final_std': fe['std'], 'final_runs': fe['runs'],
             'final_batch_mean': fb.get('mean'),
             'best_estimate': summary['in_run_best']['estimate'],       # Fan's Table 1 measure
             'selected_retest_mean': summary['selected'].get('retest_mean'),
+            **diversity, 'mean_neighbours': float(sum(counts) / len(counts)) if counts else None,
             'iterations': summary['iterations_completed'], 'evaluations': summary['evaluations'],
             'sim_time_s': summary['sim_time_s'], 'wall_time_s': summary['wall_time_s']}
 
