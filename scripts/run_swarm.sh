@@ -104,7 +104,7 @@ if [[ -z "$resume" && -z "$deploy" ]] && compgen -G "$out/checkpoints/robot_*.js
   exit 2
 fi
 
-prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config")
+prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config" --engine "$engine")
 [[ -n "$robots" ]] && prep+=(--robots "$robots")
 [[ -n "$seed" ]] && prep+=(--seed "$seed")
 [[ -n "$world" ]] && prep+=(--world "$world")

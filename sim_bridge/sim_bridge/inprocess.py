@@ -40,6 +40,7 @@ def run_in_process(exp: dict[str, Any], out_dir: str | Path | None = None,
 
     With ``resume``, every robot continues from ``out_dir/checkpoints/robot_<k>.json``.
     """
+    experiment.require_no_transfer(exp, 'the inprocess engine')
     arena = Arena(arena_config(exp))
     try:
         profile = arena.profile

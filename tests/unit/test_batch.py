@@ -376,3 +376,51 @@ def test_worker_processes_give_the_same_records() -> None:
     assert [strip_wall_time(r.records) for r in one] == [strip_wall_time(r.records) for r in two]
     with pytest.raises(ValueError, match='workers'):
         run_batch(items, workers=0)
+
+
+# ---------------------------------------------------------------- transfer
+REALITY = {'sensor_noise': 0.1, 'wheel_slip': 0.2, 'heterogeneity': 'scale',
+           'heterogeneity_sigma': 0.3}
+
+
+def test_transfer_changes_the_world_after_its_iteration(monkeypatch) -> None:
+    """Before the transfer: the records of a run without one; after: the new world's
+    heterogeneity and noise; the final test in the new world."""
+    sets = {'learning.iterations': 4, 'learning.final_runs': 2}
+    plain = run_batch([(smoke(**sets), 3)], final_physics='batch')[0]
+    moved = smoke(**sets, **{'transfer.iteration': 2}, **{f'transfer.{k}': v for k, v in REALITY.items()})
+    seen = []
+    real_reconfigure = BatchWorld.reconfigure
+    monkeypatch.setattr(BatchWorld, 'reconfigure',
+                        lambda self, k, spec: (seen.append(spec), real_reconfigure(self, k, spec)))
+    tested = []
+    monkeypatch.setattr('sim_bridge.batch.runner.reference_final_test',
+                        lambda exp, weights: tested.append(exp['arena']) or [0.5, 0.5])
+    result = run_batch([(moved, 3)])[0]
+    its = lambda r: [x for x in r.records[0] if x['type'] == 'iteration']   # noqa: E731
+    before = [{k: v for k, v in x.items() if k not in ('wall_time', 'transferred')}
+              for x in its(result)[:2]]
+    assert before == [{k: v for k, v in x.items() if k != 'wall_time'} for x in its(plain)[:2]]
+    assert [x['transferred'] for x in its(result)] == [False, False, True, True]
+    assert its(result)[2]['fitness_samples'] != its(plain)[2]['fitness_samples']
+    assert len(seen) == 1 and (seen[0].sensor_noise, seen[0].wheel_slip, seen[0].heterogeneity,
+                               seen[0].heterogeneity_sigma) == tuple(REALITY.values())
+    assert tested and all(tested[0][k] == v for k, v in REALITY.items())
+
+
+def test_reconfigured_heterogeneity_is_the_new_worlds_own() -> None:
+    w = world(3, arenas=2)
+    w.reconfigure(1, ArenaSpec(1.0, 1, 0.1, 0.2, 'offset', 0.2))
+    fresh = BatchWorld(KHEPERA, 3, [ArenaSpec(1.0, 1, 0.1, 0.2, 'offset', 0.2)], 0.128, 2)
+    assert np.array_equal(w.offset[3:], fresh.offset) and not w.offset[:3].any()
+    assert w.biased
+    with pytest.raises(ValueError, match='keeps the arena side'):
+        w.reconfigure(0, ArenaSpec(2.0, 0, 0.0, 0.0))
+
+
+def test_transfer_is_checked_and_other_engines_refuse_it() -> None:
+    with pytest.raises(ValueError, match='transfer.iteration must be <= learning.iterations'):
+        smoke(**{'transfer.iteration': 9})
+    from sim_bridge.inprocess import run_in_process
+    with pytest.raises(ValueError, match='transfer.iteration needs the batch engine'):
+        run_in_process(smoke(**{'transfer.iteration': 1}))

@@ -121,6 +121,10 @@ class _Run:
         self.final_steps = max(1, steps_for(learn['final_eval_s'], period))
         self.exchange_steps = steps_for(learn['exchange_s'], period)
         self.iterations = learn['iterations']
+        # Hybrid simulate-and-transfer: the world changes after this many iterations.
+        self.transfer_at = exp['transfer']['iteration']
+        self.transfer_done = False
+        self.transfer_due = False           # the world is to change before the next evaluation
         self.model = self.configs[0].optimiser.neighbourhood
         self.on_record = on_record
         self.records: list[list[dict]] = [[] for _ in range(n)]
@@ -209,6 +213,9 @@ class _Run:
                 self._record(k, iteration, neighbours, diversity)
         self.last_msgs = msgs
         self.round_done = [False] * self.n
+        if self.transfer_at and not self.transfer_done \
+                and all(a.iteration >= self.transfer_at for a in self.agents):
+            self.transfer_done = self.transfer_due = True
         if all(a.iteration >= self.iterations for a in self.agents):
             self._start_final()
 
@@ -222,6 +229,8 @@ class _Run:
             'evaluations': agent.evaluations, 'fitness_samples': self.samples[k],
             'neighbours': [f'robot_{j}' for j in neighbours], 'stale': [],
             'messages_rejected': 0, 'swarm_diversity': diversity, 'engine': 'batch'})
+        if self.transfer_at:
+            record['transferred'] = iteration >= self.transfer_at
         _pos, best_est, best_n = agent.best()
         record['best_estimate'] = best_est
         record['best_samples'] = best_n
@@ -324,6 +333,9 @@ def _run_group(runs: list, substeps: int) -> None:
     def begin(i: int) -> None:
         run = runs[i]
         rows = slice(i * n, (i + 1) * n)
+        if getattr(run, 'transfer_due', False):
+            world.reconfigure(i, _arena_spec(experiment.transferred(run.exp), profile))
+            run.transfer_due = False
         centres = world.pos[rows]
         eval_steps, tasks = run.next_slot(np.column_stack([centres.real, centres.imag]))
         slot_rows[i] = [i * n + k for k, _w in tasks]
@@ -468,7 +480,7 @@ def _finish(run: _Run, final_physics: str, writers: dict, i: int) -> BatchResult
     # In final-run order: run r was robot r % n's (r // n)-th evaluation.
     batch_samples = [run.final_batch[r % n][r // n] for r in range(exp['learning']['final_runs'])]
     if final_physics == 'pybullet' and exp['learning']['final_runs'] > 0:
-        samples = reference_final_test(exp, run.best[0])
+        samples = reference_final_test(experiment.transferred(exp), run.best[0])
     else:
         samples = batch_samples
     for k in range(n):

@@ -90,17 +90,10 @@ class BatchWorld:
         dt = control_period / substeps
         self.dist_per_speed = 0.5 * p.max_speed * dt      # (vl + vr) -> chord length
         self.half_turn_per_speed = 0.5 * p.max_speed / p.wheel_base * dt
-        # Heterogeneity, fixed per run (drawn like Arena: always, so streams align).
         self.offset = np.zeros((m, self.n_sensors))
         self.scale = np.ones((m, self.n_sensors))
         for k, spec in enumerate(arenas):
-            draws = stream_rng(spec.seed, STREAM_HETERO).standard_normal((n, self.n_sensors))
-            rows = slice(k * n, (k + 1) * n)
-            if spec.heterogeneity == 'offset':
-                self.offset[rows] = spec.heterogeneity_sigma * draws
-            elif spec.heterogeneity == 'scale':
-                self.scale[rows] = 1.0 + spec.heterogeneity_sigma * draws
-        self.biased = bool((self.offset != 0).any() or (self.scale != 1).any())
+            self._set_heterogeneity(k, spec)
         self.rng_place = [stream_rng(s.seed, STREAM_PLACEMENT) for s in arenas]
         self.rng_noise = [stream_rng(s.seed, STREAM_NOISE) for s in arenas]
         self.rng_slip = [stream_rng(s.seed, STREAM_SLIP) for s in arenas]
@@ -116,6 +109,29 @@ class BatchWorld:
         self._steps = 0
         for k in range(a):
             self.place(k)
+
+    def _set_heterogeneity(self, k: int, spec: ArenaSpec) -> None:
+        # Fixed per run, drawn like Arena: always from the run's stream, so streams align.
+        draws = stream_rng(spec.seed, STREAM_HETERO).standard_normal((self.n, self.n_sensors))
+        rows = slice(k * self.n, (k + 1) * self.n)
+        self.offset[rows], self.scale[rows] = 0.0, 1.0
+        if spec.heterogeneity == 'offset':
+            self.offset[rows] = spec.heterogeneity_sigma * draws
+        elif spec.heterogeneity == 'scale':
+            self.scale[rows] = 1.0 + spec.heterogeneity_sigma * draws
+        self.biased = bool((self.offset != 0).any() or (self.scale != 1).any())
+
+    def reconfigure(self, k: int, spec: ArenaSpec) -> None:
+        """Arena k's robots take new noise and heterogeneity settings (a transfer).
+
+        The robots stay where they are; the heterogeneity is the one a run with these
+        settings would have had from the start (same seed, same draws).
+        """
+        old = self.specs[k]
+        if (spec.side, spec.seed) != (old.side, old.seed):
+            raise ValueError('a transfer keeps the arena side and the seed')
+        self.specs[k] = spec
+        self._set_heterogeneity(k, spec)
 
     @property
     def poses(self) -> np.ndarray:

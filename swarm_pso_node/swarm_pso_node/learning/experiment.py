@@ -173,6 +173,19 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'gwo_iterations': Param(0, 'gwo: iterations over which a reaches 0 (0: learning.iterations)',
                                 0, 100000),
     },
+    'transfer': {        # the batch engine only; on ros: run_swarm.sh --resume RUN --set ...
+        'iteration': Param(0, 'hybrid simulate-and-transfer in simulation (Di Mario Sec. 4.9): '
+                           'after this many iterations the world takes the transfer.* settings '
+                           'and learning goes on with the same pool; the final-pool re-test and '
+                           'the final test run in the new world (0: never)', 0, 100000),
+        'sensor_noise': Param(None, 'IR noise std after the transfer (null: unchanged)', 0.0, 1.0,
+                              nullable=True),
+        'wheel_slip': Param(None, 'wheel slip std after the transfer (null: unchanged)', 0.0, 1.0,
+                            nullable=True),
+        'heterogeneity': Param('same', 'sensor heterogeneity after the transfer (same: unchanged)',
+                               choices=('same', 'none', 'offset', 'scale')),
+        'heterogeneity_sigma': Param(None, 'its std (null: unchanged)', 0.0, 1.0, nullable=True),
+    },
     'benchmark': {       # the functions engine only (scripts/sweep --engine functions)
         'function': Param('sphere', 'noisy benchmark function, normalised to [0, 1] and minimised '
                           '(lecture W11)', choices=tuple(BENCHMARKS)),
@@ -257,6 +270,9 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
             if steps_for(learn['randomise_s'], period) + steps_for(learn[span], period) > scatter:
                 raise ValueError(f'arena.scatter_s must cover learning.randomise_s + '
                                  f'learning.{span} (an evaluation between two re-placements)')
+    if out['transfer']['iteration'] > learn['iterations']:
+        raise ValueError('transfer.iteration must be <= learning.iterations (equal: only the '
+                         'final-pool re-test and the final test run in the new world)')
     if learn['barrier_timeout_s'] < learn['exchange_s']:
         raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
     return out
@@ -303,6 +319,26 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
                          max_wheel_change=max_wheel_change, controller=kind,
                          scatter_steps=scatter_steps(exp),
                          optimiser=opt, **exp['learning'])
+
+
+def transferred(exp: dict[str, Any]) -> dict[str, Any]:
+    """The experiment as the world is after its transfer (``transfer.*`` applied, no transfer)."""
+    out = copy.deepcopy(exp)
+    t = out['transfer']
+    for key in ('sensor_noise', 'wheel_slip', 'heterogeneity_sigma'):
+        if t[key] is not None:
+            out['arena'][key] = t[key]
+    if t['heterogeneity'] != 'same':
+        out['arena']['heterogeneity'] = t['heterogeneity']
+    out['transfer'] = {**t, 'iteration': 0}
+    return out
+
+
+def require_no_transfer(exp: dict[str, Any], engine: str) -> None:
+    """ValueError (one line) if the experiment asks for a transfer this engine cannot do."""
+    if exp['transfer']['iteration']:
+        raise ValueError(f'transfer.iteration needs the batch engine; with {engine}, hand a run '
+                         'over by hand: scripts/run_swarm.sh --resume RUN --out NEW --set arena...')
 
 
 def scatter_steps(exp: dict[str, Any]) -> int:

@@ -62,6 +62,8 @@ def prepare(args: argparse.Namespace) -> int:
     if args.world:
         exp['world'] = args.world
         exp = experiment.validate(exp)
+    if args.engine != 'batch':
+        experiment.require_no_transfer(exp, f'--engine {args.engine}')
     profile = load_profile(exp['arena']['profile'])
     n_sensors = len(profile.ir_bearings)
     cfg = experiment.learner_config(exp, 0, n_sensors)
@@ -332,6 +334,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--world', choices=('sim', 'hardware'))
     p.add_argument('--set', action='append', metavar='KEY=VALUE')
     p.add_argument('--resume', metavar='RUN_DIR')
+    p.add_argument('--engine', default='ros', choices=('ros', 'inprocess', 'batch'),
+                   help='the engine that will run it (default ros)')
     p.set_defaults(func=prepare)
     m = sub.add_parser('monitor', help='print progress until the learners end')
     m.add_argument('dir')

@@ -71,6 +71,7 @@ SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 
 ROBOT_METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
                  'diversity_euclidean_early', 'diversity_euclidean_final',
                  'diversity_entropic_early', 'diversity_entropic_final', 'mean_neighbours',
+                 'transfer_drop',
                  'iterations', 'evaluations', 'sim_time_s', 'wall_time_s')
 FUNCTION_METRICS = ('true_value', 'estimate', 'overestimation', 'iterations', 'evaluations')
 METRICS = tuple(dict.fromkeys(ROBOT_METRICS + FUNCTION_METRICS))
@@ -333,6 +334,8 @@ def metrics(summary: dict[str, Any], records: dict[str, list[dict]] | None = Non
     Diversities are normalised by the first iteration's, as Pugh & Martinoli 2009 Sec.
     6.2 do (1: unchanged): ``early`` after a tenth of the iterations, ``final`` at the
     last. ``mean_neighbours``: neighbours per robot and iteration (Pugh 2006 Table 2).
+    ``transfer_drop`` (runs with a transfer): the swarm's mean personal-best estimate just
+    before the transfer minus its lowest over the 10 iterations after (Di Mario Fig. 12).
     """
     fe = summary['final_evaluation']
     fb = summary.get('final_evaluation_batch') or {}
@@ -343,13 +346,21 @@ def metrics(summary: dict[str, Any], records: dict[str, list[dict]] | None = Non
         for when, row in (('early', div[len(div) // 10] if div else None),
                           ('final', div[-1] if div else None)):
             diversity[f'diversity_{kind}_{when}'] = row[kind] / first if row and first > 0 else None
-    counts = [len(r['neighbours']) for rs in (records or {}).values() for r in rs
-              if r.get('type') == 'iteration' and isinstance(r.get('neighbours'), list)]
+    iteration_records = [r for rs in (records or {}).values() for r in rs
+                         if r.get('type') == 'iteration']
+    counts = [len(r['neighbours']) for r in iteration_records if isinstance(r.get('neighbours'), list)]
+    moved = [int(r['iteration']) for r in iteration_records if r.get('transferred')]
+    curve = {row['iteration']: row['mean'] for row in summary['fitness_per_iteration']}
+    drop = None
+    if moved and min(moved) - 1 in curve:
+        at = min(moved)
+        drop = curve[at - 1] - min(curve[i] for i in range(at, at + 10) if i in curve)
     return {'final_mean': fe['mean'], 'final_std': fe['std'], 'final_runs': fe['runs'],
             'final_batch_mean': fb.get('mean'),
             'best_estimate': summary['in_run_best']['estimate'],       # Fan's Table 1 measure
             'selected_retest_mean': summary['selected'].get('retest_mean'),
             **diversity, 'mean_neighbours': float(sum(counts) / len(counts)) if counts else None,
+            'transfer_drop': drop,
             'iterations': summary['iterations_completed'], 'evaluations': summary['evaluations'],
             'sim_time_s': summary['sim_time_s'], 'wall_time_s': summary['wall_time_s']}
 
