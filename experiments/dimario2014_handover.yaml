@@ -28,7 +28,7 @@ variants:
   sim_only: [learning.iterations=30]
 grid: {}
 seeds: 30
-chunk: 30
+chunk: 60
 quick:
   set: [learning.eval_s=2.0, learning.final_eval_s=2.0, learning.final_runs=4,
         learning.pool_size=2, learning.pool_runs=1, optimiser.population=8]

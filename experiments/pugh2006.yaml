@@ -6,7 +6,7 @@
 # with r = 10, 20, 40, 80, 160 cm and the expected number of neighbours. The paper
 # averages 20 runs per bar; here 10, so that the sweep fits in about an hour on 2 cores
 # (--seeds 20 for the paper's count). The aggregation task of Sec. 6 is its own
-# reproduction (pugh2006_aggregation), as it needs the inprocess engine.
+# reproduction (pugh2006_aggregation).
 name: pugh2006
 paper: Pugh & Martinoli 2006, Sec. 4-5 (Fig. 5, Fig. 6, Table 2)
 description: >-
@@ -24,7 +24,7 @@ variants:
   r_160: [optimiser.neighbourhood=radius, learning.neighbourhood_radius=1.6]
 grid: {}
 seeds: 10
-chunk: 10
+chunk: 40
 quick:
   set: [robots=4, optimiser.population=4, learning.iterations=3, learning.eval_s=2.0,
         learning.final_runs=2, learning.final_eval_s=2.0, learning.pool_runs=1]

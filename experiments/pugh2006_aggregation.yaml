@@ -3,16 +3,16 @@
 # square before every 10 s evaluation, F(i) = robots in range / 20. Heterogeneous PSO
 # and GA (100 iterations) vs their homogeneous versions HPSO and HGA (5 iterations: the
 # same number of evaluative runs), and PSO with Model 1 and Model 2 (r = 40 cm)
-# neighbourhoods; 20 runs per bar (Fig. 9). The batch engine has no range-and-bearing
-# sensor, so this runs on the inprocess engine (PyBullet), about 4 minutes per
-# heterogeneous run on this machine.
+# neighbourhoods; 20 runs per bar (Fig. 9). Batch engine (range and bearing and the
+# re-placement before every evaluation as in the PyBullet arena); the final test of the
+# selected controller in PyBullet.
 name: pugh2006_aggregation
 paper: Pugh & Martinoli 2006, Sec. 6 (Fig. 9, Fig. 10)
 description: >-
   Aggregation with 20 robots: heterogeneous PSO / GA (100 iterations) vs homogeneous
   HPSO / HGA (group fitness, 5 iterations), and PSO with Model 1 / Model 2 neighbourhoods.
 base: configs/pugh2006_aggregation.yaml
-engine: inprocess
+chunk: 60
 variants:
   pso: [optimiser.algorithm=pso_nr]
   hpso: [optimiser.algorithm=pso_nr, optimiser.homogeneous=true, learning.iterations=5]

@@ -24,7 +24,7 @@ variants:
 grid:
   optimiser.algorithm: [pso_nr, ga_nr]
 seeds: 10
-chunk: 10
+chunk: 60
 quick:
   set: [robots=4, optimiser.population=4, learning.iterations=3, learning.eval_s=2.0,
         learning.final_runs=2, learning.final_eval_s=2.0, learning.pool_runs=1]

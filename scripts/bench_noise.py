@@ -42,16 +42,11 @@ from swarm_pso_node.learning.swarm_driver import run_function_swarm
 ALGS = ('pso', 'pso_nr', 'pso_rep', 'pso_ocba')
 
 
-def evals_per_iteration(c: OptimiserConfig) -> int:
-    return {'pso': 1, 'pso_nr': 1 + c.reevaluations, 'pso_rep': c.rep_k,
-            'pso_ocba': c.ocba_budget}[c.algorithm]
-
-
 def run_case(alg: str, func: str, dim: int, noise: dict, seeds: int, budget: int,
              base: dict, seed0: int = 0) -> dict:
     bench = NoisyBenchmark(func, dim, **noise)
     c = OptimiserConfig(**dict(base, algorithm=alg, dim=dim))
-    iters = max(1, budget // evals_per_iteration(c))
+    iters = max(1, budget // c.evaluations_per_iteration)
     trues, over, evals = [], [], []
     for s in range(seed0, seed0 + seeds):
         fin = run_function_swarm(c, bench.fitness, iters, s, true_fitness=bench.true_value)['final']

@@ -105,6 +105,80 @@ def test_sensing_equals_the_arena_analytic_model(n: int, side: float, profile: s
         arena.close()
 
 
+def test_aggregation_cycle_equals_scalar_cycle() -> None:
+    """Aggregation rows: the centre of mass as two more inputs, F = in range / total at the
+    last step; the same commands and fitness as EvaluationCycle (1e-12)."""
+    rng = np.random.default_rng(6)
+    rows, s, steps, n_robots = 4, 8, 30, 20
+    batch = BatchCycle(rows, s, 0.4, 'aggregation', n_robots=n_robots)
+    scalars = []
+    for r in range(rows):
+        weights = rng.uniform(-20, 20, batch.dim)
+        cycle = EvaluationCycle(s, 0.128, 0.0, 0.128 * (steps - r), np.random.default_rng(r),
+                                0.4, 'aggregation', 'aggregation', n_robots)
+        cycle.start(weights)
+        scalars.append(cycle)
+        batch.start([r], weights, np.asarray(cycle._random_wheels))
+    batch.score(list(range(rows)))
+    for _t in range(steps):
+        prox = rng.uniform(0, 1, (rows, s))
+        sensed = [(rng.uniform(0, 0.8, k), rng.uniform(-np.pi, np.pi, k))
+                  for k in rng.integers(0, 6, rows)]
+        from swarm_pso_node.learning.controller import centre_of_mass
+        centre = np.array([centre_of_mass(*rb) for rb in sensed])
+        count = np.array([len(rb[0]) for rb in sensed])
+        cmd = batch.step(prox, prox, centre, count)
+        for r, cycle in enumerate(scalars):
+            if cycle.active:
+                left, right, f = cycle.step(prox[r], prox[r], sensed[r])
+                assert cmd[r] == pytest.approx((left, right), abs=1e-12)
+                if f is not None:
+                    assert batch.fitness(r) == pytest.approx(f, abs=1e-12)
+                    batch.stop([r])
+    assert not any(c.active for c in scalars)
+
+
+def test_range_and_bearing_matches_the_arena() -> None:
+    """Same poses and seed: the centre of mass and the count of Arena.range_and_bearing."""
+    from swarm_pso_node.learning.controller import centre_of_mass
+    cfg = ArenaConfig(n_robots=12, side=2.0, seed=5, profile='khepera')
+    arena = Arena(cfg)
+    try:
+        khepera = load_profile('khepera')
+        w = BatchWorld(khepera, 12, [ArenaSpec(2.0, 5, 0.0, 0.0)], 0.128)
+        np.testing.assert_allclose(w.poses, arena.sense().poses, atol=1e-12)
+        for _ in range(3):                      # the noise streams stay aligned call by call
+            centre, count = w.range_and_bearing()
+            rab = arena.range_and_bearing()
+            assert count.tolist() == [len(idx) for idx, _r, _b in rab]
+            expect = np.array([centre_of_mass(r, b) for _i, r, b in rab])
+            np.testing.assert_allclose(centre, expect, atol=1e-12)
+        assert count.max() > 0
+    finally:
+        arena.close()
+
+
+def test_aggregation_learns_with_a_fresh_placement_per_evaluation() -> None:
+    exp = experiment.load(helpers.REPO_ROOT / 'configs' / 'pugh2006_aggregation.yaml',
+                          ['robots=6', 'optimiser.population=6', 'learning.iterations=2',
+                           'learning.final_runs=3', 'learning.pool_runs=1'])
+    check_supported(exp)
+    places = []
+    real_place = BatchWorld.place
+    try:
+        BatchWorld.place = lambda self, k: (places.append(k), real_place(self, k))[1]
+        result = run_batch([(exp, 1)], final_physics='batch')[0]
+    finally:
+        BatchWorld.place = real_place
+    its = [r for r in result.records[0] if r['type'] == 'iteration']
+    assert len(its) == 2 and len(result.best_position) == 26
+    # one placement at the start, then one per evaluation slot (2 iterations x 2
+    # evaluations, the pool re-test and the final test)
+    assert len(places) >= 1 + 2 * 2 + 1
+    for f in result.final_samples + [s for r in its for s in r['fitness_samples']]:
+        assert 0.0 <= f <= 5 / 6 and abs(f * 6 - round(f * 6)) < 1e-9     # k of 6 robots
+
+
 def test_placement_and_heterogeneity_match_the_arena() -> None:
     cfg = ArenaConfig(n_robots=4, seed=11, heterogeneity='offset', heterogeneity_sigma=0.1)
     arena = Arena(cfg)
@@ -365,8 +439,6 @@ def test_unsupported_experiments_are_one_line_errors() -> None:
         run_batch([(smoke(**{'learning.sync': 'async'}), 1)])
     with pytest.raises(ValueError, match='final_physics'):
         run_batch([(smoke(), 1)], final_physics='webots')
-    with pytest.raises(ValueError, match="controller.kind 'aggregation'"):
-        check_supported(smoke(**{'controller.kind': 'aggregation', 'learning.task': 'aggregation'}))
 
 
 def test_worker_processes_give_the_same_records() -> None:

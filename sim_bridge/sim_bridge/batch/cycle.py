@@ -4,7 +4,9 @@ Row m of every array is one robot of the batch. Per row the semantics are exactl
 those of `EvaluationCycle` + `NeuralController` + the obstacle-avoidance fitness:
 steps of the row's random wheel speeds (not scored), then steps of the recurrent
 two-neuron controller (or Fan et al.'s 2-2 network), commands rate-limited against the row's motor state, F = mean
-over the scored steps of V (1 - sqrt(dv)) (1 - i). A stopped row (an idle robot)
+over the scored steps of V (1 - sqrt(dv)) (1 - i). The ``aggregation`` kind (Pugh 2006
+Sec. 6) adds the centre of mass of the robots sensed by range and bearing as two inputs
+and scores robots in range / total on the evaluation's last reading. A stopped row (an idle robot)
 commands 0 and keeps its motor state, as a waiting `RobotLearner` does. With the same readings, a row gives the same fitness
 as the scalar cycle (tests/unit/test_batch.py checks 1e-12).
 """
@@ -18,7 +20,7 @@ from swarm_pso_node.learning.controller import controller_dimension
 
 __all__ = ['BatchCycle', 'KINDS']
 
-KINDS = ('recurrent', 'fan2017')         # controller kinds the batch engine runs
+KINDS = ('recurrent', 'fan2017', 'aggregation')     # controller kinds the batch engine runs
 
 
 class BatchCycle:
@@ -30,21 +32,25 @@ class BatchCycle:
     """
 
     def __init__(self, rows: int, n_sensors: int, max_wheel_change: float,
-                 kind: str = 'recurrent') -> None:
+                 kind: str = 'recurrent', n_robots: int = 1) -> None:
         if kind not in KINDS:
             raise ValueError(f'the batch engine has the {" and ".join(KINDS)} controllers, '
                              f'not {kind!r}')
         self.rows = rows
-        self.n_sensors = s = n_sensors
+        self.n_sensors = n_sensors
         self.kind = kind
         self.dim = controller_dimension(n_sensors, kind)
-        # Inputs x = [sensors, constant 1 (recurrent: one bias; fan2017: two), previous
-        # left speed, previous right speed]; row k of `weights` is neuron k over x (the
-        # recurrent net's recurrent and lateral weights put on the right speed).
-        biases = 1 if kind == 'recurrent' else 2
+        self.n_robots = n_robots                    # aggregation: F = in range / n_robots
+        # Inputs x = [sensors (aggregation: and the centre of mass x, y), constant 1
+        # (recurrent: one bias; fan2017: two), previous left speed, previous right speed];
+        # row k of `weights` is neuron k over x (the recurrent net's recurrent and lateral
+        # weights put on the right speed).
+        self.n_in = s = n_sensors + (2 if kind == 'aggregation' else 0)
+        biases = 2 if kind == 'fan2017' else 1
         self.inputs = np.zeros((rows, s + biases + 2))
         self.inputs[:, s:s + biases] = 1.0
         self.weights = np.zeros((rows, 2, s + biases + 2))
+        self.in_range = np.zeros(rows)              # aggregation: robots sensed at the last step
         self.weights_out = np.zeros((rows, 2, 2))   # fan2017: hidden -> output neurons
         self.motor = np.zeros((rows, 2))            # last command (the motors' state)
         self.random_wheels = np.zeros((rows, 2))
@@ -61,10 +67,10 @@ class BatchCycle:
     def start(self, rows: list[int], weights: np.ndarray, random_wheels: np.ndarray) -> None:
         """Begin evaluations: row rows[i] runs weights[i] after its random wheel speeds."""
         w = np.asarray(weights, dtype=float).reshape(len(rows), -1)
-        s = self.n_sensors
+        s = self.n_in
         if w.shape[1] != self.dim or not np.isfinite(w).all():
             raise ValueError(f'expected {self.dim} finite weights per row, got shape {w.shape}')
-        if self.kind == 'recurrent':
+        if self.kind != 'fan2017':
             neurons = w.reshape(len(rows), 2, s + 3)
             self.weights[rows, :, :s + 1] = neurons[:, :, :s + 1]
             self.weights[rows, 0, s + 1:] = neurons[:, 0, s + 1:]
@@ -94,13 +100,21 @@ class BatchCycle:
         self.scoring[rows] = 0.0
 
     def fitness(self, row: int) -> float:
-        """F of the row's evaluation: the mean of its scored steps."""
+        """F of the row's evaluation: the mean of its scored steps (aggregation: the
+        robots in range at its last step over the total)."""
+        if self.kind == 'aggregation':
+            return float(self.in_range[row] / self.n_robots)
         return float(self.total[row] / self.scored_steps[row])
 
-    def step(self, proximity: np.ndarray, true_proximity: np.ndarray) -> np.ndarray:
-        """(rows, 2) wheel commands for these readings (true ones in [0, 1])."""
+    def step(self, proximity: np.ndarray, true_proximity: np.ndarray,
+             centre: np.ndarray | None = None, in_range: np.ndarray | None = None) -> np.ndarray:
+        """(rows, 2) wheel commands for these readings (true ones in [0, 1]); aggregation
+        also takes each row's centre of mass (rows, 2) and robots in range (rows,)."""
         x = self.inputs
         x[:, :self.n_sensors] = proximity
+        if self.kind == 'aggregation':
+            x[:, self.n_sensors:self.n_in] = centre
+            np.copyto(self.in_range, in_range, where=self.active[:, 0])
         # Sigmoid mapped to [-1, 1]: 2 / (1 + e^-a) - 1 == tanh(a / 2).
         speeds = np.tanh(0.5 * np.einsum('mki,mi->mk', self.weights, x, optimize=False))
         if self.kind == 'fan2017':

@@ -81,15 +81,8 @@ def check_supported(exp: dict[str, Any]) -> None:
         raise ValueError('the batch engine runs synchronous rounds: learning.sync must be barrier')
     kind = exp.get('controller', {}).get('kind', 'recurrent')
     if kind not in KINDS:
-        raise ValueError(f'the batch engine has the {" and ".join(KINDS)} controllers; '
+        raise ValueError(f'the batch engine has the {", ".join(KINDS)} controllers; '
                          f'controller.kind {kind!r} needs --engine inprocess or ros')
-    task = exp['learning'].get('task', 'obstacle_avoidance')
-    if task != 'obstacle_avoidance':
-        raise ValueError(f'the batch engine learns obstacle avoidance only; learning.task {task!r} '
-                         'needs --engine inprocess or ros')
-    if experiment.scatter_steps(exp):
-        raise ValueError('the batch engine does not re-place robots (arena.scatter_s); '
-                         'use --engine inprocess or ros')
 
 
 class _Run:
@@ -121,6 +114,9 @@ class _Run:
         self.final_steps = max(1, steps_for(learn['final_eval_s'], period))
         self.exchange_steps = steps_for(learn['exchange_s'], period)
         self.iterations = learn['iterations']
+        # arena.scatter_s: every evaluation starts on a fresh random placement (the learners
+        # align their evaluations with the arena's re-placements the same way).
+        self.scatter = experiment.scatter_steps(exp) > 0
         # Hybrid simulate-and-transfer: the world changes after this many iterations.
         self.transfer_at = exp['transfer']['iteration']
         self.transfer_done = False
@@ -316,7 +312,8 @@ def _run_group(runs: list, substeps: int) -> None:
     n, s = exps[0]['robots'], profile.n_sensors
     world = BatchWorld(profile, n, [_arena_spec(e, profile) for e in exps],
                        exps[0]['arena']['control_period'], substeps)
-    cycle = BatchCycle(world.m, s, runs[0].change, exps[0]['controller']['kind'])
+    kind = exps[0]['controller']['kind']
+    cycle = BatchCycle(world.m, s, runs[0].change, kind, n_robots=n)
     # Noise ring buffers indexed by the global step: a run writes its next evaluation's
     # draws into its own rows when the evaluation starts, every step reads one slice.
     ring = max(r.randomise_steps + max(r.eval_steps, r.final_steps) for r in runs)
@@ -336,6 +333,8 @@ def _run_group(runs: list, substeps: int) -> None:
         if getattr(run, 'transfer_due', False):
             world.reconfigure(i, _arena_spec(experiment.transferred(run.exp), profile))
             run.transfer_due = False
+        if run.scatter:
+            world.place(i)
         centres = world.pos[rows]
         eval_steps, tasks = run.next_slot(np.column_stack([centres.real, centres.imag]))
         slot_rows[i] = [i * n + k for k, _w in tasks]
@@ -379,7 +378,8 @@ def _run_group(runs: list, substeps: int) -> None:
                 measured, true = world.sense(ir_noise[at])
                 fit = (measured if fitness_input == 'measured' else true if fitness_input == 'true'
                        else np.where(by_measured, measured, true))
-                world.step(cycle.step(measured, fit), slip[at])
+                rab = world.range_and_bearing() if kind == 'aggregation' else (None, None)
+                world.step(cycle.step(measured, fit, *rab), slip[at])
                 step += 1
             for i in np.flatnonzero(event == step).tolist():
                 phase(i)
@@ -511,6 +511,7 @@ class _TestRun:
         self.cycle_rngs = [np.random.default_rng(q) for q in seqs]
         self.weights = np.asarray(weights, dtype=float)
         self.fitness_measured = learn['fitness_sensing'] == 'measured'
+        self.scatter = experiment.scatter_steps(exp) > 0
         self.left = runs
         self.samples: list[float] = []
 
@@ -548,7 +549,7 @@ def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[floa
                          runs=learn['final_runs'], eval_s=learn['final_eval_s'],
                          randomise_s=learn['randomise_s'], seed=exp['seed'],
                          fitness_sensing=learn['fitness_sensing'],
-                         kind=exp['controller']['kind'])
+                         kind=exp['controller']['kind'], task=learn['task'])
     return [float(s) for s in samples]
 
 

@@ -36,7 +36,8 @@ import numpy as np
 from swarm_pso_node.learning.robot_profile import RobotProfile
 
 from ..arena.arena import (PLACEMENT_GAP, RAY_INSET, STREAM_HETERO, STREAM_NOISE,
-                           STREAM_PLACEMENT, STREAM_SLIP, WALL_MARGIN, stream_rng)
+                           STREAM_PLACEMENT, STREAM_RAB, STREAM_SLIP, WALL_MARGIN, stream_rng)
+from ..arena.config import ArenaConfig
 from ..arena.placement import check_fits, random_poses
 
 __all__ = ['BatchWorld', 'ArenaSpec', 'OVERLAP_TOLERANCE', 'DENSE_MAX_ROBOTS']
@@ -58,6 +59,9 @@ class ArenaSpec:
     wheel_slip: float
     heterogeneity: str = 'none'
     heterogeneity_sigma: float = 0.0
+    rab_range: float = ArenaConfig.rab_range                  # range and bearing (aggregation)
+    rab_range_noise: float = ArenaConfig.rab_range_noise
+    rab_bearing_noise: float = ArenaConfig.rab_bearing_noise
 
 
 class BatchWorld:
@@ -97,6 +101,7 @@ class BatchWorld:
         self.rng_place = [stream_rng(s.seed, STREAM_PLACEMENT) for s in arenas]
         self.rng_noise = [stream_rng(s.seed, STREAM_NOISE) for s in arenas]
         self.rng_slip = [stream_rng(s.seed, STREAM_SLIP) for s in arenas]
+        self.rng_rab = [stream_rng(s.seed, STREAM_RAB) for s in arenas]
         self._precompute_rays()
         self._precompute_pairs()
         # State: centres as complex x + iy, headings as unit complex e^{i theta}.
@@ -185,6 +190,31 @@ class BatchWorld:
         self.pos[rows] = q[:, 0] + 1j * q[:, 1]
         self.head[rows] = np.exp(1j * q[:, 2])
         self._rel = self._verlet = None
+
+    def range_and_bearing(self) -> tuple[np.ndarray, np.ndarray]:
+        """Per robot: the centre of mass (M, 2) of the others it senses by range and bearing
+        (robot frame, x forward, y left; (0, 0) when none) and how many it senses (M,).
+
+        `Arena.range_and_bearing` as the aggregation controller and fitness use it: the
+        others within rab_range by true distance, ranges with relative noise (clipped at
+        0), bearings with additive noise; every pair's noise drawn each call, ranges then
+        bearings, from the arena's own stream.
+        """
+        n, a = self.n, self.a
+        pos, head = self.pos.reshape(a, n), self.head.reshape(a, n)
+        delta = pos[:, None, :] - pos[:, :, None]                 # (arena, i, j): j - i
+        dist = np.abs(delta)
+        bearing = np.angle(delta * np.conj(head)[:, :, None])     # from robot i's heading
+        noise = np.stack([np.stack([rng.standard_normal((n, n)), rng.standard_normal((n, n))])
+                          for rng in self.rng_rab])              # (arena, 2, i, j)
+        sig_r, sig_b, reach = (np.array([getattr(s, f) for s in self.specs])[:, None, None]
+                               for f in ('rab_range_noise', 'rab_bearing_noise', 'rab_range'))
+        ranges = np.maximum(dist * (1.0 + sig_r * noise[:, 0]), 0.0)
+        bearings = bearing + sig_b * noise[:, 1]
+        within = (dist <= reach) & ~np.eye(n, dtype=bool)
+        count = within.sum(axis=2)
+        xy = np.where(within, ranges * np.exp(1j * bearings), 0.0).sum(axis=2) / np.maximum(count, 1)
+        return np.column_stack([xy.real.ravel(), xy.imag.ravel()]), count.ravel()
 
     def draw_noise(self, k: int, steps: int) -> tuple[np.ndarray, np.ndarray]:
         """Arena k's next ``steps`` of additive IR noise (steps, N, S) and of wheel-slip
