@@ -20,6 +20,7 @@ variants:
   doubled_population: [optimiser.algorithm=pso, optimiser.population=48]
 grid:
   robots: [1, 2, 4, 8]
+lines: variant            # figures: one line per value, a panel per the rest
 seeds: 100
 chunk: 100                # one batch per robot count and variant: fewer, larger steps
 quick:

@@ -15,6 +15,7 @@ grid:
   optimiser.algorithm: [pso, ba, gwo]
   robots: [4, 10, 20]
   learning.neighbourhood_radius: [0.3, 0.8, 1.5]
+lines: optimiser.algorithm            # figures: one line per value, a panel per the rest
 seeds: 30
 chunk: 100
 quick:

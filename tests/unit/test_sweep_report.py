@@ -222,3 +222,37 @@ def test_not_less_and_not_greater_claims() -> None:
     assert verdict('low', 'high', 'not_less') == 'not reproduced'
     assert verdict('low', 'high', 'not_greater') == 'reproduced'
     assert verdict('high', 'low', 'not_greater') == 'not reproduced'
+
+
+def test_run_keys_survive_a_key_added_to_the_schema(monkeypatch) -> None:
+    from swarm_pso_node.learning import experiment
+    exp = experiment.load(helpers.REPO_ROOT / 'configs' / 'smoke.yaml', ['robots=5'])
+    before = sweep.run_key(exp)
+    monkeypatch.setitem(experiment.PARAMETERS, 'later', {'knob': experiment.Param(1.5, 'new')})
+    assert sweep.run_key(experiment.validate(exp)) == before
+    assert sweep.run_key(experiment.validate({**exp, 'later': {'knob': 2.0}})) != before
+    assert sweep.run_key(experiment.validate({**exp, 'robots': 6})) != before
+
+
+def test_report_only_recomputes_claims_without_running(tmp_path: Path) -> None:
+    from swarm_pso_node.tools import reproduce
+    out = fake_sweep(tmp_path, {'pso': [0.4, 0.42, 0.41], 'ba': [0.30, 0.31, 0.29]})
+    meta = json.loads((out / 'sweep.json').read_text())
+    meta['spec'].update(claims=[], metric='final_mean', quick=False)
+    meta.update(wall_time_s=90.0, workers=2, command='scripts/reproduce fixed')
+    (out / 'sweep.json').write_text(json.dumps(meta))
+    spec = tmp_path / 'fixed.yaml'
+    spec.write_text(yaml.safe_dump({'base': 'configs/smoke.yaml', 'grid': {'optimiser.algorithm': ['pso', 'ba']},
+                                    'seeds': 3, 'claims': [{'id': 'R', 'kind': 'ranking', 'text': 'pso > ba',
+                                    'order': [{'optimiser.algorithm': 'pso'}, {'optimiser.algorithm': 'ba'}]}]}))
+    reproduce.EXPERIMENTS, saved = tmp_path, reproduce.EXPERIMENTS
+    try:
+        rows = reproduce.reproduce('fixed', out, quick=False, engine=None, workers=1, use_ray=False,
+                                   ray_address=None, resume=False, seeds=None, command='x',
+                                   progress=False, report_only=True)
+    finally:
+        reproduce.EXPERIMENTS = saved
+    assert [r['verdict'] for r in rows] == ['same ranking']
+    text = (out / 'report.md').read_text()
+    assert 'Command: `scripts/reproduce fixed`; sweep wall time 1.5 min on 2 worker(s).' in text
+    assert len(list((out / 'runs').iterdir())) == 6                  # nothing ran

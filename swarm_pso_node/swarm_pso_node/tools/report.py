@@ -147,61 +147,107 @@ def write_csv(results: list[dict[str, Any]], path: Path) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
+def panels(configs: list[dict[str, Any]], lines: str | None) -> dict[str, dict[str, dict]]:
+    """Small multiples: panel label -> line label -> configuration.
+
+    Lines are the values of one key (the spec's ``lines``, default the last key), panels
+    the combinations of the others; up to 8 configurations share one panel.
+    """
+    keys = list(dict.fromkeys(k for c in configs for k in c))
+    if len(configs) <= 8 or not keys:
+        return {'': {label(c): c for c in configs}}
+    by = lines if lines in keys else keys[-1]
+    out: dict[str, dict[str, dict]] = {}
+    for c in configs:
+        rest = {k: v for k, v in c.items() if k != by}
+        out.setdefault(label(rest), {})[str(c.get(by))] = c
+    return out
+
+
+def _grid(plt, count: int, width: float, height: float):
+    cols = min(count, 4)
+    rows = math.ceil(count / cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), dpi=100,
+                             squeeze=False)
+    for ax in axes.flat[count:]:
+        ax.set_visible(False)
+    return fig, axes.flat
+
+
 def plot_curves(results: list[dict[str, Any]], path: Path, title: str,
-                functions: bool = False) -> None:
+                functions: bool = False, lines: str | None = None) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
+    from matplotlib.ticker import MaxNLocator
     curves: dict[str, list[list[float]]] = {}
     xs: dict[str, list[float]] = {}
+    configs: dict[str, dict] = {}
     for r in results:
         if r.get('status') == 'ok' and r.get('curve'):
             name = label(r['config'])
+            configs[name] = r['config']
             curves.setdefault(name, []).append([c['best'] for c in r['curve']])
             xs.setdefault(name, [c.get('evaluations_per_particle', c['iteration'] + 1)
                                  for c in r['curve']])
-    many = len(curves) > 6
-    fig, ax = plt.subplots(figsize=(11 if many else 7, 4.6), dpi=100)
-    colours = plt.cm.tab20(np.linspace(0, 1, 20)) if len(curves) > 10 else [None] * len(curves)
-    for (name, runs), colour in zip(curves.items(), itertools.cycle(colours)):
-        length = min(len(c) for c in runs)
-        y = np.array([c[:length] for c in runs])
-        mean = y.mean(axis=0)
-        it = np.asarray(xs[name][:length]) if functions else np.arange(1, length + 1)
-        line, = ax.plot(it, mean, label=f'{name} (n={len(runs)})', color=colour)
-        if len(runs) > 1:
-            half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
-            ax.fill_between(it, mean - half, mean + half, alpha=0.2, color=line.get_color())
-    from matplotlib.ticker import MaxNLocator
-    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-    if functions:          # equal budgets: compare at equal evaluations, values span decades
-        ax.set_xlabel('evaluations per particle')
-        ax.set_ylabel('true value of the best (lower is better)')
-        ax.set_yscale('log')
+    layout = panels(list(configs.values()), lines)
+    single = len(layout) == 1
+    fig, axes = _grid(plt, len(layout), 7.0 if single else 4.2, 4.6 if single else 3.2)
+    for ax, (panel, members) in zip(axes, layout.items()):
+        for line_name, config in members.items():
+            name = label(config)
+            runs = curves[name]
+            length = min(len(c) for c in runs)
+            y = np.array([c[:length] for c in runs])
+            mean = y.mean(axis=0)
+            it = np.asarray(xs[name][:length]) if functions else np.arange(1, length + 1)
+            shown = line_name if not single else name
+            line, = ax.plot(it, mean, label=f'{shown} (n={len(runs)})')
+            if len(runs) > 1:
+                half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
+                ax.fill_between(it, mean - half, mean + half, alpha=0.2, color=line.get_color())
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+        if functions:      # equal budgets: compare at equal evaluations, values span decades
+            ax.set_yscale('log')
+        ax.set_title(panel or title, fontsize=8 if panel else 10)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6 if not single else 7,
+                  loc='upper right' if functions else 'lower right')
+    x_label, y_label = (('evaluations per particle', 'true value of the best (lower is better)')
+                        if functions else ('iteration', 'best personal-best estimate'))
+    if single:
+        axes[0].set_xlabel(x_label)
+        axes[0].set_ylabel(y_label)
     else:
-        ax.set_xlabel('iteration')
-        ax.set_ylabel('best personal-best estimate')
-    ax.set_title(title)
-    ax.grid(alpha=0.3)
-    if many:
-        ax.legend(fontsize=7, loc='center left', bbox_to_anchor=(1.01, 0.5))
-    else:
-        ax.legend(fontsize=7, loc='upper right' if functions else 'lower right')
+        fig.supxlabel(x_label)
+        fig.supylabel(y_label)
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
 
 
-def plot_box(data: dict[str, np.ndarray], path: Path, metric: str, title: str) -> None:
+def plot_box(data: dict[str, np.ndarray], configs: dict[str, dict], path: Path, metric: str,
+             title: str, lines: str | None = None) -> None:
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(max(5, 1.2 * len(data) + 2), 4.2), dpi=100)
-    ax.boxplot(list(data.values()))
-    ax.set_xticks(range(1, len(data) + 1), list(data), rotation=20, ha='right', fontsize=7)
-    ax.set_ylabel(metric)
-    ax.set_title(title)
-    ax.grid(alpha=0.3, axis='y')
+    layout = panels([configs[name] for name in data], lines)
+    single = len(layout) == 1
+    widest = max(len(m) for m in layout.values())
+    fig, axes = _grid(plt, len(layout), max(4.0, 0.9 * widest + 1.5) if not single
+                      else max(5, 1.2 * len(data) + 2), 3.4 if not single else 4.2)
+    for ax, (panel, members) in zip(axes, layout.items()):
+        names = list(members)
+        ax.boxplot([data[label(c)] for c in members.values()])
+        ax.set_xticks(range(1, len(names) + 1), names, rotation=20, ha='right', fontsize=7)
+        ax.set_title(panel or title, fontsize=8 if panel else 10)
+        ax.grid(alpha=0.3, axis='y')
+        if single:
+            ax.set_ylabel(metric)
+    if not single:
+        fig.supylabel(metric)
+        fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
@@ -228,9 +274,10 @@ def report(out: Path, metric: str | None = None, title: str | None = None) -> di
     configs = {label(r['config']): r['config'] for r in results}
     pairs = pairwise(data, configs)
     write_csv(results, out / 'results.csv')
-    plot_curves(results, out / 'learning_curves.png', title, functions=spec['engine'] == 'functions')
+    plot_curves(results, out / 'learning_curves.png', title,
+                functions=spec['engine'] == 'functions', lines=spec.get('lines'))
     if data:
-        plot_box(data, out / 'final_boxplot.png', metric, title)
+        plot_box(data, configs, out / 'final_boxplot.png', metric, title, lines=spec.get('lines'))
     failed = [r for r in results if r.get('status') != 'ok']
     lines = [f'# {title}', '']
     if spec.get('description'):

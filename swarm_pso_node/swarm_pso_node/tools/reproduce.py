@@ -36,7 +36,6 @@ import argparse
 import json
 import os
 import sys
-import time
 from pathlib import Path
 from typing import Any
 
@@ -175,21 +174,30 @@ def claims_table(rows: list[dict[str, Any]]) -> str:
 
 def reproduce(name: str, out: Path, *, quick: bool, engine: str | None, workers: int,
               use_ray: bool, ray_address: str | None, resume: bool, seeds: int | None,
-              command: str, progress: bool = True) -> list[dict[str, Any]]:
+              command: str, progress: bool = True, report_only: bool = False
+              ) -> list[dict[str, Any]]:
     path = EXPERIMENTS / f'{name}.yaml'
     if not path.is_file():
         known = sorted(p.stem for p in EXPERIMENTS.glob('*.yaml'))
         raise sweep_tool.SpecError(f'no reproduction {name!r} (known: {", ".join(known)})')
     spec = sweep_tool.load_spec(path, seeds=seeds, quick=quick, engine=engine)
-    start = time.monotonic()
-    sweep_tool.sweep(spec, out, workers=workers, use_ray=use_ray, ray_address=ray_address,
-                     resume=resume, progress=progress, log=lambda m: print(m, file=sys.stderr))
-    wall = time.monotonic() - start
+    if report_only:                 # the claims and the report again, from the runs as they are
+        meta, _ = report_tool.load_results(out)
+        spec = {**meta['spec'], 'claims': spec['claims'], 'lines': spec.get('lines')}
+        atomic_write_text(out / 'sweep.json', json.dumps({**meta, 'spec': spec}, indent=2))
+        command = meta.get('command', command)
+    else:
+        sweep_tool.sweep(spec, out, workers=workers, use_ray=use_ray, ray_address=ray_address,
+                         resume=resume, progress=progress, log=lambda m: print(m, file=sys.stderr),
+                         command=command)
     report_tool.report(out, title=f"{spec['name']}: {spec.get('paper', '')}".strip(': '))
-    _meta, results = report_tool.load_results(out)
+    meta, results = report_tool.load_results(out)
+    wall = float(meta.get('wall_time_s', float('nan')))
     rows = [evaluate(c, results, spec['metric']) for c in spec['claims']]
     atomic_write_text(out / 'claims.json', json.dumps(rows, indent=2))
     text = (out / 'report.md').read_text()
+    workers = meta.get('workers', workers)
+    quick = meta['spec'].get('quick', quick)
     header = (f"Command: `{command}`; sweep wall time {wall / 60:.1f} min on "
               f"{workers} worker(s){' (quick settings)' if quick else ''}.\n\n")
     title, _, rest = text.partition('\n')
@@ -209,6 +217,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--resume', action='store_true')
     ap.add_argument('--seeds', type=int)
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
+    ap.add_argument('--report-only', action='store_true',
+                    help='run nothing: the report and the claims again from the runs in --out '
+                         "(e.g. after editing the spec's claims)")
     args = ap.parse_args(argv)
     out = Path(args.out or sweep_tool.ROOT / 'runs' / f"reproduce-{args.name}{'-quick' if args.quick else ''}")
     use_ray = args.ray is not None
@@ -218,7 +229,7 @@ def main(argv: list[str] | None = None) -> int:
         rows = reproduce(args.name, out, quick=args.quick, engine=args.engine,
                          workers=args.workers, use_ray=use_ray, ray_address=address,
                          resume=args.resume, seeds=args.seeds, command=command,
-                         progress=not args.no_progress)
+                         progress=not args.no_progress, report_only=args.report_only)
     except (sweep_tool.SpecError, ValueError) as exc:
         print(f'reproduce: {exc}', file=sys.stderr)
         return 2

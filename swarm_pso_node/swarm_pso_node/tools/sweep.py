@@ -20,6 +20,8 @@ seeds; every key is an experiment key as for ``--set`` (validated the same way):
     quick: {set: [learning.iterations=2, learning.final_runs=4], seeds: 2}   # --quick
     engine: batch                        # default engine (--engine overrides)
     metric: final_mean                   # what the report and the claims compare by default
+    lines: variant                       # figures: one line (box) per value of this key, one
+                                         # panel per combination of the others (default: last key)
 
 Each run lives in DIR/runs/<key>/, key = hash of its resolved configuration and seed,
 with the engine's usual outputs (summary.json, robot_<k>.jsonl, fitness.png,
@@ -27,7 +29,8 @@ best_controller.yaml) and ``result.json`` (status, metrics, the grid values). A 
 folder is written under a temporary name and renamed when complete, so a sweep killed
 at any point and started again with ``--resume`` skips finished runs and redoes the
 rest; a failed run is recorded with its error (status 'failed') and retried on resume.
-DIR/sweep.json holds the resolved spec, the git commit and the package versions.
+DIR/sweep.json holds the resolved spec, the git commit, the package versions and the
+sweep's wall time (summed over resumed invocations).
 
 Engines: ``batch`` (many arenas in one vectorised step, final test in PyBullet),
 ``inprocess`` (PyBullet, one process), ``ros`` (the real processes through
@@ -65,7 +68,7 @@ from ..learning.results import atomic_write_text, collect, read_records
 ROOT = Path(__file__).resolve().parents[3]      # the repository (packages are symlinked)
 ENGINES = ('batch', 'inprocess', 'ros', 'functions')
 SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 'exclude', 'seeds',
-             'quick', 'engine', 'chunk', 'metric', 'claims'}
+             'quick', 'engine', 'chunk', 'metric', 'lines', 'claims'}
 #: Per-run metrics in result.json: of the robot engines (see ``metrics``) and of the
 #: functions engine (``swarm_driver.run_benchmark``; lower is better there).
 ROBOT_METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
@@ -148,6 +151,9 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
     if metric not in allowed:
         raise SpecError(f'{path}: metric {metric!r} is not one of the {engine} engine\'s '
                         f'({", ".join(allowed)})')
+    lines = spec.get('lines')
+    if lines is not None and lines not in set(grid) | ({'variant'} if variants else set()):
+        raise SpecError(f'{path}: lines must be a grid key or variant, got {lines!r}')
     exclude = spec.get('exclude', []) or []
     if not isinstance(exclude, list) or not all(isinstance(e, dict) and e for e in exclude):
         raise SpecError(f'{path}: exclude must be a list of non-empty mappings '
@@ -156,6 +162,7 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
                 'paper': spec.get('paper', ''), 'base': str(base), 'set': fixed,
                 'variants': variants, 'grid': grid, 'exclude': exclude,
                 'claims': spec.get('claims', []) or [], 'metric': metric,
+                'lines': spec.get('lines'),
                 'seeds': seed_list, 'engine': engine, 'quick': quick,
                 'chunk': int(spec.get('chunk', 16)), 'spec_file': str(path.resolve())}
     if not expand(resolved):                  # every key and value checked now
@@ -164,7 +171,19 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
 
 
 def run_key(exp: dict[str, Any]) -> str:
-    text = json.dumps(exp, sort_keys=True, default=str)
+    """Hash of a resolved experiment without the values that are the schema's defaults,
+    so that a key added to the schema later (with a default) keeps existing sweeps'
+    keys and ``--resume`` finds their runs."""
+    defaults = experiment.defaults()
+    own = {}
+    for key, value in exp.items():
+        if isinstance(value, dict):
+            section = {k: v for k, v in value.items() if defaults.get(key, {}).get(k, object()) != v}
+            if section:
+                own[key] = section
+        elif defaults.get(key, object()) != value:
+            own[key] = value
+    text = json.dumps(own, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -425,12 +444,24 @@ def provenance(spec: dict[str, Any]) -> dict[str, Any]:
 
 def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | None = None,
           use_ray: bool = False, resume: bool = False, progress: bool = True,
-          log: Callable[[str], None] = print) -> dict[str, Any]:
+          log: Callable[[str], None] = print, command: str | None = None) -> dict[str, Any]:
     """Run what is left of a sweep; returns counts {'runs', 'done', 'failed', 'skipped'}."""
     out = Path(out)
     runs, todo = pending(spec, out, resume)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / 'sweep.json', json.dumps(provenance(spec), indent=2))
+    start = time.monotonic()
+    try:                                # a resumed sweep's wall time adds up over invocations
+        before = float(json.loads((out / 'sweep.json').read_text()).get('wall_time_s', 0.0))
+    except (OSError, ValueError, TypeError, AttributeError):
+        before = 0.0
+    meta = {**provenance(spec), 'workers': workers, 'ray': bool(use_ray or ray_address)}
+    if command:
+        meta['command'] = command
+
+    def save_meta() -> None:
+        meta['wall_time_s'] = before + time.monotonic() - start
+        atomic_write_text(out / 'sweep.json', json.dumps(meta, indent=2))
+    save_meta()
     units = chunks(spec, todo, workers)
     args = [(spec['engine'], [(r.key, r.config, r.exp, r.seed) for r in unit], str(out))
             for unit in units]
@@ -455,6 +486,7 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
             _run_on_pool(args, workers, account)
     finally:
         bar.close()
+        save_meta()
     return counts
 
 
