@@ -23,6 +23,7 @@ variants:
   scale_0.5: [arena.heterogeneity=scale, arena.heterogeneity_sigma=0.5]
 grid:
   optimiser.algorithm: [pso_nr, ga_nr]
+lines: variant            # figures: a panel per algorithm, a box (line) per level
 seeds: 10
 chunk: 60
 quick:

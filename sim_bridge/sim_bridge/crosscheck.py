@@ -4,8 +4,9 @@ The same controllers, arena settings and seeds in both engines, tested like the 
 test (every robot of the arena runs the controller: pose randomisation, then an
 evaluation), and compared:
 
-* controller classes: a Braitenberg-style obstacle avoider, driving straight, 20
-  random weight vectors (uniform in the optimiser's initial range) and a controller
+* controller classes: a Braitenberg-style obstacle avoider (aggregation task: a robot
+  that turns towards the centre of mass of the robots it senses), driving straight,
+  20 random weight vectors (uniform in the optimiser's initial range) and a controller
   learned in PyBullet (``--learned best_controller.yaml``, or one learned here by the
   in-process runner); per class the mean fitness per engine, the difference with its
   95 % confidence interval (Welch) and Welch's t-test and Mann-Whitney U p-values;
@@ -16,6 +17,7 @@ evaluation), and compared:
 
     python -m sim_bridge.crosscheck [--config configs/dimario_table2.yaml] [--runs 100]
         [--learned FILE] [--transfer-seeds 10] [--substeps 2] [--json FILE] [--quick]
+    python -m sim_bridge.crosscheck --config configs/pugh2006_aggregation.yaml --quick
 
 Targets (issue 8): |difference| <= 0.03 for every class, Spearman >= 0.9, transfer >= 90 %.
 """
@@ -34,6 +36,7 @@ import numpy as np
 from scipy import stats
 
 from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.controller import controller_dimension
 from swarm_pso_node.learning.results import load_controller
 from swarm_pso_node.learning.robot_profile import load_profile
 
@@ -61,6 +64,16 @@ def avoider_weights(bearings: np.ndarray) -> np.ndarray:
     return w
 
 
+def aggregator_weights(n_sensors: int) -> np.ndarray:
+    """Aggregation net: forward bias on both wheels, and the centre of mass to the left
+    (its y input) slows the left wheel and speeds up the right one (turn towards it)."""
+    s = n_sensors + 2                            # inputs: sensors, x, y
+    w = np.zeros(controller_dimension(n_sensors, 'aggregation'))
+    w[s] = w[(s + 3) + s] = 3.0                  # biases
+    w[s - 1], w[(s + 3) + s - 1] = -40.0, 40.0   # y
+    return w
+
+
 def compare(batch: list[float], reference: list[float]) -> dict[str, float]:
     b, r = np.asarray(batch), np.asarray(reference)
     diff = b.mean() - r.mean()
@@ -81,7 +94,7 @@ def pybullet_samples(exp: dict[str, Any], weights: np.ndarray, runs: int) -> lis
                                          runs=runs, eval_s=learn['final_eval_s'],
                                          randomise_s=learn['randomise_s'], seed=exp['seed'],
                                          fitness_sensing=learn['fitness_sensing'],
-                                         kind=exp['controller']['kind'])]
+                                         kind=exp['controller']['kind'], task=learn['task'])]
 
 
 def learned_in_pybullet(exp: dict[str, Any]) -> np.ndarray:
@@ -96,10 +109,12 @@ def crosscheck(exp: dict[str, Any], runs: int, learned: np.ndarray | None,
     profile = load_profile(exp['arena']['profile'])
     bearings = np.asarray(profile.ir_bearings)
     o = exp['optimiser']
+    kind = exp['controller']['kind']
     rng = np.random.default_rng(20260)
-    controllers = {'avoider': avoider_weights(bearings),
-                   'straight': straight_weights(profile.n_sensors)}
-    randoms = [rng.uniform(o['init_low'], o['init_high'], 2 * (profile.n_sensors + 3))
+    controllers = ({'aggregator': aggregator_weights(profile.n_sensors)} if kind == 'aggregation'
+                   else {'avoider': avoider_weights(bearings)} if kind == 'recurrent' else {})
+    controllers['straight'] = straight_weights(profile.n_sensors, kind)
+    randoms = [rng.uniform(o['init_low'], o['init_high'], controller_dimension(profile.n_sensors, kind))
                for _ in range(n_random)]
     if learned is None:
         log('learning a controller in PyBullet (in-process runner) ...')
@@ -119,7 +134,8 @@ def crosscheck(exp: dict[str, Any], runs: int, learned: np.ndarray | None,
     t_ref = time.perf_counter() - t0
     rows = {name: compare(b, r) for name, b, r in zip(names, batch, reference)}
     random_rows = [rows[f'random {i}'] for i in range(n_random)]
-    pooled = compare([x for b in batch[3:] for x in b], [x for r in reference[3:] for x in r])
+    fixed = len(controllers)
+    pooled = compare([x for b in batch[fixed:] for x in b], [x for r in reference[fixed:] for x in r])
     spearman = stats.spearmanr([r['batch'] for r in random_rows],
                                [r['pybullet'] for r in random_rows])
     classes = {k: rows[k] for k in controllers}
@@ -195,7 +211,8 @@ def main(argv: list[str] | None = None) -> int:
         learned = None
         if args.learned:
             profile = load_profile(exp['arena']['profile'])
-            learned = np.asarray(load_controller(args.learned, 2 * (profile.n_sensors + 3))[0])
+            dim = controller_dimension(profile.n_sensors, exp['controller']['kind'])
+            learned = np.asarray(load_controller(args.learned, dim)[0])
     except ValueError as exc:
         print(f'crosscheck: {exc}', file=sys.stderr)
         return 2

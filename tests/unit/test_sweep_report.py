@@ -256,3 +256,17 @@ def test_report_only_recomputes_claims_without_running(tmp_path: Path) -> None:
     text = (out / 'report.md').read_text()
     assert 'Command: `scripts/reproduce fixed`; sweep wall time 1.5 min on 2 worker(s).' in text
     assert len(list((out / 'runs').iterdir())) == 6                  # nothing ran
+
+
+def test_diversity_figure_from_the_runs_summaries(tmp_path: Path) -> None:
+    out = fake_sweep(tmp_path, {'pso': [0.4, 0.5], 'ga_nr': [0.3, 0.35]})
+    for key in ('pso-1', 'pso-2', 'ga_nr-1'):
+        rows = [{'iteration': i, 'euclidean': 2.0 + i, 'entropic': 4.0 - i} for i in range(3)]
+        (out / 'runs' / key / 'summary.json').write_text(json.dumps({'diversity_per_iteration': rows}))
+    _meta, results = report.load_results(out)
+    curves = report.diversity_curves(out, results)
+    assert sorted(curves) == ['optimiser.algorithm=ga_nr', 'optimiser.algorithm=pso']
+    np.testing.assert_allclose(curves['optimiser.algorithm=pso'][0][:, 0], [1.0, 1.5, 2.0])
+    np.testing.assert_allclose(curves['optimiser.algorithm=pso'][0][:, 1], [1.0, 0.75, 0.5])
+    report.report(out)
+    assert (out / 'diversity.png').is_file() and 'diversity.png' in (out / 'report.md').read_text()

@@ -13,6 +13,8 @@ Reads DIR/sweep.json and DIR/runs/*/result.json (written by scripts/sweep) and w
 * ``learning_curves.png``: best personal-best estimate per iteration (functions engine:
   true value of the best per evaluation spent), mean over the seeds with its 95 %
   confidence band, one line per configuration;
+* ``diversity.png`` (robot engines): the personal bests' Euclidean and entropic
+  diversity per iteration, normalised by the first iteration's (Pugh 2009 Figs. 8-11);
 * ``final_boxplot.png``: box plots of the metric per configuration (as Fan et al.'s
   Figs. 3-11).
 
@@ -253,6 +255,59 @@ def plot_box(data: dict[str, np.ndarray], configs: dict[str, dict], path: Path, 
     plt.close(fig)
 
 
+def diversity_curves(out: Path, results: list[dict[str, Any]]) -> dict[str, list[np.ndarray]]:
+    """Per configuration, each run's personal-best diversity per iteration (Euclidean,
+    entropic), normalised by the first iteration's as Pugh & Martinoli 2009 Sec. 6.2,
+    from the runs' summary.json (robot engines)."""
+    found: dict[str, list[np.ndarray]] = {}
+    for r in results:
+        try:
+            rows = json.loads((out / 'runs' / r['key'] / 'summary.json').read_text())[
+                'diversity_per_iteration']
+        except (OSError, ValueError, KeyError):
+            continue
+        d = np.array([[row['euclidean'], row['entropic']] for row in rows], dtype=float)
+        if len(d) and (d[0] > 0).all():
+            found.setdefault(label(r['config']), []).append(d / d[0])
+    return found
+
+
+def plot_diversity(curves: dict[str, list[np.ndarray]], configs: dict[str, dict], path: Path,
+                   title: str, lines: str | None = None) -> None:
+    """Like Pugh 2009 Figs. 8, 10, 11: mean normalised diversity per iteration, with a
+    95 % band; Euclidean in the top row of panels, entropic below."""
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    layout = panels([configs[name] for name in curves], lines)
+    cols = len(layout)
+    fig, axes = plt.subplots(2, cols, figsize=(max(7.0, 4.2 * cols), 6.4), dpi=100, squeeze=False)
+    for c, (panel, members) in enumerate(layout.items()):
+        for line_name, config in members.items():
+            runs = curves[label(config)]
+            length = min(len(x) for x in runs)
+            y = np.array([x[:length] for x in runs])             # (runs, iterations, 2)
+            it = np.arange(1, length + 1)
+            for row, name in enumerate(('Euclidean', 'entropic')):
+                ax = axes[row][c]
+                mean = y[:, :, row].mean(axis=0)
+                line, = ax.plot(it, mean, label=f'{line_name if panel else label(config)} '
+                                f'(n={len(runs)})')
+                if len(runs) > 1:
+                    half = (stats.t.ppf(0.975, len(runs) - 1) * y[:, :, row].std(axis=0, ddof=1)
+                            / math.sqrt(len(runs)))
+                    ax.fill_between(it, mean - half, mean + half, alpha=0.15, color=line.get_color())
+                ax.set_title(f'{name} diversity' + (f': {panel}' if panel else ''), fontsize=8)
+                ax.grid(alpha=0.3)
+        axes[0][c].legend(fontsize=6)
+    fig.supxlabel('iteration')
+    fig.supylabel('diversity / diversity at the first iteration')
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
 def _fmt(x: Any, digits: int = 3) -> str:
     if isinstance(x, float):
         if math.isnan(x):
@@ -278,6 +333,9 @@ def report(out: Path, metric: str | None = None, title: str | None = None) -> di
                 functions=spec['engine'] == 'functions', lines=spec.get('lines'))
     if data:
         plot_box(data, configs, out / 'final_boxplot.png', metric, title, lines=spec.get('lines'))
+    diversity = diversity_curves(out, results)
+    if diversity:
+        plot_diversity(diversity, configs, out / 'diversity.png', title, lines=spec.get('lines'))
     failed = [r for r in results if r.get('status') != 'ok']
     lines = [f'# {title}', '']
     if spec.get('description'):
@@ -304,6 +362,8 @@ def report(out: Path, metric: str | None = None, title: str | None = None) -> di
     lines += ['', '![learning curves](learning_curves.png)', '']
     if data:
         lines += [f'![{metric}](final_boxplot.png)', '']
+    if diversity:
+        lines += ['![diversity of the personal bests](diversity.png)', '']
     if failed:
         lines += ['## Failed runs', ''] + [f"- {label(r['config'])}, seed {r['seed']}: {r.get('error')}"
                                           for r in failed] + ['']
