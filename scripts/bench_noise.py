@@ -35,32 +35,29 @@ from pathlib import Path
 
 import numpy as np
 
-from swarm_pso_node.learning.benchmarks import NoisyBenchmark
-from swarm_pso_node.learning.optimisers.base import OptimiserConfig
-from swarm_pso_node.learning.swarm_driver import run_function_swarm
+from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.swarm_driver import run_benchmark
 
 ALGS = ('pso', 'pso_nr', 'pso_rep', 'pso_ocba')
 
 
 def run_case(alg: str, func: str, dim: int, noise: dict, seeds: int, budget: int,
-             base: dict, seed0: int = 0) -> dict:
-    bench = NoisyBenchmark(func, dim, **noise)
-    c = OptimiserConfig(**dict(base, algorithm=alg, dim=dim))
-    iters = max(1, budget // c.evaluations_per_iteration)
-    trues, over, evals = [], [], []
-    for s in range(seed0, seed0 + seeds):
-        fin = run_function_swarm(c, bench.fitness, iters, s, true_fitness=bench.true_value)['final']
-        trues.append(fin['best_true'])
-        over.append(fin['best_true'] - (-fin['best_estimate']))
-        evals.append(fin['evaluations'])
+             robots: int, optimiser: dict, seed0: int = 0) -> dict:
+    """The functions engine's runs (swarm_driver.run_benchmark) of one cell, summarised."""
+    exp = experiment.validate({'robots': robots, 'optimiser': dict(optimiser, algorithm=alg),
+                               'benchmark': {'function': func, 'dim': dim, 'budget': budget,
+                                             **noise}})
+    runs = [run_benchmark({**exp, 'seed': s})['metrics'] for s in range(seed0, seed0 + seeds)]
+    trues = [m['true_value'] for m in runs]
     q1, q3 = np.percentile(trues, [25, 75])
     return {'median_true': float(np.median(trues)), 'q1_true': float(q1), 'q3_true': float(q3),
-            'median_overestimation': float(np.median(over)), 'iterations': iters,
-            'evaluations': int(np.median(evals)), 'true': trues}
+            'median_overestimation': float(np.median([m['overestimation'] for m in runs])),
+            'iterations': runs[0]['iterations'],
+            'evaluations': int(np.median([m['evaluations'] for m in runs])), 'true': trues}
 
 
 def noise_cases(sigmas: list[float], amplitude: float, p: float) -> list[tuple[str, dict]]:
-    out = [(f'sigma={s:g}', {'sigma': s} if s > 0 else {}) for s in sigmas]
+    out = [(f'sigma={s:g}', {'sigma': s}) for s in sigmas]
     if amplitude and p:
         out += [(f'A=+{amplitude:g},p={p:g}', {'bernoulli_amplitude': amplitude, 'bernoulli_p': p}),
                 (f'A=-{amplitude:g},p={p:g}', {'bernoulli_amplitude': -amplitude, 'bernoulli_p': p})]
@@ -121,8 +118,9 @@ def main() -> None:
     a = ap.parse_args()
     if a.quick:
         a.dim, a.seeds, a.budget, a.population, a.robots = 5, 5, 100, 10, 2
-    base = dict(n_robots=a.robots, population=a.population, w=0.6, pw=2.0, nw=2.0, vmax=5.12,
-                init_low=-5.12, init_high=5.12, bounds_low=-5.12, bounds_high=5.12,
+    # Positions stay in the function's domain (run_benchmark sets the bounds from it).
+    base = dict(population=a.population, w=0.6, pw=2.0, nw=2.0, vmax=5.12,
+                init_low=-5.12, init_high=5.12,
                 neighbourhood=a.neighbourhood, reevaluations=a.reevaluations, rep_k=a.rep_k,
                 ocba_n0=a.ocba_n0, ocba_delta=a.ocba_delta, ocba_budget=a.ocba_budget)
     funcs = a.funcs.split(',')
@@ -139,7 +137,8 @@ def main() -> None:
     print(f"{'function':<11}{'noise':<17}" + ''.join(f'{x:>18}' for x in algs))
     for func in funcs:
         for label, noise in noises:
-            row = {alg: run_case(alg, func, a.dim, noise, a.seeds, a.budget, base, a.seed0)
+            row = {alg: run_case(alg, func, a.dim, noise, a.seeds, a.budget, a.robots, base,
+                                 a.seed0)
                    for alg in algs}
             results['cases'][f'{func}/{label}'] = row
             print(f'{func:<11}{label:<17}' + ''.join(
