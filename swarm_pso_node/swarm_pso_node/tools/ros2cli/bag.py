@@ -1,0 +1,532 @@
+"""``ros2 bag``: record, info and play MCAP bags in rosbag2's layout.
+
+A bag is a directory, as rosbag2 writes it: ``metadata.yaml`` plus ``<name>_0.mcap``. The
+MCAP file follows the ``ros2`` profile (message encoding ``cdr``, schemas ``ros2msg``: the
+complete .msg definition of each type with its dependencies), so ``ros2 bag info`` /
+``ros2 bag play`` of a real ROS 2 install and Foxglove open it. Messages are recorded as
+the raw CDR bytes DDS delivers (never deserialised), on the wait loop of the learner and
+the bridge (``swarm_pso_node.waitloop``), so a recorder costs the swarm little.
+
+``scripts/run_swarm.sh --record [TOPICS]`` runs ``bag record`` beside the swarm and writes
+``<run>/bag/``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import os
+import re
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterator, Optional, Sequence
+
+import yaml
+
+from .common import (EXIT_OK, Session, ToolError, import_message_type, is_hidden,
+                     nonnegative_float, normalise_topic, positive_float, run)
+
+PROG = 'ros2 bag'
+STORAGE_ID = 'mcap'
+METADATA_VERSION = 8
+DELIMITER = '=' * 80
+PRIMITIVES = {'bool', 'byte', 'char', 'float32', 'float64', 'int8', 'uint8', 'int16',
+              'uint16', 'int32', 'uint32', 'int64', 'uint64', 'string', 'wstring'}
+
+
+# --------------------------------------------------------------------------------------
+# Message definitions (the ros2msg schemas)
+# --------------------------------------------------------------------------------------
+
+
+def _share_roots() -> list[Path]:
+    roots = [Path(p) for p in os.environ.get('AMENT_PREFIX_PATH', '').split(os.pathsep) if p]
+    # The PyPI wheels install their share/ into the environment's prefix (.venv).
+    roots.append(Path(sys.prefix))
+    return roots
+
+
+def msg_file(type_name: str) -> Path:
+    """The .msg file of 'pkg/msg/Name' in the installed share directories."""
+    pkg, _, name = type_name.split('/')
+    for root in _share_roots():
+        path = root / 'share' / pkg / 'msg' / f'{name}.msg'
+        if path.is_file():
+            return path
+    raise ToolError(f"no .msg definition of {type_name} found (searched AMENT_PREFIX_PATH "
+                    f"and {sys.prefix}/share)")
+
+
+def _field_types(text: str, package: str) -> list[str]:
+    """The message types 'pkg/msg/Name' that the fields of a .msg text use."""
+    out = []
+    for line in text.splitlines():
+        line = line.split('#', 1)[0].strip()
+        if not line:
+            continue
+        base = re.split(r'[\[<]', line.split()[0], maxsplit=1)[0]
+        if base in PRIMITIVES:
+            continue
+        if '/' in base:
+            parts = base.split('/')
+            pkg, name = parts[0], parts[-1]
+        else:
+            pkg, name = package, base
+        out.append(f'{pkg}/msg/{name}')
+    return out
+
+
+def message_definition(type_name: str) -> str:
+    """The complete ``ros2msg`` definition of a type: its .msg text, then every type it
+    depends on (recursively, each once) after an 80 '=' line and 'MSG: pkg/msg/Name'."""
+    text = msg_file(type_name).read_text()
+    parts = [text.rstrip('\n')]
+    seen = {type_name}
+    queue = _field_types(text, type_name.split('/')[0])
+    while queue:
+        dep = queue.pop(0)
+        if dep in seen:
+            continue
+        seen.add(dep)
+        dep_text = msg_file(dep).read_text()
+        parts.append(f'{DELIMITER}\nMSG: {dep}\n{dep_text.rstrip(chr(10))}')
+        queue.extend(_field_types(dep_text, dep.split('/')[0]))
+    return '\n'.join(parts) + '\n'
+
+
+# --------------------------------------------------------------------------------------
+# Writing (ROS-free: bytes in, a rosbag2 directory out)
+# --------------------------------------------------------------------------------------
+
+
+@dataclass
+class TopicInfo:
+    name: str
+    type: str
+    qos: str = ''            # rosbag2's offered_qos_profiles (YAML text)
+    count: int = 0
+    channel_id: int = 0
+
+
+@dataclass
+class BagInfo:
+    path: Path
+    files: list[Path]
+    topics: list[TopicInfo]
+    start_ns: int
+    end_ns: int
+    ros_distro: str = ''
+    size: int = 0
+
+    @property
+    def message_count(self) -> int:
+        return sum(t.count for t in self.topics)
+
+
+def qos_yaml(profiles: Sequence[Any]) -> str:
+    """rosbag2's offered_qos_profiles text for a list of rclpy QoSProfiles."""
+    def duration(d: Any) -> dict[str, int]:
+        ns = getattr(d, 'nanoseconds', 0)
+        if ns >= 2 ** 63 - 1 or ns == 0:   # infinite / default
+            return {'sec': 2147483647, 'nsec': 4294967295} if ns else {'sec': 0, 'nsec': 0}
+        return {'sec': ns // 10 ** 9, 'nsec': ns % 10 ** 9}
+    out = [{'history': int(q.history), 'depth': int(q.depth),
+            'reliability': int(q.reliability), 'durability': int(q.durability),
+            'deadline': duration(q.deadline), 'lifespan': duration(q.lifespan),
+            'liveliness': int(q.liveliness),
+            'liveliness_lease_duration': duration(q.liveliness_lease_duration),
+            'avoid_ros_namespace_conventions': False} for q in profiles]
+    return yaml.safe_dump(out, sort_keys=False) if out else ''
+
+
+class BagWriter:
+    """A rosbag2-style MCAP bag being written: ``add_topic``, ``write``, ``close``."""
+
+    def __init__(self, directory: Path, compression: str = 'none') -> None:
+        from mcap.writer import CompressionType, Writer
+        self.directory = Path(directory)
+        if self.directory.exists():
+            raise ToolError(f"output folder '{self.directory}' already exists")
+        self.directory.mkdir(parents=True)
+        self.file = self.directory / f'{self.directory.name}_0.mcap'
+        self._stream = open(self.file, 'wb')
+        self._writer = Writer(self._stream, compression=CompressionType[compression.upper()])
+        self._writer.start(profile='ros2', library='swarm-learning ros2 bag')
+        self._schemas: dict[str, int] = {}
+        self.topics: dict[str, TopicInfo] = {}
+        self._by_channel: dict[int, TopicInfo] = {}
+        self.start_ns: Optional[int] = None
+        self.end_ns = 0
+        self._closed = False
+        self._write_metadata()        # a bag killed before close still says what it is
+
+    def add_topic(self, name: str, type_name: str, qos: str = '') -> int:
+        if name in self.topics:
+            return self.topics[name].channel_id
+        schema = self._schemas.get(type_name)
+        if schema is None:
+            schema = self._writer.register_schema(
+                type_name, 'ros2msg', message_definition(type_name).encode())
+            self._schemas[type_name] = schema
+        channel = self._writer.register_channel(name, 'cdr', schema,
+                                                {'offered_qos_profiles': qos})
+        info = TopicInfo(name, type_name, qos, 0, channel)
+        self.topics[name] = info
+        self._by_channel[channel] = info
+        return channel
+
+    def write(self, channel: int, data: bytes, time_ns: int) -> None:
+        info = self._by_channel[channel]
+        info.count += 1
+        if self.start_ns is None:
+            self.start_ns = time_ns
+        self.end_ns = max(self.end_ns, time_ns)
+        self._writer.add_message(channel, time_ns, data, time_ns, info.count - 1)
+
+    def close(self) -> None:
+        if self._closed:
+            return
+        self._closed = True
+        self._writer.finish()
+        self._stream.close()
+        self._write_metadata()
+
+    def _write_metadata(self) -> None:
+        start = self.start_ns or 0
+        duration = max(0, self.end_ns - start) if self.start_ns is not None else 0
+        count = sum(t.count for t in self.topics.values())
+        info = {'rosbag2_bagfile_information': {
+            'version': METADATA_VERSION,
+            'storage_identifier': STORAGE_ID,
+            'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start},
+            'message_count': count,
+            'topics_with_message_count': [
+                {'topic_metadata': {'name': t.name, 'type': t.type,
+                                    'serialization_format': 'cdr',
+                                    'offered_qos_profiles': t.qos,
+                                    'type_description_hash': ''},
+                 'message_count': t.count} for t in self.topics.values()],
+            'compression_format': '',
+            'compression_mode': '',
+            'relative_file_paths': [self.file.name],
+            'files': [{'path': self.file.name,
+                       'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration},
+                       'message_count': count}],
+            'custom_data': None,
+            'ros_distro': os.environ.get('ROS_DISTRO', 'jazzy'),
+        }}
+        tmp = self.directory / 'metadata.yaml.tmp'
+        tmp.write_text(yaml.safe_dump(info, sort_keys=False))
+        tmp.replace(self.directory / 'metadata.yaml')
+
+
+# --------------------------------------------------------------------------------------
+# Reading
+# --------------------------------------------------------------------------------------
+
+
+def _bag_files(path: Path) -> list[Path]:
+    path = Path(path)
+    if path.is_file():
+        return [path]
+    if not path.is_dir():
+        raise ToolError(f"no bag at '{path}'")
+    meta = path / 'metadata.yaml'
+    if meta.is_file():
+        doc = yaml.safe_load(meta.read_text()) or {}
+        rel = doc.get('rosbag2_bagfile_information', {}).get('relative_file_paths') or []
+        files = [path / r for r in rel if (path / r).is_file()]
+        if files:
+            return files
+    files = sorted(path.glob('*.mcap'))
+    if not files:
+        raise ToolError(f"'{path}' holds no .mcap file")
+    return files
+
+
+def read_info(path: Path) -> BagInfo:
+    """Topics, counts and times of a bag (from the MCAP summaries, else by a scan)."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    topics: dict[str, TopicInfo] = {}
+    start, end, size = None, 0, 0
+    files = _bag_files(path)
+    for file in files:
+        size += file.stat().st_size
+        with open(file, 'rb') as stream:
+            try:
+                summary = make_reader(stream).get_summary()
+            except McapError:
+                summary = None
+            if summary is not None and summary.statistics is not None:
+                stats = summary.statistics
+                for cid, channel in summary.channels.items():
+                    schema = summary.schemas.get(channel.schema_id)
+                    info = topics.setdefault(channel.topic, TopicInfo(
+                        channel.topic, schema.name if schema else '',
+                        channel.metadata.get('offered_qos_profiles', '')))
+                    info.count += stats.channel_message_counts.get(cid, 0)
+                if stats.message_count:
+                    start = min(start, stats.message_start_time) if start is not None \
+                        else stats.message_start_time
+                    end = max(end, stats.message_end_time)
+                continue
+        for schema, channel, message in _iter_file(file):
+            info = topics.setdefault(channel.topic, TopicInfo(
+                channel.topic, schema.name if schema else '',
+                channel.metadata.get('offered_qos_profiles', '')))
+            info.count += 1
+            start = message.log_time if start is None else min(start, message.log_time)
+            end = max(end, message.log_time)
+    distro = ''
+    meta = Path(path) / 'metadata.yaml'
+    if meta.is_file():
+        distro = (yaml.safe_load(meta.read_text()) or {}).get(
+            'rosbag2_bagfile_information', {}).get('ros_distro', '') or ''
+    return BagInfo(Path(path), files, sorted(topics.values(), key=lambda t: t.name),
+                   start or 0, end if start is not None else 0, distro, size)
+
+
+def _iter_file(file: Path) -> Iterator[tuple[Any, Any, Any]]:
+    """(schema, channel, message) of one MCAP file in log-time order; a file whose
+    writer was killed (no summary) is read up to its last complete record."""
+    from mcap.exceptions import McapError
+    from mcap.reader import make_reader
+    with open(file, 'rb') as stream:
+        reader = make_reader(stream)
+        try:
+            yield from reader.iter_messages(log_time_order=True)
+        except (McapError, EOFError, ValueError):
+            return
+
+
+def iter_messages(path: Path, topics: Optional[Sequence[str]] = None
+                  ) -> Iterator[tuple[str, str, int, bytes]]:
+    """(topic, type, log time ns, raw CDR) of every message of a bag, in time order."""
+    for file in _bag_files(path):
+        for schema, channel, message in _iter_file(file):
+            if topics and channel.topic not in topics:
+                continue
+            yield channel.topic, schema.name if schema else '', message.log_time, message.data
+
+
+# --------------------------------------------------------------------------------------
+# Commands
+# --------------------------------------------------------------------------------------
+
+
+def _size_text(size: int) -> str:
+    for unit in ('B', 'KiB', 'MiB', 'GiB'):
+        if size < 1024 or unit == 'GiB':
+            return f'{size} {unit}' if unit == 'B' else f'{size:.1f} {unit}'
+        size /= 1024
+    return f'{size} B'
+
+
+def _time_text(ns: int) -> str:
+    stamp = datetime.datetime.fromtimestamp(ns / 1e9, datetime.timezone.utc).astimezone()
+    return (f"{stamp.strftime('%b %e %Y %H:%M:%S')}.{ns % 10 ** 9:09d} "
+            f'({ns // 10 ** 9}.{ns % 10 ** 9:09d})')
+
+
+def format_info(info: BagInfo) -> str:
+    """``ros2 bag info``'s text."""
+    duration = (info.end_ns - info.start_ns) / 1e9
+    lines = ['',
+             f"Files:             {', '.join(f.name for f in info.files)}",
+             f'Bag size:          {_size_text(info.size)}',
+             f'Storage id:        {STORAGE_ID}',
+             f'ROS Distro:        {info.ros_distro or "unknown"}',
+             f'Duration:          {duration:.9f}s',
+             f'Start:             {_time_text(info.start_ns)}',
+             f'End:               {_time_text(info.end_ns)}',
+             f'Messages:          {info.message_count}']
+    label = 'Topic information: '
+    if not info.topics:
+        lines.append(label)
+    for k, t in enumerate(info.topics):
+        lines.append(f"{label if k == 0 else ' ' * len(label)}Topic: {t.name} | Type: "
+                     f'{t.type} | Count: {t.count} | Serialization Format: cdr')
+    lines += ['Services:          0', 'Service information: ']
+    return '\n'.join(lines)
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    print(format_info(read_info(Path(args.bag_path))))
+    return EXIT_OK
+
+
+def _matches(topic: str, args: argparse.Namespace, wanted: set[str]) -> bool:
+    if args.exclude and re.search(args.exclude, topic):
+        return False
+    if wanted:
+        return topic in wanted
+    if is_hidden(topic) and not args.include_hidden_topics:
+        return False
+    if args.regex:
+        return re.search(args.regex, topic) is not None
+    return bool(args.all)
+
+
+def cmd_record(args: argparse.Namespace) -> int:
+    from rclpy.qos import QoSProfile
+    from swarm_pso_node.waitloop import WaitLoop
+    wanted = {normalise_topic(t) for t in args.topics}
+    if wanted and (args.all or args.regex):
+        raise ToolError('give topics, or -a/--all, or -e/--regex, not several')
+    if not wanted and not (args.all or args.regex):
+        raise ToolError('nothing to record: give topics, -a/--all or -e/--regex')
+    out = Path(args.output or datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S'))
+    with Session('_ros2bag') as session:
+        writer = BagWriter(out, args.compression)
+        loop = WaitLoop(session.node)
+        subs: list[Any] = []
+        next_scan = 0.0
+        print(f'[INFO] [ros2bag]: Recording into {out}', flush=True)
+        try:
+            deadline = time.monotonic() + args.duration if args.duration else None
+            while deadline is None or time.monotonic() < deadline:
+                now = time.monotonic()
+                if now >= next_scan:
+                    next_scan = now + args.polling_interval
+                    for topic, types in session.node.get_topic_names_and_types():
+                        if topic in writer.topics or not _matches(topic, args, wanted):
+                            continue
+                        if len(types) != 1:
+                            continue
+                        try:
+                            msg_type = import_message_type(types[0])
+                        except ToolError as exc:
+                            print(f'[WARN] [ros2bag]: skipping {topic}: {exc}',
+                                  file=sys.stderr, flush=True)
+                            writer.topics[topic] = TopicInfo(topic, types[0])  # tried once
+                            continue
+                        pubs = session.node.get_publishers_info_by_topic(topic)
+                        qos = session.qos_for(topic, None, None, args.qos_depth)
+                        channel = writer.add_topic(topic, types[0],
+                                                   qos_yaml([p.qos_profile for p in pubs]))
+                        sub = session.node.create_subscription(
+                            msg_type, topic, lambda _m: None, QoSProfile(
+                                depth=args.qos_depth, reliability=qos.reliability,
+                                durability=qos.durability), raw=True)
+                        write = writer.write
+                        loop.add(sub, lambda data, c=channel, w=write: w(
+                            c, data, time.time_ns()))
+                        subs.append(sub)
+                        print(f'[INFO] [ros2bag]: Subscribed to topic \'{topic}\'',
+                              flush=True)
+                timeout = next_scan - time.monotonic()
+                if deadline is not None:
+                    timeout = min(timeout, deadline - time.monotonic())
+                loop.spin_once(max(0.0, timeout))
+        finally:
+            writer.close()
+            loop.destroy()
+            count = sum(t.count for t in writer.topics.values())
+            print(f'[INFO] [ros2bag]: Recorded {count} messages into {out}', flush=True)
+    return EXIT_OK
+
+
+def cmd_play(args: argparse.Namespace) -> int:
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    info = read_info(Path(args.bag_path))
+    chosen = {normalise_topic(t) for t in args.topics} if args.topics else None
+    with Session('_ros2bag_play') as session:
+        publishers = {}
+        for t in info.topics:
+            if chosen is not None and t.name not in chosen:
+                continue
+            msg_type = import_message_type(t.type)
+            qos = QoSProfile(depth=10)
+            try:
+                offered = yaml.safe_load(t.qos) if t.qos else None
+                if offered:
+                    qos.reliability = ReliabilityPolicy(int(offered[0]['reliability']))
+                    qos.durability = DurabilityPolicy(int(offered[0]['durability']))
+            except (yaml.YAMLError, KeyError, TypeError, ValueError):
+                pass
+            publishers[t.name] = session.node.create_publisher(msg_type, t.name, qos)
+        if not publishers:
+            raise ToolError('none of the chosen topics is in the bag')
+        if args.delay:
+            session.spin_for(args.delay)
+        while True:
+            wall0 = None
+            for topic, _, stamp, data in iter_messages(Path(args.bag_path), list(publishers)):
+                if wall0 is None:
+                    wall0, bag0 = time.monotonic(), stamp
+                due = wall0 + (stamp - bag0) / 1e9 / args.rate
+                wait = due - time.monotonic()
+                if wait > 0:
+                    time.sleep(wait)
+                publishers[topic].publish(data)
+            if not args.loop:
+                break
+        session.spin_for(0.2)     # let the last messages leave
+    return EXIT_OK
+
+
+def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog=prog, description='Record, inspect and replay '
+                                     'ROS 2 bags (MCAP, rosbag2 layout; a subset of '
+                                     '`ros2 bag`).')
+    sub = parser.add_subparsers(dest='command', metavar='COMMAND', required=True)
+
+    p = sub.add_parser('record', help='record topics into a bag',
+                       description='Record topics (raw CDR) into an MCAP bag directory '
+                       'until Ctrl-C, SIGTERM or --duration. Topics that appear later are '
+                       'picked up every --polling-interval seconds.')
+    p.add_argument('topics', nargs='*', help='topics to record')
+    p.add_argument('-a', '--all', action='store_true', help='record every topic')
+    p.add_argument('-e', '--regex', metavar='REGEX', help='record topics matching REGEX')
+    p.add_argument('-x', '--exclude', metavar='REGEX', help='leave out topics matching REGEX')
+    p.add_argument('--include-hidden-topics', action='store_true',
+                   help="also hidden topics (a name token starting with '_')")
+    p.add_argument('-o', '--output', metavar='DIR',
+                   help='bag directory to create (default: rosbag2_<date>-<time>)')
+    p.add_argument('-s', '--storage', choices=[STORAGE_ID], default=STORAGE_ID,
+                   help='storage format (only mcap)')
+    p.add_argument('--compression', choices=['none', 'lz4', 'zstd'], default='none',
+                   help='MCAP chunk compression (default: none)')
+    p.add_argument('-d', '--duration', type=positive_float, metavar='S',
+                   help='stop after S seconds (default: until Ctrl-C/SIGTERM)')
+    p.add_argument('--polling-interval', type=positive_float, default=0.5, metavar='S',
+                   help='seconds between scans for new topics (default: 0.5)')
+    p.add_argument('--qos-depth', type=int, default=1000, metavar='N',
+                   help='subscription queue depth (default: 1000)')
+    p.set_defaults(func=cmd_record)
+
+    p = sub.add_parser('info', help='print the contents of a bag',
+                       description='Print the files, size, duration, message counts and '
+                       'topics of a bag (a bag directory or an .mcap file).')
+    p.add_argument('bag_path', help='bag directory or .mcap file')
+    p.add_argument('-s', '--storage', choices=[STORAGE_ID], default=STORAGE_ID,
+                   help='storage format (only mcap)')
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser('play', help='republish a bag',
+                       description='Publish the messages of a bag with their recorded '
+                       'timing (scaled by --rate).')
+    p.add_argument('bag_path', help='bag directory or .mcap file')
+    p.add_argument('-r', '--rate', type=positive_float, default=1.0, metavar='R',
+                   help='playback speed factor (default: 1)')
+    p.add_argument('--topics', nargs='+', metavar='TOPIC', help='only these topics')
+    p.add_argument('-l', '--loop', action='store_true', help='play again and again')
+    p.add_argument('-d', '--delay', type=nonnegative_float, default=0.0, metavar='S',
+                   help='seconds to wait after creating the publishers (default: 0)')
+    p.add_argument('-s', '--storage', choices=[STORAGE_ID], default=STORAGE_ID,
+                   help='storage format (only mcap)')
+    p.set_defaults(func=cmd_play)
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None, prog: str = PROG) -> int:
+    return run(build_parser(prog), argv)
+
+
+if __name__ == '__main__':
+    sys.exit(main())
