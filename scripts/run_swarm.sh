@@ -9,7 +9,7 @@ usage: scripts/run_swarm.sh [--robots N] [--config FILE] [--out DIR] [--seed S]
                             [--set key=value ...] [--engine ros|inprocess|batch]
                             [--in-process] [--resume DIR]
                             [--world sim|hardware] [--robots-file FILE] [--deploy FILE]
-                            [--domain-id ID]
+                            [--domain-id ID] [--record [TOPICS ...]]
 
 Without arguments: the limited-time adaptation of Di Mario & Martinoli (Robotica 2014)
 Table II in simulation: 4 Khepera III robots in a 1 x 1 m arena, noise-resistant PSO,
@@ -34,6 +34,9 @@ neighbourhood; then the final test of the best controller (40 runs of 20 s).
   --deploy FILE     run a best_controller.yaml on every robot, no learning, until Ctrl-C
                     (records: one 'deploy' line per evaluation window in robot_<k>.jsonl)
   --domain-id ID    ROS_DOMAIN_ID to use (default: a free one)
+  --record [TOPICS] record the run's topics (all, or the TOPICS given, e.g. --record
+                    /clock /robot_0/cmd_vel) into an MCAP bag DIR/bag/ (rosbag2 layout;
+                    scripts/ros2 bag info DIR/bag); needs --engine ros
   -h, --help        this help
 
 Prints one line per iteration (best and mean fitness estimate, sim time, real-time factor,
@@ -55,6 +58,8 @@ config="$root/configs/dimario_table2.yaml"
 out="" robots="" seed="" resume="" world="" robots_file="" deploy="" domain_id="${ROS_DOMAIN_ID:-}"
 engine=ros
 sets=()
+record=0
+record_topics=()
 while (($#)); do
   case "$1" in
     --robots) robots="$2"; shift 2 ;;
@@ -69,6 +74,9 @@ while (($#)); do
     --robots-file) robots_file="$2"; shift 2 ;;
     --deploy) deploy="$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"; shift 2 ;;
     --domain-id) domain_id="$2"; shift 2 ;;
+    --record)
+      record=1; shift
+      while (($#)) && [[ "$1" != -* ]]; do record_topics+=("$1"); shift; done ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_swarm.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -78,6 +86,10 @@ case "$engine" in
   ros|inprocess|batch) ;;
   *) echo "run_swarm.sh: unknown engine '$engine' (ros, inprocess or batch)" >&2; exit 2 ;;
 esac
+if ((record)) && [[ "$engine" != ros ]]; then
+  echo "run_swarm.sh: --record records the DDS topics; it needs --engine ros" >&2
+  exit 2
+fi
 if [[ "$engine" == batch && ( -n "$resume" || -n "$deploy" ) ]]; then
   echo "run_swarm.sh: the batch engine runs whole experiments; --resume and --deploy need --engine ros or inprocess" >&2
   exit 2
@@ -181,6 +193,27 @@ else
   rm -f "$logs"/*.log
 fi
 
+recorder_pid="" bag=""
+if ((record)); then
+  # Started first and subscribed to the swarm's topics (--contract) before any node
+  # exists, so that it misses no step; other topics as the graph shows them (polled
+  # every 0.1 s). A new bag folder on --resume.
+  bag="$out/bag"
+  for ((n = 2; ; n++)); do [[ -e "$bag" ]] || break; bag="$out/bag_$n"; done
+  rec=(python -m swarm_pso_node.tools.ros2cli bag record -o "$bag" --polling-interval 0.1
+       --contract "$ROBOTS")
+  if ((${#record_topics[@]})); then rec+=("${record_topics[@]}"); else rec+=(-a); fi
+  "${rec[@]}" >>"$logs/recorder.log" 2>&1 &
+  recorder_pid=$!
+  pids+=($!)
+  for _ in $(seq 1 150); do
+    grep -q 'Recording into' "$logs/recorder.log" 2>/dev/null && break
+    kill -0 "$recorder_pid" 2>/dev/null || { echo "run_swarm.sh: the recorder failed (see $logs/recorder.log)" >&2; exit 2; }
+    sleep 0.1
+  done
+  echo "recorder pid $recorder_pid -> $bag (log $logs/recorder.log)"
+fi
+
 install="$root/ros2_ws/install"
 if [[ "$WORLD" == sim ]]; then
   "$install/sim_bridge/lib/sim_bridge/bridge" --ros-args --params-file "$out/params/bridge.yaml" \
@@ -270,6 +303,11 @@ wait "$monitor_pid" 2>/dev/null || true
 # Stop the bridge(s) first: the bridge's exit line (timeouts, invalid commands) goes
 # into the summary.
 stop_pids "${watched[@]+"${watched[@]}"}"
+# Then the recorder (SIGTERM: it closes the MCAP file and writes metadata.yaml).
+if [[ -n "$recorder_pid" ]]; then
+  stop_pids "$recorder_pid"
+  echo "bag: $bag ($(grep -o 'Recorded [0-9]* messages' "$logs/recorder.log" | tail -n 1); scripts/ros2 bag info $bag)"
+fi
 coll=(python -m swarm_pso_node.tools.run collect "$out" --wall $((SECONDS - start))
       --exit-codes "$exits")
 [[ -n "$incomplete" ]] && coll+=(--incomplete "$incomplete")

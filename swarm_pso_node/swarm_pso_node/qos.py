@@ -38,3 +38,31 @@ CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
 TRACKING_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=2,
                           reliability=ReliabilityPolicy.RELIABLE,
                           durability=DurabilityPolicy.VOLATILE)
+
+# The topic contract (docs/architecture.md section 4): name ('{robot}' for each robot's
+# namespace) -> (type, the QoS a reader that wants every message uses). Tools that must
+# not wait for graph discovery (the bag recorder of `run_swarm.sh --record`) subscribe
+# from this table.
+CONTRACT = {
+    '/clock': ('rosgraph_msgs/msg/Clock', CLOCK_QOS),
+    '/tracking/poses': ('swarm_msgs/msg/TrackedPoses', TRACKING_QOS),
+    '/bridge/status': ('swarm_msgs/msg/BridgeStatus', STATUS_QOS),
+    '/swarm/pbest': ('swarm_msgs/msg/PersonalBests', PBEST_SUB_QOS),
+    '/{robot}/proximity': ('swarm_msgs/msg/Proximity', SENSOR_QOS),
+    '/{robot}/range_bearing': ('swarm_msgs/msg/RangeBearing', SENSOR_QOS),
+    '/{robot}/cmd_vel': ('geometry_msgs/msg/TwistStamped', COMMAND_QOS),
+    '/{robot}/status': ('swarm_msgs/msg/LearnerStatus', STATUS_QOS),
+    '/{robot}/hw_status': ('std_msgs/msg/String', STATUS_QOS),
+}
+
+
+def contract_topics(robots: int) -> dict[str, tuple[str, QoSProfile]]:
+    """Every topic of the contract for robots robot_0 ... robot_{robots-1}."""
+    out: dict[str, tuple[str, QoSProfile]] = {}
+    for pattern, spec in CONTRACT.items():
+        if '{robot}' in pattern:
+            for k in range(robots):
+                out[pattern.format(robot=f'robot_{k}')] = spec
+        else:
+            out[pattern] = spec
+    return out

@@ -156,34 +156,38 @@ class BagWriter:
         self._writer.start(profile='ros2', library='swarm-learning ros2 bag')
         self._schemas: dict[str, int] = {}
         self.topics: dict[str, TopicInfo] = {}
-        self._by_channel: dict[int, TopicInfo] = {}
         self.start_ns: Optional[int] = None
         self.end_ns = 0
         self._closed = False
         self._write_metadata()        # a bag killed before close still says what it is
 
-    def add_topic(self, name: str, type_name: str, qos: str = '') -> int:
-        if name in self.topics:
-            return self.topics[name].channel_id
-        schema = self._schemas.get(type_name)
+    def add_topic(self, name: str, type_name: str, qos: str = '') -> TopicInfo:
+        """Declare a topic; its MCAP channel is registered with its first message, so a
+        topic that never carried one is not in the bag (as with rosbag2)."""
+        info = self.topics.get(name)
+        if info is None:
+            message_definition(type_name)        # fail now, not at the first message
+            info = TopicInfo(name, type_name, qos, 0, -1)
+            self.topics[name] = info
+        return info
+
+    def _register(self, info: TopicInfo) -> None:
+        schema = self._schemas.get(info.type)
         if schema is None:
             schema = self._writer.register_schema(
-                type_name, 'ros2msg', message_definition(type_name).encode())
-            self._schemas[type_name] = schema
-        channel = self._writer.register_channel(name, 'cdr', schema,
-                                                {'offered_qos_profiles': qos})
-        info = TopicInfo(name, type_name, qos, 0, channel)
-        self.topics[name] = info
-        self._by_channel[channel] = info
-        return channel
+                info.type, 'ros2msg', message_definition(info.type).encode())
+            self._schemas[info.type] = schema
+        info.channel_id = self._writer.register_channel(
+            info.name, 'cdr', schema, {'offered_qos_profiles': info.qos})
 
-    def write(self, channel: int, data: bytes, time_ns: int) -> None:
-        info = self._by_channel[channel]
+    def write(self, info: TopicInfo, data: bytes, time_ns: int) -> None:
+        if info.channel_id < 0:
+            self._register(info)
         info.count += 1
         if self.start_ns is None:
             self.start_ns = time_ns
         self.end_ns = max(self.end_ns, time_ns)
-        self._writer.add_message(channel, time_ns, data, time_ns, info.count - 1)
+        self._writer.add_message(info.channel_id, time_ns, data, time_ns, info.count - 1)
 
     def close(self) -> None:
         if self._closed:
@@ -208,7 +212,7 @@ class BagWriter:
                                     'serialization_format': 'cdr',
                                     'offered_qos_profiles': t.qos,
                                     'type_description_hash': ''},
-                 'message_count': t.count} for t in self.topics.values()],
+                 'message_count': t.count} for t in self.topics.values() if t.count],
             'compression_format': '',
             'compression_mode': '',
             'relative_file_paths': [self.file.name],
@@ -374,6 +378,7 @@ def _matches(topic: str, args: argparse.Namespace, wanted: set[str]) -> bool:
 
 def cmd_record(args: argparse.Namespace) -> int:
     from rclpy.qos import QoSProfile
+    from swarm_pso_node.qos import contract_topics
     from swarm_pso_node.waitloop import WaitLoop
     wanted = {normalise_topic(t) for t in args.topics}
     if wanted and (args.all or args.regex):
@@ -384,7 +389,33 @@ def cmd_record(args: argparse.Namespace) -> int:
     with Session('_ros2bag') as session:
         writer = BagWriter(out, args.compression)
         loop = WaitLoop(session.node)
-        subs: list[Any] = []
+        skipped: set[str] = set()
+
+        def subscribe(topic: str, type_name: str, qos: Any, offered: str) -> None:
+            try:
+                msg_type = import_message_type(type_name)
+                info = writer.add_topic(topic, type_name, offered)
+            except ToolError as exc:
+                print(f'[WARN] [ros2bag]: not recording {topic}: {exc}', file=sys.stderr,
+                      flush=True)
+                skipped.add(topic)
+                return
+            sub = session.node.create_subscription(
+                msg_type, topic, lambda _m: None,
+                QoSProfile(depth=max(args.qos_depth, qos.depth), history=qos.history,
+                           reliability=qos.reliability, durability=qos.durability),
+                raw=True)
+            write = writer.write
+            # Raw CDR straight into the MCAP chunk, stamped with the receive time.
+            loop.add(sub, lambda data, i=info, w=write: w(i, data, time.time_ns()))
+            print(f"[INFO] [ros2bag]: Subscribed to topic '{topic}'", flush=True)
+
+        # The swarm's own topics at once, with the contract's types and QoS: the graph
+        # can take longer to show a topic than a short lockstep run lasts.
+        if args.contract:
+            for topic, (type_name, qos) in contract_topics(args.contract).items():
+                if _matches(topic, args, wanted):
+                    subscribe(topic, type_name, qos, qos_yaml([qos]))
         next_scan = 0.0
         print(f'[INFO] [ros2bag]: Recording into {out}', flush=True)
         try:
@@ -394,31 +425,13 @@ def cmd_record(args: argparse.Namespace) -> int:
                 if now >= next_scan:
                     next_scan = now + args.polling_interval
                     for topic, types in session.node.get_topic_names_and_types():
-                        if topic in writer.topics or not _matches(topic, args, wanted):
-                            continue
-                        if len(types) != 1:
-                            continue
-                        try:
-                            msg_type = import_message_type(types[0])
-                        except ToolError as exc:
-                            print(f'[WARN] [ros2bag]: skipping {topic}: {exc}',
-                                  file=sys.stderr, flush=True)
-                            writer.topics[topic] = TopicInfo(topic, types[0])  # tried once
+                        if topic in writer.topics or topic in skipped or len(types) != 1 \
+                                or not _matches(topic, args, wanted):
                             continue
                         pubs = session.node.get_publishers_info_by_topic(topic)
-                        qos = session.qos_for(topic, None, None, args.qos_depth)
-                        channel = writer.add_topic(topic, types[0],
-                                                   qos_yaml([p.qos_profile for p in pubs]))
-                        sub = session.node.create_subscription(
-                            msg_type, topic, lambda _m: None, QoSProfile(
-                                depth=args.qos_depth, reliability=qos.reliability,
-                                durability=qos.durability), raw=True)
-                        write = writer.write
-                        loop.add(sub, lambda data, c=channel, w=write: w(
-                            c, data, time.time_ns()))
-                        subs.append(sub)
-                        print(f'[INFO] [ros2bag]: Subscribed to topic \'{topic}\'',
-                              flush=True)
+                        subscribe(topic, types[0],
+                                  session.qos_for(topic, None, None, args.qos_depth),
+                                  qos_yaml([p.qos_profile for p in pubs]))
                 timeout = next_scan - time.monotonic()
                 if deadline is not None:
                     timeout = min(timeout, deadline - time.monotonic())
@@ -498,6 +511,11 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
                    help='seconds between scans for new topics (default: 0.5)')
     p.add_argument('--qos-depth', type=int, default=1000, metavar='N',
                    help='subscription queue depth (default: 1000)')
+    p.add_argument('--contract', type=int, default=0, metavar='ROBOTS',
+                   help="subscribe at once, without waiting for discovery, to the swarm's "
+                   'topics (docs/architecture.md section 4) for robot_0 ... '
+                   'robot_{ROBOTS-1} that match the selection (run_swarm.sh --record '
+                   'does this)')
     p.set_defaults(func=cmd_record)
 
     p = sub.add_parser('info', help='print the contents of a bag',
