@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any, Optional, Sequence
+from typing import Optional, Sequence
 
 from .common import EXIT_OK, Session, nonnegative_float, normalise_name, run
 

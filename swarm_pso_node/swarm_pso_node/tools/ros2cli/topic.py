@@ -20,7 +20,7 @@ from typing import Any, Optional, Sequence
 
 import yaml
 
-from .common import (DEFAULT_TRUNCATE, EXIT_ERROR, EXIT_OK, Session, ToolError, fill_message,
+from .common import (DEFAULT_TRUNCATE, EXIT_OK, Session, ToolError, fill_message,
                      import_message_type, is_hidden, message_to_yaml, nonnegative_float,
                      normalise_topic, positive_float, positive_int, run, select_field)
 
@@ -230,26 +230,6 @@ def cmd_pub(args: argparse.Namespace) -> int:
 # --------------------------------------------------------------------------------------
 # Command line
 # --------------------------------------------------------------------------------------
-
-
-def nonnegative_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not a number") from None
-    if not math.isfinite(value) or value < 0:
-        raise argparse.ArgumentTypeError(f"'{text}' must be a finite number >= 0")
-    return value
-
-
-def positive_int(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"'{text}' is not an integer") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"'{text}' must be >= 1")
-    return value
 
 
 def _add_subscription_options(parser: argparse.ArgumentParser) -> None:
