@@ -202,6 +202,10 @@ if ((record)); then
   for ((n = 2; ; n++)); do [[ -e "$bag" ]] || break; bag="$out/bag_$n"; done
   rec=(python -m swarm_pso_node.tools.ros2cli bag record -o "$bag" --polling-interval 0.1
        --contract "$ROBOTS")
+  # In simulation the bridge starts paused and the recorder resumes it once it has
+  # matched every robot's publishers (discovery of a learner can take over a second,
+  # longer than a short lockstep run).
+  [[ "$WORLD" == sim ]] && rec+=(--start-swarm)
   if ((${#record_topics[@]})); then rec+=("${record_topics[@]}"); else rec+=(-a); fi
   "${rec[@]}" >>"$logs/recorder.log" 2>&1 &
   recorder_pid=$!
@@ -216,8 +220,10 @@ fi
 
 install="$root/ros2_ws/install"
 if [[ "$WORLD" == sim ]]; then
+  paused=()
+  [[ -n "$recorder_pid" ]] && paused=(-p start_paused:=true)
   "$install/sim_bridge/lib/sim_bridge/bridge" --ros-args --params-file "$out/params/bridge.yaml" \
-    -p "exits_file:=$exits" >>"$logs/bridge.log" 2>&1 &
+    -p "exits_file:=$exits" "${paused[@]}" >>"$logs/bridge.log" 2>&1 &
   pids+=($!)
   bridge_pids=($!)
   echo "bridge pid $! (log $logs/bridge.log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID"

@@ -172,6 +172,45 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
     assert 'iter    6/6' in log
 
 
+def test_recorded_bag_of_a_run(tmp_path, ros_env):
+    """run_swarm.sh --record: an MCAP bag in the run folder that scripts/ros2 bag info
+    describes and that decodes from its own schemas (as Foxglove reads it), with the
+    swarm's topics, their types and one reading and command per robot and step."""
+    import re
+    import subprocess
+
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    out = tmp_path / 'run'
+    log = _finish(_launch(out, ros_env, '--set', 'learning.iterations=3', '--record'))
+    bag = out / 'bag'
+    assert f'bag: {bag} (Recorded ' in log, log
+    info = subprocess.run([str(ROOT / 'scripts' / 'ros2'), 'bag', 'info', str(bag)],
+                          env=_env(ros_env), capture_output=True, text=True, timeout=120)
+    assert info.returncode == 0, info.stderr
+    listed = {m[0]: (m[1], int(m[2])) for m in re.findall(
+        r'Topic: (\S+) \| Type: (\S+) \| Count: (\d+) \|', info.stdout)}
+    decoded: dict[str, list] = {}
+    with open(bag / 'bag_0.mcap', 'rb') as stream:
+        reader = make_reader(stream, decoder_factories=[DecoderFactory()])
+        for schema, channel, _, msg in reader.iter_decoded_messages():
+            decoded.setdefault(channel.topic, []).append((schema.name, msg))
+    assert {t: len(m) for t, m in decoded.items()} == {t: c for t, (_, c) in listed.items()}
+    for topic, type_name in EXPECTED_TOPICS.items():
+        assert listed.get(topic, ('', 0))[0] == type_name, (topic, info.stdout)
+        assert {name for name, _ in decoded[topic]} == {type_name}
+    steps = json.loads((out / 'summary.json').read_text())['bridge']['steps']
+    assert steps > 100
+    print(f'bridge steps {steps};', {t: c for t, (_, c) in sorted(listed.items())})
+    for k in range(3):
+        # The recorder subscribed before the nodes existed: the bridge's readings of
+        # every step are there (re-sends add duplicates, hence the set).
+        seen = {m.step for _, m in decoded[f'/robot_{k}/proximity']}
+        assert len(seen) >= 0.9 * steps and max(seen) <= steps, (k, len(seen), steps)
+        assert len(decoded[f'/robot_{k}/cmd_vel']) >= 0.9 * steps
+    assert decoded['/swarm/pbest'] and all(m.candidates for _, m in decoded['/swarm/pbest'])
+
+
 def _fitness_records(out: Path, robots: int) -> list:
     table = []
     for k in range(robots):

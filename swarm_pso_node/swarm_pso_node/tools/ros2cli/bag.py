@@ -376,6 +376,58 @@ def _matches(topic: str, args: argparse.Namespace, wanted: set[str]) -> bool:
     return bool(args.all)
 
 
+class SwarmStarter:
+    """``bag record --start-swarm``: once every robot's publishers are matched by the
+    recorder's subscriptions, resume the bridge (``/bridge/pause`` false), which
+    ``run_swarm.sh --record`` starts paused; so the bag misses no step however long
+    discovery takes. After ``timeout`` s it resumes the bridge anyway (with a warning):
+    a recorder never stalls a run."""
+
+    def __init__(self, session: Session, robots: int, timeout: float) -> None:
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.node import Node
+        from std_srvs.srv import SetBool
+        self.robots = robots
+        self.deadline = time.monotonic() + timeout
+        self.wanted = {'/clock': 1, '/swarm/pbest': robots}
+        for k in range(robots):
+            for leaf in ('proximity', 'cmd_vel', 'status'):
+                self.wanted[f'/robot_{k}/{leaf}'] = 1
+        # A node of its own: the recorder's node is never spun (its subscriptions belong
+        # to the wait loop), this one is, for the service client only.
+        self.node = Node(f'_ros2bag_starter_{os.getpid()}', context=session.context,
+                         enable_rosout=False, start_parameter_services=False)
+        self.executor = SingleThreadedExecutor(context=session.context)
+        self.executor.add_node(self.node)
+        self.client = self.node.create_client(SetBool, '/bridge/pause')
+        self.request = SetBool.Request(data=False)
+        self.future: Any = None
+
+    def poll(self, subs: dict[str, Any]) -> bool:
+        """True once the bridge has said it runs (then this starter is done)."""
+        self.executor.spin_once(timeout_sec=0)
+        if self.future is None:
+            missing = [t for t, n in self.wanted.items()
+                       if t in subs and subs[t].get_publisher_count() < n]
+            late = time.monotonic() > self.deadline
+            if (missing and not late) or not self.client.service_is_ready():
+                return False
+            if missing:
+                print(f'[WARN] [ros2bag]: starting the swarm without matched publishers '
+                      f'on {", ".join(missing)}', file=sys.stderr, flush=True)
+            self.future = self.client.call_async(self.request)
+            return False
+        if not self.future.done():
+            return False
+        print(f'[INFO] [ros2bag]: swarm started: {self.future.result().message}', flush=True)
+        self.close()
+        return True
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
 def cmd_record(args: argparse.Namespace) -> int:
     from rclpy.qos import QoSProfile
     from swarm_pso_node.qos import contract_topics
@@ -385,11 +437,14 @@ def cmd_record(args: argparse.Namespace) -> int:
         raise ToolError('give topics, or -a/--all, or -e/--regex, not several')
     if not wanted and not (args.all or args.regex):
         raise ToolError('nothing to record: give topics, -a/--all or -e/--regex')
+    if args.start_swarm and not args.contract:
+        raise ToolError('--start-swarm needs --contract ROBOTS')
     out = Path(args.output or datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S'))
     with Session('_ros2bag') as session:
         writer = BagWriter(out, args.compression)
         loop = WaitLoop(session.node)
         skipped: set[str] = set()
+        subs: dict[str, Any] = {}
 
         def subscribe(topic: str, type_name: str, qos: Any, offered: str) -> None:
             try:
@@ -408,6 +463,7 @@ def cmd_record(args: argparse.Namespace) -> int:
             write = writer.write
             # Raw CDR straight into the MCAP chunk, stamped with the receive time.
             loop.add(sub, lambda data, i=info, w=write: w(i, data, time.time_ns()))
+            subs[topic] = sub
             print(f"[INFO] [ros2bag]: Subscribed to topic '{topic}'", flush=True)
 
         # The swarm's own topics at once, with the contract's types and QoS: the graph
@@ -416,6 +472,8 @@ def cmd_record(args: argparse.Namespace) -> int:
             for topic, (type_name, qos) in contract_topics(args.contract).items():
                 if _matches(topic, args, wanted):
                     subscribe(topic, type_name, qos, qos_yaml([qos]))
+        starter = SwarmStarter(session, args.contract, args.start_timeout) \
+            if args.start_swarm else None
         next_scan = 0.0
         print(f'[INFO] [ros2bag]: Recording into {out}', flush=True)
         try:
@@ -435,8 +493,13 @@ def cmd_record(args: argparse.Namespace) -> int:
                 timeout = next_scan - time.monotonic()
                 if deadline is not None:
                     timeout = min(timeout, deadline - time.monotonic())
-                loop.spin_once(max(0.0, timeout))
+                if starter is not None and starter.poll(subs):
+                    starter = None
+                    timeout = 0.0
+                loop.spin_once(max(0.0, min(timeout, 0.05) if starter else timeout))
         finally:
+            if starter is not None:
+                starter.close()
             writer.close()
             loop.destroy()
             count = sum(t.count for t in writer.topics.values())
@@ -516,6 +579,13 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
                    'topics (docs/architecture.md section 4) for robot_0 ... '
                    'robot_{ROBOTS-1} that match the selection (run_swarm.sh --record '
                    'does this)')
+    p.add_argument('--start-swarm', action='store_true',
+                   help='with --contract: resume the paused sim bridge (/bridge/pause '
+                   'false) once every robot\'s publishers are matched (run_swarm.sh '
+                   '--record starts the bridge paused and passes this)')
+    p.add_argument('--start-timeout', type=positive_float, default=120.0, metavar='S',
+                   help='with --start-swarm: resume the bridge after S seconds even if '
+                   'publishers are missing (default: 120)')
     p.set_defaults(func=cmd_record)
 
     p = sub.add_parser('info', help='print the contents of a bag',
