@@ -219,41 +219,40 @@ if ((record)); then
 fi
 
 install="$root/ros2_ws/install"
-if [[ "$WORLD" == sim ]]; then
-  paused=()
-  [[ -n "$recorder_pid" ]] && paused=(-p start_paused:=true)
-  "$install/sim_bridge/lib/sim_bridge/bridge" --ros-args --params-file "$out/params/bridge.yaml" \
-    -p "exits_file:=$exits" "${paused[@]}" >>"$logs/bridge.log" 2>&1 &
-  pids+=($!)
-  bridge_pids=($!)
-  echo "bridge pid $! (log $logs/bridge.log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
-else
-  [[ -n "$robots_file" ]] || { echo "run_swarm.sh: --world hardware needs --robots-file" >&2; exit 2; }
-  while read -r name cmd; do
-    # shellcheck disable=SC2086
-    "$install/hw_bridge/lib/hw_bridge/hw_bridge" --ros-args -r __ns:=/"$name" $cmd \
-      >>"$logs/hw_bridge_$name.log" 2>&1 &
-    pids+=($!)
-    bridge_pids+=($!)
-    echo "hw_bridge $name pid $!"
-  done < <(python -m hw_bridge.robots_file "$robots_file" --robots "$ROBOTS")
+# The processes and their command lines come from the one process description
+# (swarm_pso_node/tools/bringup.py), like the launch files and the compose files: one
+# line per process, "ROLE NAME PACKAGE EXECUTABLE ARGS..." (shell-quoted), bridges first.
+# Every learner has resume:=auto: restarted with its command line (first line of its log)
+# it continues from its checkpoint; a fresh run has none and starts at iteration 0.
+desc=(python -m swarm_pso_node.tools.bringup shell --run-dir "$out" --robots "$ROBOTS"
+      --world "$WORLD" --exits-file "$exits")
+[[ -n "$robots_file" ]] && desc+=(--robots-file "$robots_file")
+[[ -n "$deploy" ]] && desc+=(--deploy "$deploy")
+[[ -n "$recorder_pid" && "$WORLD" == sim ]] && desc+=(--start-paused)
+if [[ "$WORLD" != sim && -z "$robots_file" ]]; then
+  echo "run_swarm.sh: --world hardware needs --robots-file" >&2; exit 2
 fi
-
+lines="$("${desc[@]}")" || exit 2
 declare -A robot_of=()
-for ((k = 0; k < ROBOTS; k++)); do
-  extra=()
-  [[ "$WORLD" == sim ]] && extra+=(-p use_sim_time:=true)
-  [[ -n "$deploy" ]] && extra+=(-p "deploy_controller:=$deploy")
-  # resume auto: a learner restarted with this very command line continues from its
-  # checkpoint (and a fresh run, which has none, starts at iteration 0).
-  cmd=("$install/swarm_pso_node/lib/swarm_pso_node/learner" --ros-args -r __ns:=/robot_$k
-       --params-file "$out/params/learner.yaml" -p resume:=auto "${extra[@]}")
-  echo "command: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ${cmd[*]}" >>"$logs/robot_$k.log"
-  "${cmd[@]}" >>"$logs/robot_$k.log" 2>&1 &
-  pids+=($!)
-  learner_pids+=($!)
-  robot_of[$!]="robot_$k"
-done
+while read -r role name package executable rest; do
+  eval "args=($rest)"
+  cmd=("$install/$package/lib/$package/$executable" --ros-args "${args[@]}")
+  case "$role" in
+    bridge|hw_bridge)
+      log="$logs/$name.log"
+      "${cmd[@]}" >>"$log" 2>&1 &
+      pids+=($!)
+      bridge_pids+=($!)
+      echo "$name pid $! (log $log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID" ;;
+    learner)
+      echo "command: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ${cmd[*]}" >>"$logs/$name.log"
+      "${cmd[@]}" >>"$logs/$name.log" 2>&1 &
+      pids+=($!)
+      learner_pids+=($!)
+      robot_of[$!]="$name" ;;
+    *) echo "run_swarm.sh: unexpected process role '$role'" >&2; exit 2 ;;
+  esac
+done <<<"$lines"
 echo "learner pids ${learner_pids[*]} (logs $logs/robot_<k>.log)"
 echo "$$ ${pids[*]}" >"$out/pids"
 

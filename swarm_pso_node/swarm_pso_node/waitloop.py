@@ -28,8 +28,8 @@ class WaitLoop:
 
     def __init__(self, node: Node) -> None:
         self._node = node
-        self._subs: list[tuple[Subscription, Callable, int]] = []
-        self._by_ptr: dict[int, tuple[Subscription, Callable, int]] = {}
+        self._subs: list[tuple[Subscription, Callable, int, bool]] = []
+        self._by_ptr: dict[int, tuple[Subscription, Callable, int, bool]] = {}
         self._interval: dict[int, float] = {}      # id(sub) -> min seconds between polls
         self._due: dict[int, float] = {}
         self._services: list[Service] = []
@@ -38,12 +38,14 @@ class WaitLoop:
         self._wait_set = None
 
     def add(self, sub: Subscription, handler: Callable, max_per_spin: int = 0,
-            min_interval_s: float = 0.0) -> None:
+            min_interval_s: float = 0.0, with_info: bool = False) -> None:
         """Dispatch ``sub``'s messages to ``handler``; at most ``max_per_spin`` per wake-up
         (0: drain), so a flooded subscription cannot starve the others; with
         ``min_interval_s`` it is waited on at most that often (its messages queue in the
-        DDS history meanwhile), so a flood cannot turn into one wake-up per message."""
-        self._subs.append((sub, handler, max_per_spin))
+        DDS history meanwhile), so a flood cannot turn into one wake-up per message.
+        With ``with_info`` the handler gets ``(message, info)``, info being rmw's message
+        info dict (``source_timestamp``, ``received_timestamp``, ...)."""
+        self._subs.append((sub, handler, max_per_spin, with_info))
         if min_interval_s > 0:
             self._interval[id(sub)] = min_interval_s
             self._due[id(sub)] = 0.0
@@ -71,7 +73,7 @@ class WaitLoop:
         ws = self._wait_set
         ws.clear_entities()
         now = time.monotonic() if self._due else 0.0
-        for sub, _, _ in self._subs:
+        for sub, _, _, _ in self._subs:
             due = self._due.get(id(sub))
             if due is not None and now < due:
                 if timeout_s < 0 or due - now < timeout_s:
@@ -86,7 +88,7 @@ class WaitLoop:
             raise KeyboardInterrupt
         handled = 0
         for ptr in ws.get_ready_entities('subscription'):
-            sub, handler, limit = self._by_ptr[ptr]
+            sub, handler, limit, with_info = self._by_ptr[ptr]
             if self._due:
                 interval = self._interval.get(id(sub))
                 if interval is not None:
@@ -98,7 +100,10 @@ class WaitLoop:
                 taken = take(msg_type, raw)
                 if taken is None:
                     break
-                handler(taken[0])
+                if with_info:
+                    handler(taken[0], taken[1])
+                else:
+                    handler(taken[0])
                 n += 1
             handled += n
         if self._services:

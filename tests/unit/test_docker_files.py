@@ -163,6 +163,6 @@ def test_restart_policies_make_sense() -> None:
                 assert policy in ('no', 'None'), (path.name, name, policy)
             elif name.startswith('robot_') or name == 'learner':
                 assert re.fullmatch(r'on-failure:\d+', policy), (path.name, name, policy)
-                assert 'resume:=never' not in str(service.get('command')), name
+                assert 'resume:=auto' in str(service.get('command')), name
             else:
                 assert policy == 'on-failure', (path.name, name, policy)

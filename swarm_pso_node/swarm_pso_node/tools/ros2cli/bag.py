@@ -461,8 +461,14 @@ def cmd_record(args: argparse.Namespace) -> int:
                            reliability=qos.reliability, durability=qos.durability),
                 raw=True)
             write = writer.write
-            # Raw CDR straight into the MCAP chunk, stamped with the receive time.
-            loop.add(sub, lambda data, i=info, w=write: w(i, data, time.time_ns()))
+            # Raw CDR straight into the MCAP chunk, stamped with the time DDS received it
+            # (rmw's received_timestamp, wall clock, as rosbag2's receive time). Woken
+            # at most every --take-interval s per topic: the messages wait in the DDS
+            # reader's history (acknowledged to reliable writers on arrival), so the
+            # recorder costs the swarm a few wake-ups per second, not one per message.
+            loop.add(sub, lambda data, meta, i=info, w=write: w(
+                i, data, meta.get('received_timestamp') or time.time_ns()),
+                min_interval_s=args.take_interval, with_info=True)
             subs[topic] = sub
             print(f"[INFO] [ros2bag]: Subscribed to topic '{topic}'", flush=True)
 
@@ -574,6 +580,9 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
                    help='seconds between scans for new topics (default: 0.5)')
     p.add_argument('--qos-depth', type=int, default=1000, metavar='N',
                    help='subscription queue depth (default: 1000)')
+    p.add_argument('--take-interval', type=nonnegative_float, default=0.05, metavar='S',
+                   help='take the queued messages of a topic at most every S seconds (they '
+                   'keep the time DDS received them; 0: on every message; default: 0.05)')
     p.add_argument('--contract', type=int, default=0, metavar='ROBOTS',
                    help="subscribe at once, without waiting for discovery, to the swarm's "
                    'topics (docs/architecture.md section 4) for robot_0 ... '

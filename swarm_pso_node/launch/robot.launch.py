@@ -1,0 +1,40 @@
+"""One robot host with `ros2 launch`: its hw_bridge and its learner (e.g. in the image).
+
+    ros2 launch swarm_pso_node robot.launch.py robot:=robot_2 backend:=epuck port:=/dev/rfcomm2 \
+        calibration:=/calib/robot_2.yaml run_dir:=/runs/current
+
+The processes and their arguments come from swarm_pso_node/tools/bringup.py, the one
+process description that run_swarm.sh and the compose files use (resume:=auto for the
+learner). ``ros2 launch`` restarts nothing; use compose.robot.yaml for restart policies.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch_ros.actions import Node
+
+from swarm_pso_node.tools import bringup
+
+BRIDGE_ARGUMENTS = ('backend', 'port', 'baud', 'calibration', 'firmware')
+
+
+def _nodes(context, *args, **kwargs):
+    conf = context.launch_configurations
+    params = [(key, conf[key]) for key in BRIDGE_ARGUMENTS if conf.get(key)]
+    return [Node(package=p.package, executable=p.executable, name=None,
+                 ros_arguments=p.ros_arguments(), output='screen')
+            for p in bringup.robot_host(conf['run_dir'], conf['robot'], params)]
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        DeclareLaunchArgument('run_dir', default_value=bringup.CONTAINER_RUN_DIR,
+                              description='prepared run folder (params/learner.yaml)'),
+        DeclareLaunchArgument('robot', default_value='robot_0', description='robot name'),
+        DeclareLaunchArgument('backend', default_value='epuck',
+                              description='epuck or khepera3'),
+        DeclareLaunchArgument('port', default_value='/dev/robot', description='serial port'),
+        DeclareLaunchArgument('baud', default_value='115200', description='baud rate'),
+        DeclareLaunchArgument('calibration', default_value='',
+                              description='calibration YAML (empty: none)'),
+        DeclareLaunchArgument('firmware', default_value='', description='firmware version'),
+        OpaqueFunction(function=_nodes),
+    ])
