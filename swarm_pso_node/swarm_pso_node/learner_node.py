@@ -193,6 +193,9 @@ class Learner(Node):
         self.done = False
         self.stop_after_answer = False
         self._published_phase = None
+        # Parameter and type-description services, and /clock for use_sim_time: served by
+        # the wait loop at most every waitloop.SERVICE_POLL_S (no executor).
+        self.loop.serve_node(self)
         self._publish_status()
         self.get_logger().info(
             f'{self.robot}: {config.optimiser.algorithm}, D = {config.dimension}, '

@@ -3,9 +3,17 @@
 The lockstep hot path (bridge <-> learners) is dominated by executor overhead when
 callbacks run through ``SingleThreadedExecutor`` (docs/architecture.md section 10: ~250-420 us per
 round trip vs ~150 us with a wait set and ``take``). Nodes that need speed register
-their subscriptions here and pull messages themselves; services and timers that are
-not on the hot path are served by ``spin_once(node, 0)`` between waits, or registered
-here with ``add_service`` (then no executor is needed at all).
+their subscriptions here and pull messages themselves; services are registered here with
+``add_service`` (then no executor is needed at all), and ``serve_node`` adds what an
+executor would serve besides: the node's parameter and type-description services and its
+time source's ``/clock`` subscription (``use_sim_time``), polled at most every
+``SERVICE_POLL_S`` so that they cost the hot path a clock read per wake-up.
+
+This is the one module that uses rclpy's private API (the C wait set
+``rclpy.impl.implementation_singleton.rclpy_implementation.WaitSet``, entity ``handle``s,
+``take_message``/``service_take_request``); rclpy has no public wait set. The pinned rclpy
+version and every private name used here are checked by tests/node/test_waitloop.py,
+which fails loudly after an rclpy upgrade until this module is re-checked.
 """
 from __future__ import annotations
 
@@ -17,6 +25,15 @@ from rclpy.node import Node
 from rclpy.service import Service
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
+
+SERVICE_POLL_S = 0.05     # parameter/type-description services and /clock: latency bound
+RCLPY_VERSION = '7.1.6'   # the rclpy this module's private API use was checked against
+PRIVATE_API = ('rclpy.impl.implementation_singleton.rclpy_implementation.WaitSet',
+               'WaitSet.clear_entities', 'WaitSet.add_subscription', 'WaitSet.add_service',
+               'WaitSet.add_guard_condition', 'WaitSet.wait', 'WaitSet.get_ready_entities',
+               'Subscription.handle.take_message', 'Subscription.handle.pointer',
+               'Service.handle.service_take_request', 'Service.handle.pointer',
+               'SignalHandlerGuardCondition.handle.pointer')
 
 
 class WaitLoop:
@@ -34,6 +51,8 @@ class WaitLoop:
         self._due: dict[int, float] = {}
         self._services: list[Service] = []
         self._srv_by_ptr: dict[int, Service] = {}
+        self._srv_interval = 0.0
+        self._srv_due = 0.0
         self._sigint = SignalHandlerGuardCondition(context=node.context)
         self._wait_set = None
 
@@ -51,10 +70,26 @@ class WaitLoop:
             self._due[id(sub)] = 0.0
         self._wait_set = None
 
-    def add_service(self, srv: Service) -> None:
-        """Serve ``srv`` from this loop: its callback runs inside ``spin_once``."""
-        self._services.append(srv)
+    def add_service(self, srv: Service, min_interval_s: float = 0.0) -> None:
+        """Serve ``srv`` from this loop: its callback runs inside ``spin_once``. With
+        ``min_interval_s`` the loop's services are waited on at most that often (a request
+        waits in DDS meanwhile), the largest interval given wins."""
+        if srv not in self._services:
+            self._services.append(srv)
+        self._srv_interval = max(self._srv_interval, min_interval_s)
         self._wait_set = None
+
+    def serve_node(self, node: Node, interval_s: float = SERVICE_POLL_S) -> None:
+        """Serve what an executor would for ``node`` besides the hot path: every service
+        it has now (parameters, type description, ...) and its time source's ``/clock``
+        subscription (present with ``use_sim_time``), each at most every ``interval_s``."""
+        for srv in node.services:
+            self.add_service(srv, interval_s)
+        ours = {id(entry[0]) for entry in self._subs}
+        for sub in node.subscriptions:
+            if sub.topic_name == '/clock' and id(sub) not in ours:
+                # Deserialised and handed to rclpy's TimeSource callback, latest only.
+                self.add(sub, sub.callback, max_per_spin=1, min_interval_s=interval_s)
 
     def _build(self) -> None:
         ws = _rclpy.WaitSet(len(self._subs), 1, 0, 0, len(self._services), 0,
@@ -72,7 +107,7 @@ class WaitLoop:
             self._build()
         ws = self._wait_set
         ws.clear_entities()
-        now = time.monotonic() if self._due else 0.0
+        now = time.monotonic() if self._due or self._srv_interval else 0.0
         for sub, _, _, _ in self._subs:
             due = self._due.get(id(sub))
             if due is not None and now < due:
@@ -80,8 +115,17 @@ class WaitLoop:
                     timeout_s = due - now          # wake up when it may be polled again
                 continue
             ws.add_subscription(sub.handle)
-        for srv in self._services:
-            ws.add_service(srv.handle)
+        serve = bool(self._services)
+        if serve and self._srv_interval:
+            if now < self._srv_due:
+                serve = False
+                if timeout_s < 0 or self._srv_due - now < timeout_s:
+                    timeout_s = self._srv_due - now
+            else:
+                self._srv_due = now + self._srv_interval
+        if serve:
+            for srv in self._services:
+                ws.add_service(srv.handle)
         ws.add_guard_condition(self._sigint.handle)
         ws.wait(int(timeout_s * 1e9) if timeout_s >= 0 else -1)
         if self._sigint.handle.pointer in ws.get_ready_entities('guard_condition'):
@@ -106,7 +150,7 @@ class WaitLoop:
                     handler(taken[0])
                 n += 1
             handled += n
-        if self._services:
+        if serve:
             for ptr in ws.get_ready_entities('service'):
                 srv = self._srv_by_ptr[ptr]
                 taken = srv.handle.service_take_request(srv.srv_type.Request)

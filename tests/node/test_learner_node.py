@@ -205,3 +205,91 @@ def test_restarted_with_resume_never_refuses_to_record_twice(ros_process, tmp_pa
                         '-p', 'resume:=never', '-p', f'output_dir:={tmp_path}'])
     assert proc.proc.wait(timeout=60) == 2, proc.output()
     assert 'would record them twice' in proc.output()
+
+
+@pytest.fixture
+def sim_time_learner(rclpy_context, tmp_path):
+    overrides = [Parameter(k, value=v) for k, v in SHORT.items()]
+    overrides += [Parameter('output_dir', value=str(tmp_path)),
+                  Parameter('use_sim_time', value=True)]
+    node = Learner(context=rclpy_context, namespace='/robot_0', parameter_overrides=overrides)
+    thread = threading.Thread(target=node.run, daemon=True)
+    thread.start()
+    yield node
+    node.done = True
+    thread.join(timeout=5)
+    node.close()
+    node.destroy_node()
+
+
+def _call(executor, client, request, timeout=60.0):
+    assert client.wait_for_service(timeout_sec=timeout), client.srv_name
+    future = client.call_async(request)
+    deadline = time.monotonic() + timeout
+    while not future.done() and time.monotonic() < deadline:
+        executor.spin_once(timeout_sec=0.05)
+    assert future.done(), f'{client.srv_name} did not answer'
+    return future.result()
+
+
+def test_wait_loop_serves_parameters_type_descriptions_and_sim_time(sim_time_learner,
+                                                                    rclpy_context):
+    """The learner has no executor: its wait loop serves the parameter and
+    type-description services and feeds /clock to its clock (use_sim_time)."""
+    from rcl_interfaces.msg import Parameter as ParameterMsg
+    from rcl_interfaces.msg import ParameterType, ParameterValue
+    from rcl_interfaces.srv import GetParameters, ListParameters, SetParameters
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+    from type_description_interfaces.srv import GetTypeDescription
+
+    node = Node('param_client', context=rclpy_context)
+    executor = SingleThreadedExecutor(context=rclpy_context)
+    executor.add_node(node)
+    try:
+        base = '/robot_0/learner'
+        got = _call(executor, node.create_client(GetParameters, f'{base}/get_parameters'),
+                    GetParameters.Request(names=['seed', 'robots', 'learning.eval_s']))
+        assert [v.integer_value for v in got.values[:2]] == [3, 2]
+        assert got.values[2].double_value == 0.256
+        listed = _call(executor, node.create_client(ListParameters, f'{base}/list_parameters'),
+                       ListParameters.Request())
+        assert {'seed', 'optimiser.population', 'use_sim_time'} <= set(listed.result.names)
+        same = ParameterMsg(name='seed', value=ParameterValue(
+            type=ParameterType.PARAMETER_INTEGER, integer_value=3))
+        answer = _call(executor, node.create_client(SetParameters, f'{base}/set_parameters'),
+                       SetParameters.Request(parameters=[same]))
+        assert len(answer.results) == 1 and answer.results[0].successful
+
+        infos = []
+        assert helpers_spin(executor, lambda: bool(
+            infos.extend(node.get_publishers_info_by_topic('/robot_0/cmd_vel')) or infos))
+        described = _call(executor, node.create_client(
+            GetTypeDescription, f'{base}/get_type_description'), GetTypeDescription.Request(
+                type_name='geometry_msgs/msg/TwistStamped',
+                type_hash=str(infos[0].topic_type_hash), include_type_sources=False))
+        assert described.successful, described.failure_reason
+        assert described.type_description.type_description.type_name == \
+            'geometry_msgs/msg/TwistStamped'
+
+        clock_pub = node.create_publisher(Clock, '/clock', QoSProfile(
+            depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        target = Clock()
+        target.clock.sec = 4242
+
+        def follows() -> bool:
+            clock_pub.publish(target)
+            return sim_time_learner.get_clock().now().nanoseconds == 4242 * 10 ** 9
+        assert helpers_spin(executor, follows, timeout=60)
+    finally:
+        executor.shutdown()
+        node.destroy_node()
+
+
+def helpers_spin(executor, predicate, timeout: float = 60.0) -> bool:
+    deadline = time.monotonic() + timeout
+    while not predicate():
+        if time.monotonic() > deadline:
+            return predicate()
+        executor.spin_once(timeout_sec=0.05)
+    return True
