@@ -9,7 +9,7 @@ usage: scripts/run_swarm.sh [--robots N] [--config FILE] [--out DIR] [--seed S]
                             [--set key=value ...] [--engine ros|inprocess|batch]
                             [--in-process] [--resume DIR]
                             [--world sim|hardware] [--robots-file FILE] [--deploy FILE]
-                            [--domain-id ID]
+                            [--domain-id ID] [--record [TOPICS ...]]
 
 Without arguments: the limited-time adaptation of Di Mario & Martinoli (Robotica 2014)
 Table II in simulation: 4 Khepera III robots in a 1 x 1 m arena, noise-resistant PSO,
@@ -34,6 +34,9 @@ neighbourhood; then the final test of the best controller (40 runs of 20 s).
   --deploy FILE     run a best_controller.yaml on every robot, no learning, until Ctrl-C
                     (records: one 'deploy' line per evaluation window in robot_<k>.jsonl)
   --domain-id ID    ROS_DOMAIN_ID to use (default: a free one)
+  --record [TOPICS] record the run's topics (all, or the TOPICS given, e.g. --record
+                    /clock /robot_0/cmd_vel) into an MCAP bag DIR/bag/ (rosbag2 layout;
+                    scripts/ros2 bag info DIR/bag); needs --engine ros
   -h, --help        this help
 
 Prints one line per iteration (best and mean fitness estimate, sim time, real-time factor,
@@ -55,6 +58,8 @@ config="$root/configs/dimario_table2.yaml"
 out="" robots="" seed="" resume="" world="" robots_file="" deploy="" domain_id="${ROS_DOMAIN_ID:-}"
 engine=ros
 sets=()
+record=0
+record_topics=()
 while (($#)); do
   case "$1" in
     --robots) robots="$2"; shift 2 ;;
@@ -69,6 +74,9 @@ while (($#)); do
     --robots-file) robots_file="$2"; shift 2 ;;
     --deploy) deploy="$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"; shift 2 ;;
     --domain-id) domain_id="$2"; shift 2 ;;
+    --record)
+      record=1; shift
+      while (($#)) && [[ "$1" != -* ]]; do record_topics+=("$1"); shift; done ;;
     -h|--help) usage; exit 0 ;;
     *) echo "run_swarm.sh: unknown argument '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -78,6 +86,10 @@ case "$engine" in
   ros|inprocess|batch) ;;
   *) echo "run_swarm.sh: unknown engine '$engine' (ros, inprocess or batch)" >&2; exit 2 ;;
 esac
+if ((record)) && [[ "$engine" != ros ]]; then
+  echo "run_swarm.sh: --record records the DDS topics; it needs --engine ros" >&2
+  exit 2
+fi
 if [[ "$engine" == batch && ( -n "$resume" || -n "$deploy" ) ]]; then
   echo "run_swarm.sh: the batch engine runs whole experiments; --resume and --deploy need --engine ros or inprocess" >&2
   exit 2
@@ -181,40 +193,66 @@ else
   rm -f "$logs"/*.log
 fi
 
-install="$root/ros2_ws/install"
-if [[ "$WORLD" == sim ]]; then
-  "$install/sim_bridge/lib/sim_bridge/bridge" --ros-args --params-file "$out/params/bridge.yaml" \
-    -p "exits_file:=$exits" >>"$logs/bridge.log" 2>&1 &
+recorder_pid="" bag=""
+if ((record)); then
+  # Started first and subscribed to the swarm's topics (--contract) before any node
+  # exists, so that it misses no step; other topics as the graph shows them (polled
+  # every 0.1 s). A new bag folder on --resume.
+  bag="$out/bag"
+  for ((n = 2; ; n++)); do [[ -e "$bag" ]] || break; bag="$out/bag_$n"; done
+  rec=(python -m swarm_pso_node.tools.ros2cli bag record -o "$bag" --polling-interval 0.1
+       --contract "$ROBOTS")
+  # In simulation the bridge starts paused and the recorder resumes it once it has
+  # matched every robot's publishers (discovery of a learner can take over a second,
+  # longer than a short lockstep run).
+  [[ "$WORLD" == sim ]] && rec+=(--start-swarm)
+  if ((${#record_topics[@]})); then rec+=("${record_topics[@]}"); else rec+=(-a); fi
+  "${rec[@]}" >>"$logs/recorder.log" 2>&1 &
+  recorder_pid=$!
   pids+=($!)
-  bridge_pids=($!)
-  echo "bridge pid $! (log $logs/bridge.log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
-else
-  [[ -n "$robots_file" ]] || { echo "run_swarm.sh: --world hardware needs --robots-file" >&2; exit 2; }
-  while read -r name cmd; do
-    # shellcheck disable=SC2086
-    "$install/hw_bridge/lib/hw_bridge/hw_bridge" --ros-args -r __ns:=/"$name" $cmd \
-      >>"$logs/hw_bridge_$name.log" 2>&1 &
-    pids+=($!)
-    bridge_pids+=($!)
-    echo "hw_bridge $name pid $!"
-  done < <(python -m hw_bridge.robots_file "$robots_file" --robots "$ROBOTS")
+  for _ in $(seq 1 150); do
+    grep -q 'Recording into' "$logs/recorder.log" 2>/dev/null && break
+    kill -0 "$recorder_pid" 2>/dev/null || { echo "run_swarm.sh: the recorder failed (see $logs/recorder.log)" >&2; exit 2; }
+    sleep 0.1
+  done
+  echo "recorder pid $recorder_pid -> $bag (log $logs/recorder.log)"
 fi
 
+install="$root/ros2_ws/install"
+# The processes and their command lines come from the one process description
+# (swarm_pso_node/tools/bringup.py), like the launch files and the compose files: one
+# line per process, "ROLE NAME PACKAGE EXECUTABLE ARGS..." (shell-quoted), bridges first.
+# Every learner has resume:=auto: restarted with its command line (first line of its log)
+# it continues from its checkpoint; a fresh run has none and starts at iteration 0.
+desc=(python -m swarm_pso_node.tools.bringup shell --run-dir "$out" --robots "$ROBOTS"
+      --world "$WORLD" --exits-file "$exits")
+[[ -n "$robots_file" ]] && desc+=(--robots-file "$robots_file")
+[[ -n "$deploy" ]] && desc+=(--deploy "$deploy")
+[[ -n "$recorder_pid" && "$WORLD" == sim ]] && desc+=(--start-paused)
+if [[ "$WORLD" != sim && -z "$robots_file" ]]; then
+  echo "run_swarm.sh: --world hardware needs --robots-file" >&2; exit 2
+fi
+lines="$("${desc[@]}")" || exit 2
 declare -A robot_of=()
-for ((k = 0; k < ROBOTS; k++)); do
-  extra=()
-  [[ "$WORLD" == sim ]] && extra+=(-p use_sim_time:=true)
-  [[ -n "$deploy" ]] && extra+=(-p "deploy_controller:=$deploy")
-  # resume auto: a learner restarted with this very command line continues from its
-  # checkpoint (and a fresh run, which has none, starts at iteration 0).
-  cmd=("$install/swarm_pso_node/lib/swarm_pso_node/learner" --ros-args -r __ns:=/robot_$k
-       --params-file "$out/params/learner.yaml" -p resume:=auto "${extra[@]}")
-  echo "command: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ${cmd[*]}" >>"$logs/robot_$k.log"
-  "${cmd[@]}" >>"$logs/robot_$k.log" 2>&1 &
-  pids+=($!)
-  learner_pids+=($!)
-  robot_of[$!]="robot_$k"
-done
+while read -r role name package executable rest; do
+  eval "args=($rest)"
+  cmd=("$install/$package/lib/$package/$executable" --ros-args "${args[@]}")
+  case "$role" in
+    bridge|hw_bridge)
+      log="$logs/$name.log"
+      "${cmd[@]}" >>"$log" 2>&1 &
+      pids+=($!)
+      bridge_pids+=($!)
+      echo "$name pid $! (log $log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID" ;;
+    learner)
+      echo "command: ROS_DOMAIN_ID=$ROS_DOMAIN_ID ${cmd[*]}" >>"$logs/$name.log"
+      "${cmd[@]}" >>"$logs/$name.log" 2>&1 &
+      pids+=($!)
+      learner_pids+=($!)
+      robot_of[$!]="$name" ;;
+    *) echo "run_swarm.sh: unexpected process role '$role'" >&2; exit 2 ;;
+  esac
+done <<<"$lines"
 echo "learner pids ${learner_pids[*]} (logs $logs/robot_<k>.log)"
 echo "$$ ${pids[*]}" >"$out/pids"
 
@@ -270,6 +308,11 @@ wait "$monitor_pid" 2>/dev/null || true
 # Stop the bridge(s) first: the bridge's exit line (timeouts, invalid commands) goes
 # into the summary.
 stop_pids "${watched[@]+"${watched[@]}"}"
+# Then the recorder (SIGTERM: it closes the MCAP file and writes metadata.yaml).
+if [[ -n "$recorder_pid" ]]; then
+  stop_pids "$recorder_pid"
+  echo "bag: $bag ($(grep -o 'Recorded [0-9]* messages' "$logs/recorder.log" | tail -n 1); scripts/ros2 bag info $bag)"
+fi
 coll=(python -m swarm_pso_node.tools.run collect "$out" --wall $((SECONDS - start))
       --exit-codes "$exits")
 [[ -n "$incomplete" ]] && coll+=(--incomplete "$incomplete")
