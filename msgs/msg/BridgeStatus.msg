@@ -8,5 +8,6 @@ float64 real_time_factor     # simulated seconds per wall second since start
 string[] live_robots         # robots waited for in lockstep
 string[] stale_robots        # robots no longer waited for until they answer again
 uint64 timeouts
-uint64 invalid_commands      # cmd_vel messages rejected (malformed or non-finite)
+uint64 invalid_commands      # cmd_vel messages rejected: malformed, non-finite or out of range
+uint64 unauthenticated_commands  # cmd_vel messages whose frame_id tag does not verify under the robot's key
 uint64 departed              # robots no longer waited for because their learner left

@@ -14,4 +14,7 @@ uint64 readings_rejected     # malformed proximity readings
 uint64 poses_rejected        # tracked poses with an unknown name or non-finite coordinates
 uint64 own_name_rejected     # /swarm/pbest messages under this robot's name it did not send
 uint64 pbest_superseded      # /swarm/pbest messages replaced by a newer one of their sender before use
+uint64 pbest_unauthenticated # /swarm/pbest messages without a tag (or from a sender without a key)
+uint64 pbest_bad_tag         # /swarm/pbest messages whose tag does not verify (tampered, wrong key)
+uint64 pbest_replayed        # /swarm/pbest messages whose seq is not above the sender's last one
 string[] flood_senders       # claimed senders of more than 10 /swarm/pbest messages in one control step

@@ -54,6 +54,12 @@ step (one numpy scatter for all robots) and reads stamp and twist of cmd_vel str
 from the received bytes (measured here: +25-30 % RTF at 4-10 robots over message
 objects). Parameters are read once: runtime changes are rejected.
 
+Commands are accepted only from the robot's own learner (``auth``, default on): with the
+run's ``keys_file`` a cmd_vel must carry in ``header.frame_id`` the tag of its stamp and
+twist under the robot's key (``swarm_pso_node/auth.py``); others are dropped and counted
+(``unauthenticated_commands``). Non-finite or out-of-range twists (wheel speeds beyond
+full speed) are dropped too (``invalid_commands``), never clipped into a full-speed command.
+
 At exit (``max_steps`` / ``max_sim_time`` reached, SIGINT or SIGTERM) one JSON line
 ``{"event": "bridge_summary", ...}`` goes to stdout (logs go to stderr).
 """
@@ -85,7 +91,8 @@ from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from swarm_msgs.msg import BridgeStatus, Proximity, RangeBearing, RobotPose2D, TrackedPoses
 
-from swarm_pso_node.learning.drive import twist_to_wheels
+from swarm_pso_node import auth
+from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from swarm_pso_node.waitloop import WaitLoop
 
@@ -134,6 +141,8 @@ class BridgeConfig:
     start_paused: bool = False
     scatter_every: int = 0
     exits_file: str = ''
+    auth: bool = True
+    keys_file: str = ''
 
     @property
     def period_ns(self) -> int:
@@ -194,6 +203,9 @@ _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
     'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "
                        "(written by the launcher); those robots are not waited for ('': none)",
                    {}),
+    'auth': (True, 'accept only cmd_vel tagged with the robot\'s key from keys_file '
+                   '(false: unauthenticated, only when asked for)', {}),
+    'keys_file': ('', 'per-robot keys (swarm_pso_node/auth.py format, mode 0600)', {}),
 }
 
 
@@ -314,6 +326,20 @@ class SimBridge(Node):
         self.n = len(self.names)
         self.n_sensors = self.profile.n_sensors
         self.frames = [f'{name}/base_link' for name in self.names]
+        self._keys: list[bytes] | None = None
+        if cfg.auth:
+            if not cfg.keys_file:
+                raise ConfigError('auth is on but no keys_file is given (the launcher writes '
+                                  'keys.txt into the run folder); set keys_file, or '
+                                  'auth:=false to accept unauthenticated commands')
+            try:
+                keys = auth.load_keys_file(cfg.keys_file)
+            except auth.KeysError as exc:
+                raise ConfigError(str(exc)) from None
+            missing = [n for n in self.names if n not in keys]
+            if missing:
+                raise ConfigError(f'keys file {cfg.keys_file}: no key for {", ".join(missing[:3])}')
+            self._keys = [keys[n] for n in self.names]
 
         # -------- publishers, subscriptions, services (the loop takes everything)
         self.loop = WaitLoop(self)
@@ -374,6 +400,7 @@ class SimBridge(Node):
         self._wheel_base = float(self.profile.wheel_base)
         self.timeouts = 0
         self.invalid_commands = 0
+        self.unauthenticated_commands = 0
         self.departed = 0
         self._seen_pub = [False] * self.n          # a cmd_vel publisher was seen once
         self._exits_read = 0                       # bytes of exits_file already handled
@@ -475,7 +502,7 @@ class SimBridge(Node):
             max_sim_time=values['max_sim_time'], publish_rab=values['publish_rab'],
             raw_transport=values['raw_transport'], start_paused=values['start_paused'],
             scatter_every=values['scatter_every'],
-            exits_file=values['exits_file'])
+            exits_file=values['exits_file'], auth=values['auth'], keys_file=values['keys_file'])
 
     def _reject_changes(self, params: list[Parameter]) -> SetParametersResult:
         # Read once at start: a runtime change would silently not apply.
@@ -485,20 +512,25 @@ class SimBridge(Node):
     # ------------------------------------------------------------------ commands
     def _on_cmd_raw(self, k: int, data: bytes) -> None:
         try:
-            stamp, linear, angular = parse_twist_stamped(data)
+            stamp, linear, angular, frame = parse_twist_stamped(data)
         except (ValueError, struct.error, TypeError, RuntimeError):
             self.invalid_commands += 1
             return
-        self._on_cmd(k, stamp, linear, angular)
+        self._on_cmd(k, stamp, linear, angular, frame)
 
     def _on_cmd_msg(self, k: int, msg: TwistStamped) -> None:
         st = msg.header.stamp
         self._on_cmd(k, _STAMP.pack(st.sec, st.nanosec), msg.twist.linear.x,
-                     msg.twist.angular.z)
+                     msg.twist.angular.z, msg.header.frame_id)
 
-    def _on_cmd(self, k: int, stamp: bytes, linear: float, angular: float) -> None:
-        if not (math.isfinite(linear) and math.isfinite(angular)):
+    def _on_cmd(self, k: int, stamp: bytes, linear: float, angular: float,
+                frame: str | bytes) -> None:
+        if not command_valid(linear, angular, self._max_speed, self._wheel_base):
             self.invalid_commands += 1
+            return
+        if self._keys is not None and not auth.command_ok(self._keys[k], frame, stamp,
+                                                          linear, angular):
+            self.unauthenticated_commands += 1
             return
         if self.cfg.mode == 'free_run':
             self._wheels[k] = twist_to_wheels(linear, angular, self._max_speed,
@@ -644,6 +676,7 @@ class SimBridge(Node):
         m.stale_robots = self.stale_names()
         m.timeouts = self.timeouts
         m.invalid_commands = self.invalid_commands
+        m.unauthenticated_commands = self.unauthenticated_commands
         m.departed = self.departed
         self.status_pub.publish(m)
         self._status_dirty = False
@@ -891,6 +924,7 @@ class SimBridge(Node):
                                 if steps else 0.0),
             'timeouts': self.timeouts,
             'invalid_commands': self.invalid_commands,
+            'unauthenticated_commands': self.unauthenticated_commands,
             'departed': self.departed,
             'raw_transport': self.cfg.raw_transport,
             # Where a step's wall time goes: physics + rays, filling and publishing the

@@ -11,6 +11,9 @@ It is as lean as the bridge's hot path (a WaitLoop and raw CDR bytes by default)
 benchmark measures the bridge and DDS, not the responder.
 
     python -m sim_bridge.responder --ros-args -r __ns:=/robot_0 -p behaviour:=constant
+
+With ``keys_file`` (the run's keys, swarm_pso_node/auth.py) its commands carry the
+robot's tag like a learner's, so an authenticating bridge accepts them.
 """
 from __future__ import annotations
 
@@ -25,9 +28,10 @@ from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
-from rclpy.serialization import serialize_message
 from swarm_msgs.msg import Proximity
 
+from swarm_pso_node import auth
+from swarm_pso_node.cdr import TwistStampedTemplate
 from swarm_pso_node.learning.drive import wheels_to_twist
 from swarm_pso_node.learning.robot_profile import load_profile
 from swarm_pso_node.qos import COMMAND_QOS, SENSOR_QOS
@@ -36,7 +40,6 @@ from swarm_pso_node.waitloop import WaitLoop
 BEHAVIOURS = ('braitenberg', 'constant', 'stop')
 _CDR_LE = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')
-_TWO_D = struct.Struct('<d')
 
 
 def proximity_values(data: bytes) -> np.ndarray:
@@ -74,6 +77,9 @@ class Responder(Node):
             self.raw = self.declare_parameter(
                 'raw_transport', True,
                 ParameterDescriptor(description='answer from raw CDR bytes')).value
+            keys_file = self.declare_parameter(
+                'keys_file', '', ParameterDescriptor(
+                    description="sign commands with this robot's key ('': unsigned)")).value
         except ParameterException as exc:
             raise ValueError(str(exc)) from None
         if self.behaviour not in BEHAVIOURS:
@@ -88,25 +94,17 @@ class Responder(Node):
         self._front = np.clip(np.cos(bearings), 0.0, None) ** 4
 
         robot = self.get_namespace().strip('/') or 'robot'
+        self.key = auth.load_keys_file(keys_file)[robot] if keys_file else None
         self.cmd = TwistStamped()
         self.cmd.header.frame_id = f'{robot}/base_link'
+        self.frame = self.cmd.header.frame_id
         self.pub = self.create_publisher(TwistStamped, 'cmd_vel', COMMAND_QOS)
         self.loop = WaitLoop(self)
         sub = self.create_subscription(Proximity, 'proximity', lambda _m: None, SENSOR_QOS,
                                        raw=self.raw)
         self.loop.add(sub, self._on_raw if self.raw else self._on_msg)
         if self.raw:
-            template = bytearray(serialize_message(self.cmd))
-            probe = TwistStamped()
-            probe.header.frame_id = self.cmd.header.frame_id
-            probe.twist.linear.x = 1.0e300
-            probe.twist.angular.z = -1.0e300
-            blob = bytes(serialize_message(probe))
-            self._lin_at = blob.find(struct.pack('<d', 1.0e300))
-            self._ang_at = blob.find(struct.pack('<d', -1.0e300))
-            if template[:4] != _CDR_LE or min(self._lin_at, self._ang_at) < 0:
-                raise RuntimeError('unexpected CDR layout of TwistStamped')
-            self._buf = template
+            self._template = TwistStampedTemplate(self.frame, self.key)
         self.answered = 0
         self._cpu0: Optional[float] = None
         self._thread0 = 0.0
@@ -133,15 +131,12 @@ class Responder(Node):
             self._thread0 = time.thread_time()
         if data[:4] != _CDR_LE or len(data) < 24:
             return
-        buf = self._buf
-        buf[4:12] = data[4:12]          # echo the stamp bit for bit
         if self.behaviour == 'braitenberg':
             v, w = self._twist(proximity_values(data))
         else:
             v, w = self._twist(self._side[:0])
-        _TWO_D.pack_into(buf, self._lin_at, v)
-        _TWO_D.pack_into(buf, self._ang_at, w)
-        self.pub.publish(bytes(buf))
+        # The stamp is echoed bit for bit.
+        self.pub.publish(self._template.set(data[4:12], v, w))
         self.answered += 1
 
     def _on_msg(self, msg: Proximity) -> None:
@@ -152,6 +147,10 @@ class Responder(Node):
         self.cmd.header.stamp = msg.header.stamp
         self.cmd.twist.linear.x = v
         self.cmd.twist.angular.z = w
+        if self.key is not None:
+            st = msg.header.stamp
+            tag = auth.command_tag(self.key, struct.pack('<iI', st.sec, st.nanosec), v, w)
+            self.cmd.header.frame_id = f'{self.frame}{auth.CMD_TAG_SEP}{tag}'
         self.pub.publish(self.cmd)
         self.answered += 1
 

@@ -15,6 +15,8 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from swarm_msgs.msg import Proximity
 
+from . import auth
+
 CDR_LE = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')
 _U64 = struct.Struct('<Q')
@@ -72,8 +74,9 @@ def stamp_seconds(stamp: bytes) -> float:
     return sec + nsec * 1e-9
 
 
-def parse_twist_stamped(data: bytes) -> tuple[bytes, float, float]:
-    """(stamp as 8 LE bytes, linear.x, angular.z) of a serialised TwistStamped.
+def parse_twist_stamped(data: bytes) -> tuple[bytes, float, float, bytes]:
+    """(stamp as 8 LE bytes, linear.x, angular.z, header.frame_id as bytes) of a
+    serialised TwistStamped (the frame carries the command's tag, see auth.py).
 
     Raises ValueError for a truncated or malformed buffer. Big-endian senders (rare) go
     through the generic deserialiser.
@@ -81,21 +84,29 @@ def parse_twist_stamped(data: bytes) -> tuple[bytes, float, float]:
     if data[:4] != CDR_LE:
         msg = deserialize_message(data, TwistStamped)
         st = msg.header.stamp
-        return (_STAMP.pack(st.sec, st.nanosec), msg.twist.linear.x, msg.twist.angular.z)
+        return (_STAMP.pack(st.sec, st.nanosec), msg.twist.linear.x, msg.twist.angular.z,
+                msg.header.frame_id.encode())
     _, _, strlen = _TWIST_HEAD.unpack_from(data, 4)
     off = 16 + strlen
     off = _align(off, 8)                        # doubles are 8-aligned from the CDR body
     if off + 48 > len(data) or strlen == 0:
         raise ValueError('truncated TwistStamped')
     v = _SIX_D.unpack_from(data, off)
-    return data[4:12], v[0], v[5]
+    return data[4:12], v[0], v[5], data[16:15 + strlen]
 
 
 class TwistStampedTemplate:
-    """A serialised TwistStamped whose stamp, linear.x and angular.z are patched in place."""
+    """A serialised TwistStamped whose stamp, linear.x and angular.z are patched in place.
 
-    def __init__(self, frame_id: str) -> None:
+    With a ``key`` the frame is ``<frame_id>#<tag>`` and ``set`` writes the command's tag
+    (auth.command_tag) into it: the bridge accepts only commands of this robot's key.
+    """
+
+    def __init__(self, frame_id: str, key: bytes | None = None) -> None:
         msg = TwistStamped()
+        self._key = key
+        if key is not None:
+            frame_id = f'{frame_id}{auth.CMD_TAG_SEP}' + '0' * (2 * auth.CMD_TAG_BYTES)
         msg.header.frame_id = frame_id
         msg.twist.linear.x = 1.2345e300
         msg.twist.angular.z = -1.2345e300
@@ -104,6 +115,7 @@ class TwistStampedTemplate:
             raise RuntimeError('serialised TwistStamped is not little-endian CDR')
         self._lin = data.index(struct.pack('<d', 1.2345e300))
         self._ang = data.index(struct.pack('<d', -1.2345e300))
+        self._tag = 16 + len(frame_id) - 2 * auth.CMD_TAG_BYTES
         self.buf = bytearray(data)
         self.set(b'\x00' * 8, 0.0, 0.0)
 
@@ -112,26 +124,46 @@ class TwistStampedTemplate:
         buf[4:12] = stamp
         struct.pack_into('<d', buf, self._lin, linear)
         struct.pack_into('<d', buf, self._ang, angular)
+        if self._key is not None:
+            tag = auth.command_tag(self._key, stamp, linear, angular).encode()
+            buf[self._tag:self._tag + len(tag)] = tag
         return bytes(buf)
 
 
 _PBEST_KEY = struct.Struct('<IIIIB')     # robot_index, epoch, iteration, round, final
 
 
-def parse_pbest_header(data: bytes) -> tuple[str, int, int, int, int, bool]:
-    """(robot, robot_index, epoch, iteration, round, final) of a serialised PersonalBests.
+def parse_pbest_header(data: bytes) -> tuple[str, int, int, int, int, bool, int, int]:
+    """(robot, robot_index, epoch, iteration, round, final, seq, tag_at) of a serialised
+    PersonalBests; ``tag_at`` is the offset of the 32 ``auth`` bytes (-1: a big-endian
+    message, which cannot be checked and so is never authentic).
 
     Reads only the fixed fields before the candidates (a few microseconds), so a flood of
-    messages can be sorted per sender before any of them is fully deserialised. Raises
-    ValueError (or struct.error) for a truncated or malformed buffer.
+    messages can be sorted and authenticated per sender before any of them is fully
+    deserialised. Raises ValueError (or struct.error) for a truncated or malformed buffer.
     """
     if data[:4] != CDR_LE:
         from swarm_msgs.msg import PersonalBests
         m = deserialize_message(data, PersonalBests)
-        return m.robot, m.robot_index, m.epoch, m.iteration, m.round, m.final
+        return m.robot, m.robot_index, m.epoch, m.iteration, m.round, m.final, m.seq, -1
     off = _string_end(data, 12)                    # header.frame_id
     start = _align(off, 4)
     off = _string_end(data, start)                 # robot
     robot = bytes(data[start + 4:off - 1]).decode('utf-8', 'replace')
-    idx, epoch, iteration, rnd, final = _PBEST_KEY.unpack_from(data, _align(off, 4))
-    return robot, idx, epoch, iteration, rnd, bool(final)
+    seq_at = _align(off, 8)
+    (seq,) = _U64.unpack_from(data, seq_at)
+    tag_at = seq_at + 8
+    idx, epoch, iteration, rnd, final = _PBEST_KEY.unpack_from(data, tag_at + auth.TAG_BYTES)
+    return robot, idx, epoch, iteration, rnd, bool(final), seq, tag_at
+
+
+def sign_pbest(data: bytes, signer: auth.Signer) -> bytes:
+    """``data`` (a serialised PersonalBests, little-endian) with the next ``seq`` of
+    ``signer`` and its tag filled in."""
+    *_, tag_at = parse_pbest_header(data)
+    if tag_at < 0:
+        raise ValueError('only little-endian CDR can be signed')
+    buf = bytearray(data)
+    _U64.pack_into(buf, tag_at - 8, signer.next_seq())
+    buf[tag_at:tag_at + auth.TAG_BYTES] = signer.tag(bytes(buf), tag_at)
+    return bytes(buf)

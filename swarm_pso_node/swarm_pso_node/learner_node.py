@@ -21,6 +21,12 @@ claimed sender by their header alone (``cdr.parse_pbest_header``) and only the n
 of each sender is deserialised and validated, once per control step; messages under
 this robot's own name that it did not send, senders of many messages per step (a
 flood) and every other rejection are counted on ``status`` and in the records.
+
+Authentication (``auth``, default on; ``swarm_pso_node/auth.py``): with the run's
+``keys_file`` every message this learner sends is signed (``seq`` and ``auth`` fields) and
+every received one is checked against its claimed sender's key at intake, before it can
+displace anything: unsigned, wrongly keyed and replayed messages are dropped and counted.
+Wheel commands carry their tag in ``header.frame_id`` for the bridge to check.
 """
 from __future__ import annotations
 
@@ -42,7 +48,9 @@ from rclpy.serialization import deserialize_message, serialize_message
 from swarm_msgs.msg import (BridgeStatus, LearnerStatus, PersonalBests, Proximity, RangeBearing,
                              TrackedPoses)
 
-from .cdr import TwistStampedTemplate, parse_pbest_header, parse_proximity, stamp_seconds
+from . import auth
+from .cdr import (TwistStampedTemplate, parse_pbest_header, parse_proximity, sign_pbest,
+                  stamp_seconds)
 from .convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
 from .learning.controller import controller_dimension
@@ -56,7 +64,7 @@ from .qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, 
 from .waitloop import WaitLoop
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
-LEARNER_KEYS = {'': ('robots', 'seed'), 'arena': ('profile', 'control_period', 'scatter_s'),
+LEARNER_KEYS = {'': ('robots', 'seed', 'auth'), 'arena': ('profile', 'control_period', 'scatter_s'),
                 'controller': None, 'learning': None, 'optimiser': None}
 
 NODE_PARAMS = {
@@ -70,6 +78,8 @@ NODE_PARAMS = {
     'bridge_timeout_s': experiment.Param(30.0, 'wall s without readings or /bridge/status after '
                                          'which the learner stops its wheels and exits with '
                                          'code 3 (0: wait forever)', 0.0, 86400.0),
+    'keys_file': experiment.Param('', 'per-robot keys (auth.py format, mode 0600); needed '
+                                  'unless auth is false'),
     'deploy_controller': experiment.Param('', "best_controller.yaml to run without learning ('' = learn)"),
     'exit_when_done': experiment.Param(True, 'exit 0 after the final test'),
 }
@@ -148,6 +158,21 @@ class Learner(Node):
             raise _output_error(self.robot, self.out / f'{self.robot}.jsonl', exc) from None
         if deploy is None:
             self._start_or_resume(own['resume'])
+        self.signer: auth.Signer | None = None
+        self.verifier: auth.Verifier | None = None
+        key = None
+        if exp['auth']:
+            if not own['keys_file']:
+                raise ConfigError('auth is on but no keys_file is given (the launcher writes '
+                                  "keys.txt into the run folder); set keys_file, or auth:=false "
+                                  'to run unauthenticated')
+            try:
+                keys = auth.load_keys_file(own['keys_file'], exp['robots'])
+            except auth.KeysError as exc:
+                raise ConfigError(str(exc)) from None
+            key = keys[self.robot]
+            self.signer = auth.Signer(key)
+            self.verifier = auth.Verifier(keys)
 
         self.cmd_pub = self.create_publisher(TwistStamped, 'cmd_vel', COMMAND_QOS)
         self.pbest_pub = self.create_publisher(PersonalBests, '/swarm/pbest', PBEST_QOS)
@@ -175,7 +200,7 @@ class Learner(Node):
             # message every step keeps the lockstep hot path short.
             self.loop.add(self.create_subscription(TrackedPoses, '/tracking/poses', noop,
                                                    TRACKING_QOS), self._on_poses)
-        self.cmd_template = TwistStampedTemplate(f'{self.robot}/base_link')
+        self.cmd_template = TwistStampedTemplate(f'{self.robot}/base_link', key)
         self.cmd = self.cmd_template.set(b'\x00' * 8, 0.0, 0.0)
         self.last_stamp = None
         self.last_step = -1
@@ -188,6 +213,7 @@ class Learner(Node):
         self._pending: dict[int, tuple[tuple, bytes]] = {}     # sender -> (key, raw message)
         self._step_counts: dict[str, int] = {}                 # claimed sender -> messages
         self._sent: deque[bytes] = deque(maxlen=8)             # own messages (DDS echoes them)
+        self._last_raw: bytes | None = None                     # last one, before signing
         self._resend_step = 0
         self._next_status = 0.0
         self.done = False
@@ -331,17 +357,17 @@ class Learner(Node):
         if self.learner.outbox:
             ros_stamp = s_to_stamp(stamp_seconds(stamp))
             for share in self.learner.outbox:
-                raw = bytes(serialize_message(share_to_msg(share, ros_stamp)))
-                self._sent.append(raw)
-                self.pbest_pub.publish(raw)
+                self._last_raw = bytes(serialize_message(share_to_msg(share, ros_stamp)))
+                self._send(self._last_raw)
             self.learner.outbox.clear()
             self._resend_step = step + RESEND_STEPS
-        elif (self._sent and step >= self._resend_step
+        elif (self._last_raw is not None and step >= self._resend_step
               and self.learner.phase in ('waiting', 'final_wait')):
             # A message lost on the way (a flood can push it out of a reader's history)
             # would cost the others a barrier timeout: re-send while waiting. Receivers
-            # keep one message per sender, so a copy changes nothing.
-            self.pbest_pub.publish(self._sent[-1])
+            # keep one message per sender, so a copy changes nothing (it is signed anew:
+            # the same seq twice would be a replay).
+            self._send(self._last_raw)
             self._resend_step = step + RESEND_STEPS
         v, w = wheels_to_twist(left, right, self.profile.max_speed, self.profile.wheel_base)
         self.cmd = self.cmd_template.set(stamp, v, w)
@@ -352,6 +378,12 @@ class Learner(Node):
             self._write_final()
             # Answer one more reading with a stop so the bridge keeps a stopped robot.
             self.stop_after_answer = True
+
+    def _send(self, raw: bytes) -> None:
+        if self.signer is not None:
+            raw = sign_pbest(raw, self.signer)
+        self._sent.append(raw)
+        self.pbest_pub.publish(raw)
 
     def _on_rab(self, msg: RangeBearing) -> None:
         ranges = np.asarray(msg.ranges, dtype=float)
@@ -370,7 +402,7 @@ class Learner(Node):
     def _intake(self, data: bytes) -> None:
         """Sort one raw /swarm/pbest message by its header; the newest per sender waits."""
         try:
-            robot, idx, epoch, iteration, rnd, final = parse_pbest_header(data)
+            robot, idx, epoch, iteration, rnd, final, seq, tag_at = parse_pbest_header(data)
         except (ValueError, struct.error, UnicodeError):
             self.learner.rejected += 1
             return
@@ -383,6 +415,9 @@ class Learner(Node):
             return
         if not 0 <= idx < self.learner.config.n_robots or robot != f'robot_{idx}':
             self.learner.rejected += 1
+            return
+        # Authenticated before it is kept: a forged message must not displace a real one.
+        if self.verifier is not None and self.verifier.check(robot, seq, data, tag_at):
             return
         key = (epoch, iteration, rnd, final)
         cur = self._pending.get(idx)
@@ -426,9 +461,11 @@ class Learner(Node):
         self.learner.on_poses(stamp_to_s(msg.header.stamp), positions)
 
     def rejections(self) -> dict:
+        a = self.verifier.counts() if self.verifier is not None else dict.fromkeys(
+            ('pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed'), 0)
         return {'messages_rejected': self.learner.rejected + self.readings_rejected
-                + self.poses_rejected + self.own_name_rejected,
-                'pbest_rejected': self.learner.rejected,
+                + self.poses_rejected + self.own_name_rejected + sum(a.values()),
+                'pbest_rejected': self.learner.rejected, **a,
                 'readings_rejected': self.readings_rejected,
                 'poses_rejected': self.poses_rejected,
                 'own_name_rejected': self.own_name_rejected,
@@ -500,6 +537,9 @@ class Learner(Node):
         s.poses_rejected = r['poses_rejected']
         s.own_name_rejected = r['own_name_rejected']
         s.pbest_superseded = r['pbest_superseded']
+        s.pbest_unauthenticated = r['pbest_unauthenticated']
+        s.pbest_bad_tag = r['pbest_bad_tag']
+        s.pbest_replayed = r['pbest_replayed']
         s.flood_senders = r['flood_senders']
         self.status_pub.publish(s)
         self._published_phase = lr.phase

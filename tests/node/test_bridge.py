@@ -57,6 +57,8 @@ def start(ros_process: Callable[..., helpers.RosProcess], domain: int):
         argv = [str(BRIDGE), '--ros-args']
         if params_file is not None:
             argv += ['--params-file', str(params_file)]
+        if not any(p.startswith('auth:=') for p in params):
+            params = ('auth:=false', *params)    # authentication has tests of its own
         for p in params:
             argv += ['-p', p]
         return ros_process(argv, env=env, name=name)
@@ -176,7 +178,7 @@ def test_raw_codecs_match_the_generic_serialiser() -> None:
         cmd.header.stamp.sec, cmd.header.stamp.nanosec = 7, 128_000_000
         cmd.twist.linear.x, cmd.twist.angular.z = 0.125, -1.5
         got = parse_twist_stamped(bytes(serialize_message(cmd)))
-        assert got == (struct.pack('<iI', 7, 128_000_000), 0.125, -1.5)
+        assert got == (struct.pack('<iI', 7, 128_000_000), 0.125, -1.5, frame.encode())
     with pytest.raises((ValueError, struct.error)):
         parse_twist_stamped(bytes(serialize_message(TwistStamped()))[:20])
 
@@ -287,6 +289,49 @@ def test_learners_that_left_are_not_waited_for(start, observer: Observer,
     assert observer.spin_until(lambda: observer.latest_status().departed == 2, 10)
     assert observer.latest_status().timeouts == 0
     assert observer.latest_status().invalid_commands == 0
+
+
+def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
+                                                  tmp_path: Path) -> None:
+    """With keys, a cmd_vel counts only if its frame_id tag verifies under the robot's key;
+    forged, unsigned and out-of-range commands are dropped and counted on /bridge/status."""
+    from geometry_msgs.msg import TwistStamped
+
+    from swarm_pso_node import auth
+    from swarm_pso_node.qos import COMMAND_QOS
+    keys = auth.generate_keys(2)
+    keys_file = auth.write_keys_file(tmp_path / 'keys.txt', keys)
+    bridge, responder = start
+    responder(0, f'keys_file:={keys_file}')
+    responder(1)                                      # unsigned: never accepted
+    proc = bridge('robots:=2', 'startup_timeout:=5.0', 'step_timeout:=0.3', 'max_misses:=2',
+                  'auth:=true', f'keys_file:={keys_file}')
+    proc.wait_for_output(r'start: 1/2 robot\(s\) live', timeout=90)
+    assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
+    forger = observer.node.create_publisher(TwistStamped, '/robot_0/cmd_vel', COMMAND_QOS)
+    assert observer.spin_until(lambda: observer.node.count_subscribers('/robot_0/cmd_vel') > 0)
+    st = observer.proximity[0][-1].header.stamp
+    stamp = struct.pack('<iI', st.sec, st.nanosec)
+    for linear, key in ((1e308, None), (0.05, None), (0.05, keys['robot_1'])):
+        cmd = TwistStamped()
+        cmd.header.stamp = st
+        cmd.twist.linear.x = linear
+        tag = auth.command_tag(key, stamp, linear, 0.0) if key else '0' * 32
+        cmd.header.frame_id = f'robot_0/base_link#{tag}'
+        forger.publish(cmd)
+
+    def counted() -> bool:
+        s = observer.latest_status()
+        return s is not None and s.invalid_commands >= 1 and s.unauthenticated_commands >= 5
+    assert observer.spin_until(counted, 30), observer.latest_status()
+    s = observer.latest_status()
+    assert list(s.stale_robots) == ['robot_1'] and list(s.live_robots) == ['robot_0']
+    before = observer.proximity[0][-1].step
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 30)
+    proc.send_signal(signal.SIGINT)
+    assert proc.proc.wait(timeout=30) == 0, proc.output()
+    summary = summary_of(proc)
+    assert summary['invalid_commands'] == 1 and summary['unauthenticated_commands'] >= 5
 
 
 def test_late_robot_joins_after_startup_timeout(start, observer: Observer) -> None:

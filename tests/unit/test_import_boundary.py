@@ -21,6 +21,7 @@ import helpers
 # (package folder, import name of the library part) relative to the repository root.
 LIBRARY_PARTS = [
     ('swarm_pso_node', 'swarm_pso_node.learning'),
+    ('swarm_pso_node', 'swarm_pso_node.auth'),
     ('sim_bridge', 'sim_bridge.arena'),
     ('sim_bridge', 'sim_bridge.batch'),
     ('hw_bridge', 'hw_bridge.protocol'),

@@ -7,6 +7,8 @@ the same everywhere.
 """
 from __future__ import annotations
 
+import math
+
 
 def wheels_to_twist(left: float, right: float, max_speed: float,
                     wheel_base: float) -> tuple[float, float]:
@@ -22,3 +24,17 @@ def twist_to_wheels(linear: float, angular: float, max_speed: float,
     left = (linear - half) / max_speed
     right = (linear + half) / max_speed
     return min(1.0, max(-1.0, left)), min(1.0, max(-1.0, right))
+
+
+RANGE_SLACK = 1e-6     # rounding of the twist round trip; anything beyond is not a learner's
+
+
+def command_valid(linear: float, angular: float, max_speed: float, wheel_base: float) -> bool:
+    """True for a finite twist whose wheel speeds are within full speed: what a learner
+    sends. Bridges reject (and count) anything else instead of clipping it, so an outside
+    +-1e308 never turns into a full-speed command."""
+    if not (math.isfinite(linear) and math.isfinite(angular)):
+        return False
+    half = angular * wheel_base / 2.0
+    limit = max_speed * (1.0 + RANGE_SLACK)
+    return abs(linear - half) <= limit and abs(linear + half) <= limit

@@ -79,6 +79,9 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'seed': Param(1, 'run seed; every robot and the arena derive their generators from it', 0, 2**31 - 1),
         'world': Param('sim', 'sim: PyBullet bridge; hardware: one hw_bridge per robot',
                        choices=('sim', 'hardware')),
+        'auth': Param(True, 'ros engine: authenticate /swarm/pbest and cmd_vel with per-robot keys '
+                      '(the launcher writes keys.txt into the run folder; swarm_pso_node/auth.py); '
+                      'false (auth: off) only when asked for'),
     },
     'arena': {
         'profile': Param('khepera3', 'robot profile name or YAML path'),
