@@ -18,7 +18,13 @@ Topics (relative names, so ``/robot_k/...``):
   changes: ``robot``, ``backend``, ``port``, ``link_up``, ``step``, ``wheels_units``,
   ``watchdog_active``, ``counters`` {``published``, ``malformed``, ``timeouts``,
   ``discarded_lines``, ``link_drops``, ``reconnects``, ``watchdog_stops``,
-  ``rejected_cmds``}, ``last_error``.
+  ``rejected_cmds``, ``unauthenticated_cmds``}, ``last_error``.
+
+Commands are accepted only from this robot's own learner (``auth``, default on): with
+the run's ``keys_file`` a cmd_vel must carry the tag of its stamp and twist under the
+robot's key in ``header.frame_id`` (``swarm_pso_node/auth.py``), else it is dropped and
+counted in ``unauthenticated_cmds``; non-finite or out-of-range twists are dropped and
+counted in ``rejected_cmds``.
 
 Time is wall time (no /clock). Safety: the motors are stopped when no ``cmd_vel`` came
 for ``watchdog_s``, after any protocol error (then the wanted speed is sent again on the
@@ -32,6 +38,7 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import sys
 import time
 from dataclasses import dataclass
@@ -45,7 +52,8 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from rclpy.node import Node
 from std_msgs.msg import String
 from swarm_msgs.msg import Proximity
-from swarm_pso_node.learning.drive import twist_to_wheels
+from swarm_pso_node import auth
+from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
 from swarm_pso_node.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 
@@ -71,6 +79,8 @@ class BridgeConfig:
     firmware: str
     max_units: int
     robot_name: str
+    auth: bool = True
+    keys_file: str = ''
 
 
 def _floats(lo: float, hi: float) -> list[FloatingPointRange]:
@@ -110,7 +120,22 @@ class HardwareBridge(Node):
         self.link = SerialLink(self.cfg.port, self.cfg.baud)
 
         self.counters = dict(published=0, malformed=0, timeouts=0, discarded_lines=0,
-                             link_drops=0, reconnects=0, watchdog_stops=0, rejected_cmds=0)
+                             link_drops=0, reconnects=0, watchdog_stops=0, rejected_cmds=0,
+                             unauthenticated_cmds=0)
+        self.key: bytes | None = None
+        if self.cfg.auth:
+            if not self.cfg.keys_file:
+                raise ConfigError('auth is on but no keys_file is given (the launcher writes '
+                                  'keys.txt into the run folder); set keys_file, or '
+                                  'auth:=false to accept unauthenticated commands')
+            try:
+                keys = auth.load_keys_file(self.cfg.keys_file)
+            except auth.KeysError as exc:
+                raise ConfigError(str(exc)) from None
+            if self.cfg.robot_name not in keys:
+                raise ConfigError(f'keys file {self.cfg.keys_file}: no key for '
+                                  f'{self.cfg.robot_name}')
+            self.key = keys[self.cfg.robot_name]
         self.step = 0
         self.last_error = ''
         self._wanted: tuple[int, int] = (0, 0)
@@ -170,11 +195,16 @@ class HardwareBridge(Node):
                         'e-puck 1000, Khepera III 43000)',
             integer_range=_ints(0, 48000), read_only=True))
         d('robot_name', '', _string('robot name in messages (empty: from the namespace)'))
+        d('auth', True, ParameterDescriptor(
+            type=ParameterType.PARAMETER_BOOL, read_only=True,
+            description="accept only cmd_vel tagged with the robot's key from keys_file "
+                        '(false: unauthenticated, only when asked for)'))
+        d('keys_file', '', _string('per-robot keys (swarm_pso_node/auth.py format, mode 0600)'))
 
         p = {name: self.get_parameter(name).value for name in (
             'backend', 'port', 'baud', 'calibration', 'control_period', 'watchdog_s',
             'answer_timeout_s', 'reconnect_max_s', 'profile', 'firmware', 'max_units',
-            'robot_name')}
+            'robot_name', 'auth', 'keys_file')}
         if p['backend'] not in BACKENDS:
             raise ConfigError(f"backend must be one of {', '.join(BACKENDS)}, "
                               f"got {p['backend']!r}")
@@ -202,7 +232,7 @@ class HardwareBridge(Node):
             reconnect_max_s=float(p['reconnect_max_s']),
             profile=str(p['profile']).strip() or p['backend'],
             firmware=self._firmware_text(p['firmware']), max_units=int(p['max_units']),
-            robot_name=name)
+            robot_name=name, auth=bool(p['auth']), keys_file=str(p['keys_file']).strip())
 
     @staticmethod
     def _firmware_text(value: object) -> str:
@@ -259,9 +289,15 @@ class HardwareBridge(Node):
     # ----- commands ------------------------------------------------------------------
     def _on_cmd(self, msg: TwistStamped) -> None:
         linear, angular = msg.twist.linear.x, msg.twist.angular.z
-        if not (math.isfinite(linear) and math.isfinite(angular)):
+        if not command_valid(linear, angular, self.profile.max_speed, self.profile.wheel_base):
             self.counters['rejected_cmds'] += 1
             return
+        if self.key is not None:
+            st = msg.header.stamp
+            if not auth.command_ok(self.key, msg.header.frame_id,
+                                   struct.pack('<iI', st.sec, st.nanosec), linear, angular):
+                self.counters['unauthenticated_cmds'] += 1
+                return
         left, right = twist_to_wheels(linear, angular, self.profile.max_speed,
                                       self.profile.wheel_base)
         self._wanted = (self.backend.speed_units(left), self.backend.speed_units(right))

@@ -12,6 +12,7 @@ import json
 import math
 import os
 import signal
+import struct
 import subprocess
 import time
 from dataclasses import dataclass, field
@@ -33,6 +34,7 @@ from swarm_msgs.msg import Proximity  # noqa: E402
 from swarm_pso_node.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
 
 from hw_bridge.fake_robot import FakeRobot  # noqa: E402
+from swarm_pso_node import auth  # noqa: E402
 
 EXE = str(Path(get_package_prefix('hw_bridge')) / 'lib' / 'hw_bridge' / 'hw_bridge')
 NS = '/robot_7'
@@ -47,6 +49,7 @@ class Rig:
     node: Node
     executor: SingleThreadedExecutor
     cmd_pub: object
+    key: bytes
     readings: list = field(default_factory=list)
     statuses: list = field(default_factory=list)
 
@@ -61,9 +64,17 @@ class Rig:
     def status(self) -> dict:
         return json.loads(self.statuses[-1].data)
 
-    def send(self, linear: float, angular: float = 0.0) -> None:
+    def send(self, linear: float, angular: float = 0.0, key: bytes | None | str = 'own') -> None:
+        """A command tagged like the robot's learner does (``key``: another key, or None
+        for no tag)."""
         msg = TwistStamped()
+        msg.header.stamp.sec = int(time.time())
         msg.twist.linear.x, msg.twist.angular.z = linear, angular
+        key = self.key if key == 'own' else key
+        msg.header.frame_id = 'robot_7/base_link'
+        if key is not None:
+            stamp = struct.pack('<iI', msg.header.stamp.sec, msg.header.stamp.nanosec)
+            msg.header.frame_id += auth.CMD_TAG_SEP + auth.command_tag(key, stamp, linear, angular)
         self.cmd_pub.publish(msg)
 
 
@@ -78,7 +89,9 @@ def rig(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('hw_bridge')
     fake = FakeRobot('epuck', ir_values=IR, link_path=str(tmp / 'epuck0'))
     fake.start()
-    proc = helpers.RosProcess(_bridge_argv(fake.port),
+    keys = auth.generate_keys(8)
+    keys_file = auth.write_keys_file(tmp / 'keys.txt', keys)
+    proc = helpers.RosProcess(_bridge_argv(fake.port, '-p', f'keys_file:={keys_file}'),
                               helpers.ros_subprocess_env(os.environ), tmp / 'bridge.log')
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ['ROS_DOMAIN_ID']),
@@ -87,7 +100,7 @@ def rig(tmp_path_factory):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     r = Rig(fake, proc, node, executor,
-            node.create_publisher(TwistStamped, f'{NS}/cmd_vel', COMMAND_QOS))
+            node.create_publisher(TwistStamped, f'{NS}/cmd_vel', COMMAND_QOS), keys['robot_7'])
     node.create_subscription(Proximity, f'{NS}/proximity', r.readings.append, SENSOR_QOS)
     node.create_subscription(String, f'{NS}/hw_status', r.statuses.append, STATUS_QOS)
     try:
@@ -143,6 +156,34 @@ def test_cmd_vel_drives_motors_then_watchdog_stops_them(rig: Rig) -> None:
     assert rig.fake.violations == []
 
 
+def test_only_the_robots_own_commands_drive_the_motors(rig: Rig) -> None:
+    """Unsigned, wrongly keyed and out-of-range commands never move a wheel; counted."""
+    before = dict(rig.status()['counters']) if rig.statuses else {}
+    rig.fake.reset_records()
+    other = auth.generate_keys(1)['robot_0']
+    end = time.monotonic() + 1.5
+    while time.monotonic() < end:
+        rig.send(0.064, key=None)
+        rig.send(0.064, key=other)
+        rig.send(1e308, 0.0)                                 # tagged, but out of range
+        rig.spin_for(0.05)
+    assert rig.fake.wheel_speeds == (0, 0)
+    assert all((left, right) == (0, 0) for _, left, right in rig.fake.speed_history)
+
+    def counted() -> bool:
+        c = rig.status()['counters']
+        return (c['unauthenticated_cmds'] - before.get('unauthenticated_cmds', 0) >= 20
+                and c['rejected_cmds'] - before.get('rejected_cmds', 0) >= 10)
+    assert rig.spin_until(counted, timeout=5.0), rig.status()
+    # The robot's own command still drives it.
+    end = time.monotonic() + 0.6
+    while time.monotonic() < end:
+        rig.send(0.064)
+        rig.spin_for(0.05)
+    assert rig.fake.wheel_speeds == (500, 500)
+    assert rig.spin_until(lambda: rig.fake.wheel_speeds == (0, 0), timeout=3.0)
+
+
 def test_garbled_and_dropped_answers_counted_never_published(rig: Rig) -> None:
     rig.fake.set_ir(IR)
     assert rig.spin_until(lambda: rig.status()['link_up'])
@@ -186,7 +227,8 @@ def test_reconnects_after_a_dropped_link(rig: Rig) -> None:
 
 def test_sigterm_stops_the_motors_and_exits_0(tmp_path, ros_env) -> None:
     with FakeRobot('epuck', ir_values=IR, link_path=str(tmp_path / 'e1')) as fake:
-        proc = helpers.RosProcess(_bridge_argv(fake.port, '-p', 'watchdog_s:=5.0'),
+        proc = helpers.RosProcess(_bridge_argv(fake.port, '-p', 'watchdog_s:=5.0',
+                                               '-p', 'auth:=false'),
                                   helpers.ros_subprocess_env(ros_env), tmp_path / 'b.log')
         context = Context()
         rclpy.init(context=context, domain_id=int(ros_env['ROS_DOMAIN_ID']),
@@ -220,6 +262,7 @@ def test_sigterm_stops_the_motors_and_exits_0(tmp_path, ros_env) -> None:
     (['-p', 'calibration:=/nonexistent/ir.yaml'], 'calibration'),
     (['-p', 'backend:=khepera3', '-p', 'profile:=epuck', '-p', 'firmware:=3.0'], 'sensors'),
     (['-p', 'firmware:=three', '-p', 'backend:=khepera3'], 'firmware'),
+    ([], 'keys_file'),
 ])
 def test_bad_parameters_exit_2_with_one_line(params, message, ros_env, tmp_path) -> None:
     argv = [EXE, '--ros-args', '-r', f'__ns:={NS}', '-p', f'port:={tmp_path / "tty"}', *params]

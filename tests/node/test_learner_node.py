@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import math
 import signal
+import struct
 import threading
 import time
 from pathlib import Path
@@ -14,6 +15,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests, Proximity
 
+from swarm_pso_node import auth
+from swarm_pso_node.cdr import parse_pbest_header, sign_pbest
 from swarm_pso_node.learner_node import Learner
 from swarm_pso_node.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS
 
@@ -24,7 +27,7 @@ PERIOD_NS = 128_000_000
 SHORT = {'robots': 2, 'learning.iterations': 1, 'learning.eval_s': 0.256,
          'learning.randomise_s': 0.0, 'learning.final_runs': 2, 'learning.final_eval_s': 0.256,
          'learning.exchange_s': 0.256, 'learning.barrier_timeout_s': 1.0,
-         'optimiser.population': 2, 'seed': 3}
+         'optimiser.population': 2, 'seed': 3, 'auth': False}
 
 
 class FakeBridge:
@@ -71,8 +74,12 @@ class FakeBridge:
 
 
 @pytest.fixture
-def learner(rclpy_context, tmp_path):
-    overrides = [Parameter(k, value=v) for k, v in SHORT.items()]
+def learner(rclpy_context, tmp_path, request):
+    settings = {**SHORT, **getattr(request, 'param', {})}
+    if settings.get('keys_file') == 'write':
+        settings['keys_file'] = str(auth.write_keys_file(tmp_path / 'keys.txt',
+                                                         auth.generate_keys(2)))
+    overrides = [Parameter(k, value=v) for k, v in settings.items()]
     overrides.append(Parameter('output_dir', value=str(tmp_path)))
     node = Learner(context=rclpy_context, namespace='/robot_0', parameter_overrides=overrides)
     thread = threading.Thread(target=node.run, daemon=True)
@@ -170,6 +177,8 @@ def test_a_flood_is_latest_only_and_counted(learner, rclpy_context):
     (['-p', 'robots:=2', '-p', 'robot_index:=5'], 'robot index 5'),
     (['-p', 'learning.eval_s:=abc'], 'expected float'),
     (['-p', 'arena.profile:=/nonexistent.yaml'], 'arena.profile'),
+    (['-p', 'auth:=true'], 'no keys_file is given'),
+    (['-p', 'keys_file:=/nonexistent/keys.txt'], 'keys file /nonexistent/keys.txt'),
 ])
 def test_bad_parameters_exit_2_with_a_clear_message(ros_process, args, text):
     proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0', *args])
@@ -180,7 +189,8 @@ def test_bad_parameters_exit_2_with_a_clear_message(ros_process, args, text):
 
 def test_sigterm_and_sigint_exit_0(ros_process):
     for sig in (signal.SIGTERM, signal.SIGINT):
-        proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0'])
+        proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0',
+                            '-p', 'auth:=false'])
         proc.wait_for_output(r'robot_0: pso_nr', timeout=30)
         proc.send_signal(sig)
         assert proc.proc.wait(timeout=20) == 0, proc.output()
@@ -191,7 +201,8 @@ def test_lost_bridge_stops_and_exits_3(ros_process, tmp_path):
     # /bridge/status the learner says so in one line and exits 3 (the deadline below is
     # a generous upper bound, not a timing check).
     proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0',
-                        '-p', 'bridge_timeout_s:=2.0', '-p', f'output_dir:={tmp_path}'])
+                        '-p', 'bridge_timeout_s:=2.0', '-p', f'output_dir:={tmp_path}',
+                        '-p', 'auth:=false'])
     assert proc.proc.wait(timeout=90) == 3, proc.output()
     out = proc.output()
     lines = [ln for ln in out.splitlines() if 'lost the bridge' in ln]
@@ -205,3 +216,55 @@ def test_restarted_with_resume_never_refuses_to_record_twice(ros_process, tmp_pa
                         '-p', 'resume:=never', '-p', f'output_dir:={tmp_path}'])
     assert proc.proc.wait(timeout=60) == 2, proc.output()
     assert 'would record them twice' in proc.output()
+
+
+@pytest.mark.parametrize('learner', [{'auth': True, 'keys_file': 'write'}], indirect=True)
+def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context):
+    """With keys: the learner signs what it sends (pbest seq + tag, cmd_vel frame tag) and
+    accepts only authentic, new messages; unsigned, wrongly keyed and replayed ones are
+    dropped at intake and counted on status."""
+    from rclpy.serialization import serialize_message
+    node, thread, out = learner
+    keys = auth.load_keys_file(out / 'keys.txt')
+    bridge = FakeBridge(rclpy_context)
+    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1)
+    cmd = bridge.step(0)
+    stamp = struct.pack('<iI', cmd.header.stamp.sec, cmd.header.stamp.nanosec)
+    assert auth.command_ok(keys['robot_0'], cmd.header.frame_id, stamp, cmd.twist.linear.x,
+                           cmd.twist.angular.z)
+    assert not auth.command_ok(keys['robot_1'], cmd.header.frame_id, stamp,
+                               cmd.twist.linear.x, cmd.twist.angular.z)
+
+    msg = PersonalBests(robot='robot_1', robot_index=1, iteration=0, round=0)
+    c = Candidate(particle=1, born=0, is_pbest=True, count=1, mean=0.5, m2=0.0)
+    c.position = [0.0] * 24
+    msg.candidates = [c]
+    raw = bytes(serialize_message(msg))
+    good = sign_pbest(raw, auth.Signer(keys['robot_1']))
+    wrong_key = sign_pbest(raw, auth.Signer(keys['robot_0']))
+    for data in (raw, wrong_key, good, good):          # unsigned, wrong key, ok, replay
+        bridge.pbest_pub.publish(data)
+
+    def counted() -> bool:
+        return (node.verifier.unauthenticated, node.verifier.bad_tag,
+                node.verifier.replayed) == (1, 1, 1)
+    assert bridge.spin_until(counted, 10), node.verifier.counts()
+    for k in range(1, 4):
+        bridge.step(k)
+    assert 1 in node.learner.latest                     # the authentic one was used
+    assert node.learner.rejected == 0
+    assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].pbest_replayed == 1, 5)
+    st = bridge.status[-1]
+    assert (st.pbest_unauthenticated, st.pbest_bad_tag, st.messages_rejected) == (1, 1, 3)
+
+    # What the learner itself sends verifies under its key, with growing seq.
+    k = 4
+    while not bridge.pbests and k < 200:
+        bridge.step(k)
+        k += 1
+    assert bridge.pbests, 'the learner shared nothing'
+    v = auth.Verifier(keys)
+    sent = bridge.pbests[0]
+    data = bytes(serialize_message(sent))
+    *_, seq, tag_at = parse_pbest_header(data)
+    assert seq == sent.seq > 0 and v.check('robot_0', seq, data, tag_at) is None
