@@ -34,6 +34,8 @@ neighbourhood; then the final test of the best controller (40 runs of 20 s).
   --deploy FILE     run a best_controller.yaml on every robot, no learning, until Ctrl-C
                     (records: one 'deploy' line per evaluation window in robot_<k>.jsonl)
   --domain-id ID    ROS_DOMAIN_ID to use (default: a free one)
+                    (--set auth=false: no per-robot keys, unauthenticated /swarm/pbest and
+                    cmd_vel; by default the run's keys are written to DIR/keys.txt, 0600)
   -h, --help        this help
 
 Prints one line per iteration (best and mean fitness estimate, sim time, real-time factor,
@@ -104,14 +106,14 @@ if [[ -z "$resume" && -z "$deploy" ]] && compgen -G "$out/checkpoints/robot_*.js
   exit 2
 fi
 
-prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config")
+prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config" --engine "$engine")
 [[ -n "$robots" ]] && prep+=(--robots "$robots")
 [[ -n "$seed" ]] && prep+=(--seed "$seed")
 [[ -n "$world" ]] && prep+=(--world "$world")
 [[ -n "$resume" ]] && prep+=(--resume "$resume")
 ((${#sets[@]})) && prep+=("${sets[@]}")
 facts="$("${prep[@]}")" || exit $?
-eval "$facts"   # ROBOTS WORLD ITERATIONS DIMENSION PARTICLES ALGORITHM
+eval "$facts"   # ROBOTS WORLD ITERATIONS DIMENSION PARTICLES ALGORITHM AUTH KEYS_FILE
 echo "run: $ALGORITHM, $ROBOTS robots, D = $DIMENSION, $PARTICLES particles, $ITERATIONS iterations -> $out"
 
 start=$SECONDS
@@ -190,9 +192,11 @@ if [[ "$WORLD" == sim ]]; then
   echo "bridge pid $! (log $logs/bridge.log), ROS_DOMAIN_ID=$ROS_DOMAIN_ID"
 else
   [[ -n "$robots_file" ]] || { echo "run_swarm.sh: --world hardware needs --robots-file" >&2; exit 2; }
+  auth_args=(-p "auth:=$AUTH")
+  [[ -n "$KEYS_FILE" ]] && auth_args+=(-p "keys_file:=$KEYS_FILE")
   while read -r name cmd; do
     # shellcheck disable=SC2086
-    "$install/hw_bridge/lib/hw_bridge/hw_bridge" --ros-args -r __ns:=/"$name" $cmd \
+    "$install/hw_bridge/lib/hw_bridge/hw_bridge" --ros-args -r __ns:=/"$name" $cmd "${auth_args[@]}" \
       >>"$logs/hw_bridge_$name.log" 2>&1 &
     pids+=($!)
     bridge_pids+=($!)

@@ -1,6 +1,7 @@
 """The Python half of scripts/run_swarm.sh: prepare a run, follow it, collect results.
 
     python -m swarm_pso_node.tools.run prepare --out DIR [--config F] [--robots N] [--seed S] [--set k=v ...]
+                                               [--engine ros|inprocess|batch]
     python -m swarm_pso_node.tools.run monitor DIR --pids P0,P1,... [--watch P,...]
     python -m swarm_pso_node.tools.run collect DIR --wall SECONDS [--exit-codes FILE]
                                                    [--incomplete REASON]
@@ -14,6 +15,11 @@ Exit codes (also those of run_swarm.sh): 0 done and every robot finished; 1 done
 robot(s) failed (``robots_failed`` in summary.json); 2 bad arguments or configuration;
 3 incomplete (the bridge died: summary.json says ``complete: false``, continue with the
 printed ``--resume`` command); 4 an output file could not be written (one line naming it).
+
+Keys: for the ros engine with ``auth`` on (the default), ``prepare`` writes the run's
+per-robot keys to ``DIR/keys.txt`` (mode 0600, format in swarm_pso_node/auth.py; kept
+when it is already there, so a resumed or restarted node keeps its key) and points the
+learners' and the sim bridge's ``keys_file`` at it; give that file to every robot host.
 """
 from __future__ import annotations
 
@@ -25,6 +31,7 @@ from typing import Any, Callable
 
 import yaml
 
+from .. import auth
 from ..learning import experiment
 from ..learning.results import CheckpointError, atomic_write_text, collect, read_records
 from ..learning.robot_profile import load_profile
@@ -77,6 +84,9 @@ def prepare(args: argparse.Namespace) -> int:
     learner['learning'] = exp['learning']
     learner['optimiser'] = exp['optimiser']
     learner['output_dir'] = str(out.resolve())
+    keys_file = _keys(out, exp) if args.engine == 'ros' else ''
+    learner['auth'] = exp['auth']
+    learner['keys_file'] = keys_file
     _write_params(params / 'learner.yaml', '/**', _flatten(learner))
     a, b = exp['arena'], exp['bridge']
     bridge = {'robots': exp['robots'], 'seed': exp['seed'], 'profile': a['profile'],
@@ -89,7 +99,8 @@ def prepare(args: argparse.Namespace) -> int:
               'step_timeout': b['step_timeout'], 'max_misses': b['max_misses'],
               'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused'],
               'publish_rab': exp['learning']['task'] == 'aggregation',
-              'scatter_every': experiment.scatter_steps(exp)}
+              'scatter_every': experiment.scatter_steps(exp),
+              'auth': exp['auth'], 'keys_file': keys_file}
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if args.resume and Path(args.resume).resolve() != out.resolve():
         _copy_run_state(Path(args.resume), out, exp['robots'])
@@ -100,7 +111,26 @@ def prepare(args: argparse.Namespace) -> int:
     print(f"DIMENSION={cfg.dimension}")
     print(f"PARTICLES={cfg.optimiser.particles_total}")
     print(f"ALGORITHM={exp['optimiser']['algorithm']}")
+    print(f"AUTH={'true' if exp['auth'] else 'false'}")
+    print(f"KEYS_FILE={keys_file}")
     return 0
+
+
+def _keys(out: Path, exp: dict[str, Any]) -> str:
+    """The run's keys file (made now if missing); '' when auth is off."""
+    if not exp['auth']:
+        return ''
+    path = out / 'keys.txt'
+    if path.is_file():
+        try:
+            auth.load_keys_file(path, exp['robots'])
+            return str(path.resolve())
+        except auth.KeysError as exc:
+            if 'no key for' not in str(exc):
+                raise ValueError(str(exc)) from None
+    # New, or more robots than before: every robot gets a (new) key.
+    auth.write_keys_file(path, auth.generate_keys(exp['robots']))
+    return str(path.resolve())
 
 
 def _copy_run_state(src: Path, out: Path, robots: int) -> None:
@@ -221,6 +251,7 @@ def collect_cmd(args: argparse.Namespace) -> int:
         extra['incomplete_reason'] = args.incomplete
     if bridge is not None:
         extra['bridge'] = {k: bridge.get(k) for k in ('steps', 'timeouts', 'invalid_commands',
+                                                       'unauthenticated_commands',
                                                        'departed', 'rtf')}
     summary = collect(out, robots_failed=failed, wall_time_s=args.wall,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])), extra=extra)
@@ -332,6 +363,8 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('--world', choices=('sim', 'hardware'))
     p.add_argument('--set', action='append', metavar='KEY=VALUE')
     p.add_argument('--resume', metavar='RUN_DIR')
+    p.add_argument('--engine', choices=('ros', 'inprocess', 'batch'), default='ros',
+                   help='ros (default) also writes the run\'s keys file')
     p.set_defaults(func=prepare)
     m = sub.add_parser('monitor', help='print progress until the learners end')
     m.add_argument('dir')
