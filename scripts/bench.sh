@@ -11,18 +11,21 @@
 #   in_process       all learners + arena, one process python -m sim_bridge.bench_swarm
 #   batch            batch engine, arenas x robots     python -m sim_bridge.bench_batch
 #                    learning at once, Table II alone and x30, and an in_process row
+#   auth             authentication cost per message   python -m sim_bridge.bench_auth
+#                    (sign/verify /swarm/pbest, tag/verify cmd_vel; us per message)
 # A row whose module does not exist (yet) is skipped with a notice.
 # Every benchmark isolates itself (own ROS_DOMAIN_ID, LOCALHOST discovery) and stops
 # the processes it starts by PID.
 set -euo pipefail
 
 usage() {
-  sed -n '2,16p' "$0" | sed 's/^# \{0,1\}//'
+  sed -n '2,18p' "$0" | sed 's/^# \{0,1\}//'
   cat <<'EOF'
 Options:
   --quick       short runs (seconds instead of minutes per row)
   --json FILE   write all rows as one JSON list (default: bench_results.json)
-  --rows LIST   comma-separated subset of rows (default: all five)
+  --rows LIST   comma-separated subset of rows (default: all six)
+  --no-auth     bridge_lockstep and swarm_lockstep without per-robot authentication
   --all         every row (the default; kept for older command lines)
   -h, --help    this help
 EOF
@@ -31,7 +34,8 @@ EOF
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 quick=()
 json_out="bench_results.json"
-rows="arena,bridge_lockstep,swarm_lockstep,in_process,batch"
+rows="arena,bridge_lockstep,swarm_lockstep,in_process,batch,auth"
+noauth=()
 while (($#)); do
   case "$1" in
     --quick) quick=(--quick); shift ;;
@@ -39,7 +43,8 @@ while (($#)); do
             json_out="$2"; shift 2 ;;
     --rows) [[ $# -ge 2 ]] || { echo "bench.sh: --rows needs a list" >&2; exit 2; }
             rows="$2"; shift 2 ;;
-    --all) rows="arena,bridge_lockstep,swarm_lockstep,in_process,batch"; shift ;;
+    --all) rows="arena,bridge_lockstep,swarm_lockstep,in_process,batch,auth"; shift ;;
+    --no-auth) noauth=(--no-auth); shift ;;
     -h|--help) usage; exit 0 ;;
     *) echo "bench.sh: unknown option $1 (see --help)" >&2; exit 2 ;;
   esac
@@ -78,6 +83,7 @@ row_module() {
     bridge_lockstep) echo "sim_bridge.bench_bridge" ;;
     swarm_lockstep|in_process) echo "sim_bridge.bench_swarm" ;;
     batch)           echo "sim_bridge.bench_batch" ;;
+    auth)            echo "sim_bridge.bench_auth" ;;
     *) return 1 ;;
   esac
 }
@@ -88,6 +94,7 @@ row_args() {
     swarm_lockstep)  echo "--rows swarm_lockstep --robots 1,4,10,20" ;;
     in_process)      echo "--rows in_process --robots 1,4,10,20" ;;
     batch)           echo "" ;;                       # its own shapes and in_process row
+    auth)            echo "" ;;
   esac
 }
 # -------------------------------------------------------------------------------------
@@ -103,7 +110,9 @@ for row in "${wanted[@]}"; do
   echo "== $row ($module) ==" >&2
   out="$tmp/$row.json"
   # shellcheck disable=SC2046
-  python -m "$module" "${quick[@]}" --json "$out" $(row_args "$row") >&2 &
+  extra=()
+  [[ "$row" == bridge_lockstep || "$row" == swarm_lockstep ]] && extra=("${noauth[@]+"${noauth[@]}"}")
+  python -m "$module" "${quick[@]}" "${extra[@]+"${extra[@]}"}" --json "$out" $(row_args "$row") >&2 &
   pids+=($!)
   wait "$!"
   files+=("$out")
@@ -130,10 +139,11 @@ def num(row, *keys):
             return row[k]
     return float('nan')
 
-print(f"{'row':<26}{'arenas':>7}{'robots':>7}{'rtf':>10}{'ms/step':>10}{'robot-s/s':>12}")
+print(f"{'row':<28}{'arenas':>7}{'robots':>7}{'rtf':>10}{'ms/step':>10}{'robot-s/s':>12}"
+      f"{'us/msg':>9}")
 for row in rows:
-    print(f"{row['name']:<26}{row.get('arenas', ''):>7}{row.get('robots', ''):>7}"
+    print(f"{row['name']:<28}{row.get('arenas', ''):>7}{row.get('robots', ''):>7}"
           f"{num(row, 'rtf'):>10.1f}{num(row, 'ms_per_step'):>10.3f}"
-          f"{num(row, 'robot_s_per_s'):>12.0f}")
+          f"{num(row, 'robot_s_per_s'):>12.0f}{num(row, 'us_per_msg'):>9.2f}")
 print(f'{len(rows)} rows -> {out}')
 EOF

@@ -11,6 +11,10 @@ JSON line on exit; the RTF is simulated seconds per wall second of that phase. C
 ``publish_ms`` = filling and publishing clock, poses and N proximity messages;
 ``wait_ms`` = the rest (DDS round trip to the responders, taking and parsing commands).
 
+Commands are authenticated like a run's (each responder tags them with its robot's key,
+the bridge verifies; keys in the log folder); ``--no-auth`` measures without
+(``bridge_lockstep_noauth``), the cost of authentication on the hot path.
+
 The arena side grows with N (4 robots per m^2, at least 1 m) like ``bench_arena``.
 Every process started is recorded and stopped by PID (SIGINT, then SIGTERM, SIGKILL).
 """
@@ -91,7 +95,8 @@ def _wait_for_summary(bridge: subprocess.Popen, out_path: Path,
 
 
 def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
-              startup_timeout: float = 120.0, log_dir: Optional[Path] = None) -> dict[str, Any]:
+              startup_timeout: float = 120.0, log_dir: Optional[Path] = None,
+              auth: bool = True) -> dict[str, Any]:
     """Run one bridge with ``robots`` responders for ``sim_s`` simulated seconds."""
     domain = claim(os.getpid(), random.Random())
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
@@ -103,13 +108,19 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
     side = max(1.0, round(math.sqrt(robots / ROBOTS_PER_M2), 2))
     procs: list[subprocess.Popen] = []
     files = []
+    keys_args: list[str] = []
+    if auth:
+        from swarm_pso_node import auth as keys
+        path = keys.write_keys_file(logs / 'keys.txt', keys.generate_keys(robots))
+        keys_args = ['-p', f'keys_file:={path}']
     try:
         for k in range(robots):
             log = open(logs / f'responder_{k}.log', 'wb')
             files.append(log)
             procs.append(subprocess.Popen(
                 [sys.executable, '-m', 'sim_bridge.responder', '--ros-args',
-                 '-r', f'__ns:=/robot_{k}', '-p', f'raw_transport:={str(raw).lower()}'],
+                 '-r', f'__ns:=/robot_{k}', '-p', f'raw_transport:={str(raw).lower()}',
+                 *keys_args],
                 env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
         err = open(logs / 'bridge.log', 'wb')
         out_path = logs / 'bridge.out'
@@ -119,7 +130,8 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
             _bridge_argv() + ['--ros-args', '-p', f'robots:={robots}',
                               '-p', f'arena_side:={side}', '-p', f'max_sim_time:={sim_s}',
                               '-p', f'startup_timeout:={startup_timeout}',
-                              '-p', f'raw_transport:={str(raw).lower()}'],
+                              '-p', f'raw_transport:={str(raw).lower()}',
+                              '-p', f'auth:={str(auth).lower()}', *keys_args],
             env=env, stdout=out, stderr=err, stdin=subprocess.DEVNULL)
         procs.append(bridge)
         summary = _wait_for_summary(bridge, out_path, startup_timeout + 60.0 + sim_s)
@@ -131,7 +143,8 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
         for f in files:
             f.close()
         (REGISTRY / str(domain)).unlink(missing_ok=True)
-    return {'name': 'bridge_lockstep' if raw else 'bridge_lockstep_objects',
+    return {'name': ('bridge_lockstep' if raw else 'bridge_lockstep_objects')
+            + ('' if auth else '_noauth'),
             'robots': robots, 'rtf': round(summary['rtf'], 2),
             'ms_per_step': round(summary['ms_per_step'], 4),
             'arena_ms': round(summary['arena_ms'], 4),
@@ -142,6 +155,7 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
             'rays_ms': round(summary['rays_ms'], 4),
             'sim_s': round(summary['sim_time'], 3), 'wall_s': round(summary['wall_time'], 3),
             'live': summary['live'], 'timeouts': summary['timeouts'],
+            'unauthenticated_commands': summary.get('unauthenticated_commands'),
             'transport': 'shm' if shm else 'udp', 'arena_side': side}
 
 
@@ -171,6 +185,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     ap.add_argument('--sim-time', type=float, help='simulated seconds per row')
     ap.add_argument('--objects', action='store_true',
                     help='also run with message objects instead of raw bytes (comparison)')
+    ap.add_argument('--no-auth', action='store_true',
+                    help='commands without per-robot tags (auth=false): the cost of auth')
     ap.add_argument('--shm', action='store_true',
                     help='let Fast DDS use shared memory (default: UDPv4 only)')
     args = ap.parse_args(argv)
@@ -184,7 +200,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     rows = []
     for raw in ((True, False) if args.objects else (True,)):
         for n in counts:
-            row = bench_one(n, sim_s, raw=raw, shm=args.shm)
+            row = bench_one(n, sim_s, raw=raw, shm=args.shm, auth=not args.no_auth)
             rows.append(row)
             print(f"{row['name']:<24} robots {n:>3}  rtf {row['rtf']:8.1f}x  "
                   f"{row['ms_per_step']:.3f} ms/step", file=sys.stderr, flush=True)

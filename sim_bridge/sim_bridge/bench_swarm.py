@@ -6,7 +6,10 @@ simulated seconds per wall second of the learning phase, measured from the robot
 iteration records (start-up and the final test are left out, so process start-up does
 not count).
 
-    python -m sim_bridge.bench_swarm [--quick] [--json FILE] [--robots 1,4,10,20]
+    python -m sim_bridge.bench_swarm [--quick] [--json FILE] [--robots 1,4,10,20] [--no-auth]
+
+``swarm_lockstep`` runs with the launcher's default per-robot authentication; with
+``--no-auth`` as ``swarm_lockstep_noauth`` (``--set auth=false``), for the comparison.
 """
 from __future__ import annotations
 
@@ -61,11 +64,11 @@ def bench_in_process(robots: int, sim_s: float) -> dict[str, Any]:
             'wall_s': lwall, 'rtf_total': total_sim / wall}
 
 
-def bench_swarm_lockstep(robots: int, sim_s: float) -> dict[str, Any]:
+def bench_swarm_lockstep(robots: int, sim_s: float, auth: bool = True) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / 'run'
         cmd = ['bash', str(ROOT / 'scripts' / 'run_swarm.sh'), '--out', str(out)]
-        for o in _overrides(robots, sim_s):
+        for o in _overrides(robots, sim_s) + ([] if auth else ['auth=false']):
             cmd += ['--set', o]
         env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         env.pop('ROS_DOMAIN_ID', None)
@@ -75,7 +78,7 @@ def bench_swarm_lockstep(robots: int, sim_s: float) -> dict[str, Any]:
         if res.returncode != 0:
             raise RuntimeError(f'run_swarm.sh failed ({res.returncode}):\n{res.stdout}\n{res.stderr}')
         sim, lwall, rtf = _learning_rtf(out, robots)
-    return {'name': 'swarm_lockstep', 'robots': robots, 'rtf': rtf, 'sim_s': sim,
+    return {'name': 'swarm_lockstep' + ('' if auth else '_noauth'), 'robots': robots, 'rtf': rtf, 'sim_s': sim,
             'wall_s': lwall, 'wall_total_s': wall}
 
 
@@ -86,13 +89,16 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--json', help='write the rows to this file')
     ap.add_argument('--robots', default='1,4,10,20', help='comma-separated robot counts')
     ap.add_argument('--rows', default='swarm_lockstep,in_process')
+    ap.add_argument('--no-auth', action='store_true',
+                    help='swarm_lockstep without per-robot authentication (auth=false)')
     args = ap.parse_args(argv)
     sim_s = 60.0 if args.quick else 240.0
     rows = []
     for name in args.rows.split(','):
         fn = {'swarm_lockstep': bench_swarm_lockstep, 'in_process': bench_in_process}[name]
         for n in (int(x) for x in args.robots.split(',')):
-            row = fn(n, sim_s)
+            row = (fn(n, sim_s, auth=not args.no_auth) if name == 'swarm_lockstep'
+                   else fn(n, sim_s))
             rows.append(row)
             print(f"{row['name']:<16} robots {n:>3}  rtf {row['rtf']:8.1f}x  "
                   f"(sim {row['sim_s']:.0f} s in {row['wall_s']:.1f} s wall)", flush=True)

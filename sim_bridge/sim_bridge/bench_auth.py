@@ -1,0 +1,115 @@
+"""Benchmark row ``auth``: the cost of authentication per message (swarm_pso_node/auth.py).
+
+    python -m sim_bridge.bench_auth [--quick] [--json FILE] [--robots 4] [--particles 6]
+
+Per message kind, microseconds of CPU per message in this process, what the learner and
+the bridge do on their hot paths:
+
+* ``pbest_sign``: ``cdr.sign_pbest`` of a serialised /swarm/pbest message (next seq,
+  HMAC-SHA256, patch), for a message of ``--particles`` personal bests of the Table II
+  dimension (24);
+* ``pbest_verify``: ``cdr.parse_pbest_header`` + ``auth.Verifier.check`` of such a
+  message (what intake does before anything else);
+* ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys);
+* ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's key minus the same without
+  (the tag alone), ``cmd_verify``: ``auth.command_ok`` on the bridge.
+
+Numbers are medians over repeats; the machine is shared, so compare within one run.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import struct
+import sys
+import time
+from pathlib import Path
+from typing import Any, Callable
+
+from rclpy.serialization import serialize_message
+from swarm_msgs.msg import Candidate, PersonalBests
+
+from swarm_pso_node import auth
+from swarm_pso_node.cdr import TwistStampedTemplate, parse_pbest_header, sign_pbest
+
+
+def _per_call_us(fn: Callable[[int], Any], n: int, repeats: int) -> float:
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for i in range(n):
+            fn(i)
+        times.append((time.perf_counter() - t0) / n * 1e6)
+    return statistics.median(times)
+
+
+def message(particles: int, dim: int = 24) -> bytes:
+    msg = PersonalBests(robot='robot_1', robot_index=1, epoch=0, iteration=7, round=0)
+    msg.candidates = [Candidate(particle=p, born=6, is_pbest=True, position=[0.1 * p] * dim,
+                                count=3, mean=0.4, m2=0.01) for p in range(particles)]
+    return bytes(serialize_message(msg))
+
+
+def bench(particles: int, n: int, repeats: int) -> list[dict[str, Any]]:
+    keys = auth.generate_keys(4)
+    signer = auth.Signer(keys['robot_1'])
+    raw = message(particles)
+    signed = [sign_pbest(raw, signer) for _ in range(n)]
+    rows = []
+
+    def row(name: str, us: float, size: int) -> None:
+        rows.append({'name': f'auth_{name}', 'us_per_msg': round(us, 3), 'bytes': size,
+                     'particles': particles})
+        print(f'auth_{name:<24} {us:8.2f} us per message ({size} bytes)', file=sys.stderr,
+              flush=True)
+
+    row('pbest_sign', _per_call_us(lambda i: sign_pbest(raw, signer), n, repeats), len(raw))
+
+    verifier = [auth.Verifier(keys)]
+
+    def verify(i: int) -> None:
+        head = parse_pbest_header(signed[i])
+        assert verifier[0].check('robot_1', head[6], signed[i], head[7]) is None
+    times = []
+    for _ in range(repeats):
+        verifier[0] = auth.Verifier(keys)     # fresh: every seq is new, none is a replay
+        times.append(_per_call_us(verify, n, 1))
+    row('pbest_verify', statistics.median(times), len(raw))
+    v = auth.Verifier(keys)
+    row('pbest_reject_unsigned',
+        _per_call_us(lambda i: v.check('robot_1', 1, raw, parse_pbest_header(raw)[7]), n,
+                     repeats), len(raw))
+
+    plain = TwistStampedTemplate('robot_1/base_link')
+    tagged = TwistStampedTemplate('robot_1/base_link', keys['robot_1'])
+    stamps = [struct.pack('<iI', i // 8, (i % 8) * 128_000_000) for i in range(n)]
+    t_plain = _per_call_us(lambda i: plain.set(stamps[i], 0.05, 0.3), n, repeats)
+    t_tagged = _per_call_us(lambda i: tagged.set(stamps[i], 0.05, 0.3), n, repeats)
+    row('cmd_sign', t_tagged - t_plain, len(tagged.buf))
+    frames = [tagged.set(stamps[i], 0.05, 0.3)[16:16 + len('robot_1/base_link#') + 32]
+              for i in range(n)]
+    key = keys['robot_1']
+    row('cmd_verify', _per_call_us(lambda i: auth.command_ok(key, frames[i], stamps[i], 0.05, 0.3),
+                                   n, repeats), len(tagged.buf))
+    return rows
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument('--quick', action='store_true', help='fewer repeats')
+    ap.add_argument('--json', metavar='FILE', help='write the rows as a JSON list')
+    ap.add_argument('--particles', type=int, default=6,
+                    help='personal bests per message (Table II: 24 particles / 4 robots = 6)')
+    args = ap.parse_args(argv)
+    n, repeats = (2000, 3) if args.quick else (20000, 7)
+    rows = bench(args.particles, n, repeats)
+    for r in rows:
+        print(f"{r['name']:<28} {r['us_per_msg']:8.2f} us/msg  ({r['bytes']} B)")
+    if args.json:
+        Path(args.json).write_text(json.dumps(rows, indent=2))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
