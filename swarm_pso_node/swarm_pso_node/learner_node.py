@@ -65,7 +65,7 @@ from .waitloop import WaitLoop
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
 LEARNER_KEYS = {'': ('robots', 'seed', 'auth'), 'arena': ('profile', 'control_period', 'scatter_s'),
-                'controller': None, 'learning': None, 'optimiser': None}
+                'controller': None, 'learning': None, 'optimiser': None, 'faults': None}
 
 NODE_PARAMS = {
     'robot_index': experiment.Param(-1, 'index k of robot_<k>; -1: from the namespace', -1, 199),

@@ -351,8 +351,11 @@ def test_final_pool_is_re_tested_before_the_final_test() -> None:
     assert len(pool) == 3 and all(c['retest_runs'] == 2 for c in pool)
     chosen = max(pool, key=lambda c: c['retest_mean'])
     assert finals[0]['best_retest_mean'] == chosen['retest_mean']
-    # 3 candidates x 2 runs spread over 3 robots: two re-test runs each
-    assert sorted(sum(len(v) for v in f['pool_samples'].values()) for f in finals) == [2, 2, 2]
+    # 3 candidates x 2 runs, each on the two robots other than its claimant
+    assert sum(len(v) for f in finals for v in f['pool_samples'].values()) == 6
+    for f in finals:
+        assert all(pool[int(j)]['robot'] != f['robot'] and len(v) == 1
+                   for j, v in f['pool_samples'].items())
     assert finals[0]['in_run_best']['estimate'] == pool[0]['estimate']
     none = run_batch([(smoke(**{'learning.pool_runs': 0}), 4)], final_physics='batch')[0]
     assert none.records[0][-1]['selection'] == 'estimate'

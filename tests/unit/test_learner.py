@@ -179,24 +179,35 @@ def test_final_pool_is_retested_and_the_best_retested_mean_is_final_tested():
     assert len(pool) == 6                               # the whole final pool: 6 personal bests
     assert [p['estimate'] for p in pool] == sorted((p['estimate'] for p in pool), reverse=True)
     assert all(len(v) == 4 for v in samples.values())   # 4 runs each, spread over the robots
-    means = [float(np.mean(samples[j])) for j in range(6)]
-    best = int(np.argmax(means))
+    # Never re-tested by its claimant; the score is the median of the others' means
+    # (the lower middle one of an even count).
+    scores = []
+    for j in range(6):
+        by = {r['robot']: r['pool_samples'][str(j)] for r in recs if str(j) in r['pool_samples']}
+        assert pool[j]['robot'] not in by and len(by) == 2
+        means = sorted(float(np.mean(v)) for v in by.values())
+        scores.append(means[0])
+        assert pool[j]['retest_mean'] == pytest.approx(means[0])
+        assert pool[j]['retest_by'] == sorted(by)
+    best = int(np.argmax(scores))
     for r in recs:                                      # everyone agrees, on the right one
         assert r['selection'] == 'retest'
         assert r['pool'] == pool
-        assert r['best_retest_mean'] == pytest.approx(means[best])
+        assert r['best_retest_mean'] == pytest.approx(scores[best])
         assert r['best_position'] == learners[0].final_pool()[best][3].position.tolist()
         assert r['in_run_best']['estimate'] == pool[0]['estimate']
     assert len({r['step'] for r in recs}) == 1          # the final test started together
 
 
 def test_pool_of_one_with_idle_slots_keeps_the_robots_in_step():
-    exp = _exp(pool_size=1, pool_runs=5)                # 5 runs on 3 robots: 2, 2, 1 + idle
+    exp = _exp(pool_size=1, pool_runs=5)                # 5 runs on the 2 others: 3, 2 + idle
     learners = _learners(exp)
     _world(learners, 20000)
     recs, pool, samples = _pool_table(learners)
     assert len(pool) == 1 and len(samples[0]) == 5
-    assert [len(r['pool_samples'].get('0', [])) for r in recs] == [2, 2, 1]
+    runs = {r['robot']: len(r['pool_samples'].get('0', [])) for r in recs}
+    assert runs.pop(pool[0]['robot']) == 0                # the claimant does not confirm itself
+    assert sorted(runs.values()) == [2, 3]
     assert len({r['step'] for r in recs}) == 1
     assert all(r['best_position'] == r['in_run_best']['position'] for r in recs)
 

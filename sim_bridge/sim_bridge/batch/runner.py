@@ -41,7 +41,9 @@ import yaml
 
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.evaluation import steps_for
-from swarm_pso_node.learning.learner import (final_record, pbest_diversity, pool_choice, rank_pool,
+from swarm_pso_node.learning.faults import lie
+from swarm_pso_node.learning.learner import (final_record, pbest_diversity, pool_choice, pool_slots,
+                                             rank_pool,
                                               robot_seeds)
 from swarm_pso_node.learning.neighbourhood import robot_neighbours
 from swarm_pso_node.learning.optimisers import make_agent
@@ -198,7 +200,7 @@ class _Run:
         for k, agent in enumerate(self.agents):
             msg = agent.share()
             msg.epoch = 0
-            msgs[k] = msg
+            msgs[k] = self._lie(msg)
         c0 = self.configs[0]
         diversity = pbest_diversity(msgs, self.dim)
         for k, agent in enumerate(self.agents):
@@ -211,6 +213,13 @@ class _Run:
         self.round_done = [False] * self.n
         if all(a.iteration >= self.iterations for a in self.agents):
             self._start_final()
+
+    def _lie(self, msg: ShareMessage, pool_result: bool = False) -> ShareMessage:
+        """A liar's message (fault injection, learning/faults.py), as RobotLearner sends it."""
+        c = self.configs[msg.sender_index]
+        if msg.sender_index not in c.liars:
+            return msg
+        return lie(msg, c.lie, set(c.liars), c.optimiser.particles_per_robot, pool_result)
 
     def _record(self, k: int, iteration: int, neighbours: list[int],
                 diversity: dict[str, Any]) -> None:
@@ -248,10 +257,7 @@ class _Run:
         if total == 0:
             self._start_final_test(self.in_run_best['position'], self.in_run_best['estimate'])
             return
-        per_robot = -(-total // self.n)
-        self.pool_slots = [[r // learn['pool_runs'] if r < total else None
-                            for r in range(per_robot * self.n) if r % self.n == k]
-                           for k in range(self.n)]
+        self.pool_slots = pool_slots(self.pool, learn['pool_runs'], self.n)
         self.phase = 'pool'
 
     def _choose_from_pool(self) -> None:
@@ -263,8 +269,9 @@ class _Run:
                 stats = RunningStats()
                 stats.extend(self.pool_samples[k][c])
                 reports.append(CandidateReport(rep.id, np.asarray(rep.position), stats, False))
-            results[k] = ShareMessage(f'robot_{k}', k, 0, self.iterations, 0, True, reports)
-        self.pool_choice = pool_choice(self.pool, results)
+            results[k] = self._lie(ShareMessage(f'robot_{k}', k, 0, self.iterations, 0, True,
+                                                reports), pool_result=True)
+        self.pool_choice = pool_choice(self.pool, results, self.n)
         est, _n, _robot, rep = self.pool[self.pool_choice['index']]
         self._start_final_test([float(v) for v in rep.position], est)
 

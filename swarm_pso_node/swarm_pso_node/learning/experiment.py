@@ -18,6 +18,7 @@ import yaml
 
 from .controller import CONTROLLER_KINDS, controller_dimension
 from .evaluation import TASKS, steps_for
+from .faults import LIES
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
 from .optimisers.base import BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig
@@ -40,6 +41,17 @@ class Param:
             raise ValueError(f'{name}: a value is required')
         kind = type(self.default) if self.default is not None else float
         try:
+            if kind is list:
+                # A list of non-negative integers (robot indices), e.g. faults.liars.
+                if isinstance(value, (str, bytes, dict)) or not hasattr(value, '__iter__'):
+                    raise TypeError
+                items = list(value)
+                if any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in items):
+                    raise ValueError(f'{name}: expected a list of robot indices, got {value!r}')
+                v = sorted(set(items))
+                if len(v) != len(items):
+                    raise ValueError(f'{name}: repeated index in {value!r}')
+                return v
             if kind is bool:
                 if not isinstance(value, bool):
                     raise TypeError
@@ -61,7 +73,8 @@ class Param:
         except (TypeError, ValueError) as exc:
             if isinstance(exc, ValueError) and str(exc).startswith(name):
                 raise
-            raise ValueError(f'{name}: expected {kind.__name__}, got {value!r}') from None
+            what = 'a list of robot indices' if kind is list else kind.__name__
+            raise ValueError(f'{name}: expected {what}, got {value!r}') from None
         if self.choices is not None and v not in self.choices:
             raise ValueError(f'{name}: must be one of {list(self.choices)}, got {v!r}')
         if self.low is not None and v < self.low:
@@ -134,6 +147,12 @@ PARAMETERS: dict[str, dict[str, Param]] = {
                                  "robot senses, noise and bias included) or 'original' (the true "
                                  "activations, Pugh 2009 Sec. 4.1; simulation only)",
                                  choices=('measured', 'original')),
+    },
+    'faults': {
+        'liars': Param([], 'fault injection: robots (indices) that lie in every message they '
+                       'share (learning/faults.py); the swarm must not be captured by them'),
+        'lie': Param('poison', 'how liars lie: inflate (claim fitness 1.0 for their personal '
+                     'bests) or poison (claim 1.0 for a standing-still controller)', choices=LIES),
     },
     'optimiser': {
         'algorithm': Param(_OPT.algorithm, 'optimiser', choices=tuple(sorted(ALGORITHMS))),
@@ -247,6 +266,9 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
             if steps_for(learn['randomise_s'], period) + steps_for(learn[span], period) > scatter:
                 raise ValueError(f'arena.scatter_s must cover learning.randomise_s + '
                                  f'learning.{span} (an evaluation between two re-placements)')
+    bad = [k for k in out['faults']['liars'] if k >= out['robots']]
+    if bad:
+        raise ValueError(f"faults.liars: no robot {bad[0]} among {out['robots']} robots")
     if learn['barrier_timeout_s'] < learn['exchange_s']:
         raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
     return out
@@ -292,6 +314,7 @@ def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,
                          deploy=deploy_weights is not None, deploy_weights=deploy_weights,
                          max_wheel_change=max_wheel_change, controller=kind,
                          scatter_steps=scatter_steps(exp),
+                         liars=list(exp['faults']['liars']), lie=exp['faults']['lie'],
                          optimiser=opt, **exp['learning'])
 
 

@@ -14,14 +14,15 @@ or deploy (run fixed weights, no learning).
 Final-pool selection (lecture W11: "best candidate solution in the final pool selected
 based on 5 runs of 30 s each; performance tested over 40 runs"): all robots rank the
 same personal bests (their final messages) by their learning estimate, take the top
-``pool_size`` (0: all), and share out ``pool_runs`` runs of each over the robots, run
-r (candidate r // pool_runs) on robot r % N. Every robot does the same number of slots
-(a slot beyond the last run is spent standing still), so all finish in the same step
-and the barrier that follows is as deterministic as the iteration barrier. Each robot
-then broadcasts its re-test samples (a ``final`` message of iteration ``iterations``,
-reports not personal bests) and, once all are in, every robot picks the candidate with
-the highest re-tested mean (ties: the better learning estimate) and runs the final
-test of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested. With
+``pool_size`` (0: all), and share out ``pool_runs`` runs of each over the robots other
+than its claimant (``pool_slots``: a claim counts only once others confirm it). Every
+robot does the same number of slots (a slot beyond its last run is spent standing
+still), so all finish in the same step and the barrier that follows is as deterministic
+as the iteration barrier. Each robot then broadcasts its re-test samples (a ``final``
+message of iteration ``iterations``, reports not personal bests) and, once all are in,
+every robot picks the candidate with the highest robust re-test score (``pool_choice``:
+the median of the other robots' means, so neither the claimant nor one lying evaluator
+decides; ties: the better learning estimate) and runs the final test of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested. With
 ``optimiser.homogeneous`` nothing is re-tested: the replicas' personal bests are not on the
 wire, and every robot tests its replica's best (the same on all).
 
@@ -41,6 +42,7 @@ import numpy as np
 from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
 from .evaluation import TASKS, EvaluationCycle, steps_for
+from .faults import LIES, lie
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
 from .optimisers.base import EvalTask, OptimiserConfig
@@ -78,6 +80,8 @@ class LearnerConfig:
     max_wheel_change: float = 0.0         # motor rate limit per step, fraction of full speed
     deploy: bool = False
     deploy_weights: list[float] | None = None
+    liars: list[int] = field(default_factory=list)   # fault injection (faults.py)
+    lie: str = 'poison'
     optimiser: OptimiserConfig = field(default_factory=OptimiserConfig)
 
     def validate(self) -> None:
@@ -101,6 +105,8 @@ class LearnerConfig:
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
         need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
         need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
+        need(all(0 <= k < self.n_robots for k in self.liars), 'liars must be robot indices')
+        need(self.lie in LIES, f'lie must be one of {LIES}, got {self.lie!r}')
         need(self.task in TASKS, f'task must be one of {TASKS}, got {self.task!r}')
         need(self.fitness_sensing in ('measured', 'original'),
              f"fitness_sensing must be 'measured' or 'original', got {self.fitness_sensing!r}")
@@ -151,7 +157,8 @@ def rank_pool(messages: dict[int, ShareMessage]) -> list[tuple[float, int, int, 
     best learning estimate first.
 
     Every robot ranks the same messages, so all agree on the pool and its order (ties:
-    the older candidate, then the lower robot index).
+    the older candidate, then the lower robot index). ``robot`` is the claimant: the
+    owner of the particle (validation drops personal bests claimed for another's).
     """
     ranked = []
     for i, msg in sorted(messages.items()):
@@ -168,23 +175,55 @@ def rank_pool(messages: dict[int, ShareMessage]) -> list[tuple[float, int, int, 
     return unique
 
 
+def pool_slots(pool: list[tuple[float, int, int, CandidateReport]], runs: int,
+               n_robots: int) -> list[list[int | None]]:
+    """Per robot, its re-test slots: pool indices in order, None = stand still.
+
+    The ``runs`` of a candidate go to the robots after its claimant in ring order,
+    skipping the claimant (claimant c: c + 1, c + 2, ... mod N; all to the only robot of
+    a one-robot swarm): as many distinct evaluators as there can be, for the median, and
+    even loads when every robot claims as many candidates (the whole pool). Every robot
+    gets as many slots as the busiest one, so all end in the same step.
+    """
+    slots: list[list[int | None]] = [[] for _ in range(n_robots)]
+    for j, (_est, _n, claimant, _rep) in enumerate(pool):
+        others = [(claimant + i) % n_robots for i in range(1, n_robots)] or [claimant]
+        for r in range(runs):
+            slots[others[r % len(others)]].append(j)
+    longest = max(len(s) for s in slots)
+    return [s + [None] * (longest - len(s)) for s in slots]
+
+
+def robust_score(means: list[float]) -> float:
+    """The merge of several evaluators' means: the median, the lower middle one for an
+    even count, so that one evaluator (or one of two) claiming too much decides nothing."""
+    ordered = sorted(means)
+    return ordered[(len(ordered) - 1) // 2]
+
+
 def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
-                results: dict[int, ShareMessage]) -> dict[str, Any]:
-    """The pool candidate with the best re-tested mean over everyone's re-test results
-    (merged in robot order): {'by': 'retest' | 'estimate', 'index', 'pool': table}."""
-    stats: dict[tuple[int, int], RunningStats] = {}
+                results: dict[int, ShareMessage], n_robots: int) -> dict[str, Any]:
+    """The pool candidate with the best robust re-test score over everyone's re-test
+    results: per candidate, each evaluator's own mean (the claimant's left out unless it
+    is the only robot), merged by ``robust_score``. {'by': 'retest' | 'estimate',
+    'index', 'pool': table}; 'estimate' when no candidate was confirmed by anyone."""
+    per: dict[tuple[int, int], dict[int, RunningStats]] = {}
     for i in sorted(results):
         for rep in results[i].reports:
-            key = (rep.id.particle, rep.id.born)
-            stats[key] = stats.get(key, RunningStats()).merged(rep.stats)
-    table, retests = [], []
+            by = per.setdefault((rep.id.particle, rep.id.born), {})
+            by[i] = by.get(i, RunningStats()).merged(rep.stats)
+    table, scores = [], []
     for est, n, sender, rep in pool:
-        st = stats.get((rep.id.particle, rep.id.born), RunningStats())
-        retests.append(st)
+        evals = {i: st for i, st in per.get((rep.id.particle, rep.id.born), {}).items()
+                 if st.n > 0 and (i != sender or n_robots == 1)}
+        runs = sum(st.n for st in evals.values())
+        score = robust_score([st.mean for st in evals.values()]) if evals else None
+        scores.append(RunningStats(runs, score, 0.0) if evals else RunningStats())
         table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
                       'estimate': est, 'estimate_samples': n,
-                      'retest_mean': st.mean if st.n else None, 'retest_runs': st.n})
-    best = best_mean_index(retests)
+                      'retest_mean': score, 'retest_runs': runs,
+                      'retest_by': [f'robot_{i}' for i in sorted(evals)]})
+    best = best_mean_index(scores)
     return {'by': 'retest' if best is not None else 'estimate',
             'index': 0 if best is None else best, 'pool': table}
 
@@ -356,8 +395,7 @@ class RobotLearner:
         if task is None:
             msg = self.agent.share()
             msg.epoch = self.epoch
-            self.outbox.append(msg)
-            self.last_share = msg
+            self.last_share = self._emit(msg)
             self.wait_start_step = self.step
             self.wait_start_time = self.time
             self.neighbours = []
@@ -366,6 +404,15 @@ class RobotLearner:
         self.task = task
         self.cycle.start(task.position)
         self.phase = 'evaluating'
+
+    def _emit(self, msg: ShareMessage, pool_result: bool = False) -> ShareMessage:
+        """Send ``msg`` (a liar of the fault injection sends its lie instead, and keeps to
+        it, so that every robot, the liar too, sees the same messages)."""
+        c = self.config
+        if self.index in c.liars:
+            msg = lie(msg, c.lie, set(c.liars), c.optimiser.particles_per_robot, pool_result)
+        self.outbox.append(msg)
+        return msg
 
     def _evaluation_done(self, fitness: float) -> None:
         if self.phase == 'pool_test':
@@ -543,9 +590,7 @@ class RobotLearner:
         if total == 0:
             self._start_final_test(pos, est)
             return
-        per_robot = -(-total // c.n_robots)
-        self.pool_slots = [r // c.pool_runs if r < total else None
-                           for r in range(per_robot * c.n_robots) if r % c.n_robots == self.index]
+        self.pool_slots = pool_slots(self.pool, c.pool_runs, c.n_robots)[self.index]
         self.pool_samples = {}
         self.cycle.set_eval_s(c.final_eval_s)    # same cycle: the motors do not reset
         self.phase = 'pool_test'
@@ -573,8 +618,7 @@ class RobotLearner:
             reports.append(CandidateReport(rep.id, np.asarray(rep.position).copy(), st, False))
         msg = ShareMessage(self.name, self.index, self.epoch, self.config.iterations, 0, True,
                            reports)
-        self.outbox.append(msg)
-        self.pool_results[self.index] = msg
+        self.pool_results[self.index] = self._emit(msg, pool_result=True)
         self.wait_start_step = self.step
         self.phase = 'pool_wait'
 
@@ -589,7 +633,7 @@ class RobotLearner:
         return True
 
     def _choose_from_pool(self) -> None:
-        self.pool_choice = pool_choice(self.pool, self.pool_results)
+        self.pool_choice = pool_choice(self.pool, self.pool_results, self.config.n_robots)
         j = self.pool_choice['index']
         self._start_final_test(np.asarray(self.pool[j][3].position), self.pool[j][0])
 

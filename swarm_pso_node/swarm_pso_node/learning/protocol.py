@@ -62,6 +62,8 @@ def validation_error(msg: ShareMessage, *, dim: int, n_robots: int, n_particles:
     for rep in msg.reports:
         if not (0 <= rep.id.particle < n_particles) or rep.id.born < 0:
             return f'candidate {rep.id} out of range'
+        if rep.is_pbest and rep.id.particle // max(n_particles // n_robots, 1) != msg.sender_index:
+            return f'personal best {rep.id} claimed for a particle of another robot'
         if rep.id.born > msg.iteration:
             return f'candidate {rep.id} born after the message iteration {msg.iteration}'
         pos = np.asarray(rep.position, dtype=float)

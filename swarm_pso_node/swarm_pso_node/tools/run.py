@@ -83,6 +83,7 @@ def prepare(args: argparse.Namespace) -> int:
     learner['controller'] = exp['controller']
     learner['learning'] = exp['learning']
     learner['optimiser'] = exp['optimiser']
+    learner['faults'] = exp['faults']
     learner['output_dir'] = str(out.resolve())
     keys_file = _keys(out, exp) if args.engine == 'ros' else ''
     learner['auth'] = exp['auth']
@@ -148,7 +149,7 @@ def _flatten(d: dict[str, Any], prefix: str = '') -> dict[str, Any]:
     for k, v in d.items():
         if isinstance(v, dict):
             flat.update(_flatten(v, f'{prefix}{k}.'))
-        elif v is not None:
+        elif v is not None and v != []:        # an empty list: the default (no ROS type)
             flat[f'{prefix}{k}'] = v
     return flat
 
