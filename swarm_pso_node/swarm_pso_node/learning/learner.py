@@ -241,6 +241,7 @@ def final_record(robot: str, epoch: int, best: tuple[list[float], float],
             'best_retest_mean': retest['retest_mean'] if retest else None,
             'best_retest_runs': retest['retest_runs'] if retest else 0,
             'selection': choice['by'] if choice is not None else 'estimate',
+            'pool_index': choice['index'] if choice is not None else None,   # row of 'pool'
             'in_run_best': in_run_best,
             'pool': choice['pool'] if choice is not None else [],
             'pool_samples': {str(j): v for j, v in sorted(pool_samples.items())},
