@@ -264,3 +264,40 @@ def fill_message(msg_cls: type, seed: int = 1) -> Any:
 def lines_matching(text: str, needle: str) -> Iterable[str]:
     """Lines of ``text`` containing ``needle`` (for readable assertions on tool output)."""
     return [line for line in text.splitlines() if needle in line]
+
+
+# --------------------------------------------------------------------------------------
+# Unwritable folders
+# --------------------------------------------------------------------------------------
+
+class ReadOnlyDir:
+    """``with ReadOnlyDir(path) as d``: an existing folder nobody can write into.
+
+    For a normal user ``chmod 500`` is enough; root ignores permissions, so as root the
+    folder becomes a read-only tmpfs mount (unmounted on exit). Skips the test when
+    neither works (root without mount rights)."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._mounted = False
+
+    def __enter__(self) -> Path:
+        import pytest
+        self.path.mkdir(parents=True, exist_ok=True)
+        if os.geteuid() != 0:
+            os.chmod(self.path, 0o500)
+        else:
+            res = subprocess.run(['mount', '-t', 'tmpfs', '-o', 'ro,size=64k', 'tmpfs',
+                                  str(self.path)], capture_output=True, text=True)
+            if res.returncode != 0:
+                pytest.skip(f'root cannot mount a read-only tmpfs here: {res.stderr.strip()}')
+            self._mounted = True
+        if os.access(self.path, os.W_OK) and not self._mounted:
+            pytest.skip('cannot make a folder unwritable here')
+        return self.path
+
+    def __exit__(self, *exc: object) -> None:
+        if self._mounted:
+            subprocess.run(['umount', str(self.path)], check=False)
+        else:
+            os.chmod(self.path, 0o700)

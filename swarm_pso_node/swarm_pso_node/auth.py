@@ -57,13 +57,19 @@ def write_keys_file(path: str | Path, keys: dict[str, bytes]) -> Path:
     text = ('# swarm-learning per-robot keys: robot_<k> <hex key>. Keep secret (mode 0600).\n'
             + ''.join(f'{name} {key.hex()}\n' for name, key in
                       sorted(keys.items(), key=lambda kv: int(kv[0].split('_')[1]))))
-    fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    try:
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    except OSError as exc:
+        raise OSError(exc.errno, exc.strerror, str(path)) from None    # name the real file
     try:
         with os.fdopen(fd, 'w') as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise OSError(exc.errno, exc.strerror, str(path)) from None
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise

@@ -169,3 +169,17 @@ def test_collect_on_a_full_disk_names_the_path(tmp_path, ros_env, what):
     assert res.returncode == 4, res.stdout + res.stderr
     assert res.stderr.strip() == f'run_swarm: cannot write {out}/{what}: No space left on device'
     assert (out / 'robot_0.jsonl').read_bytes() == before
+
+
+@pytest.mark.parametrize('engine', ['ros', 'batch'])
+def test_an_unwritable_run_folder_is_one_line_and_exit_4(tmp_path, ros_env, engine):
+    import helpers
+    with helpers.ReadOnlyDir(tmp_path / 'ro') as out:
+        res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--out', str(out),
+                              '--engine', engine], env=_env(ros_env), capture_output=True,
+                             text=True, timeout=120)
+        assert res.returncode == 4, res.stdout + res.stderr
+        errors = [ln for ln in res.stderr.splitlines() if ln.strip()]
+        assert len(errors) == 1 and f'cannot write {out}/' in errors[0], res.stderr
+        assert 'Traceback' not in res.stdout + res.stderr
+        assert list(out.iterdir()) == []                  # nothing half-written left

@@ -100,19 +100,23 @@ def test_record_writer_full_disk_names_the_path_and_keeps_lines_whole(tmp_path):
 
 
 def test_atomic_write_error_names_the_path(tmp_path):
-    target = tmp_path / 'ro' / 'summary.json'
-    (tmp_path / 'ro').mkdir()
-    (tmp_path / 'ro' / 'summary.json').write_text('old')
-    os.chmod(tmp_path / 'ro', 0o500)
-    try:
-        if os.access(tmp_path / 'ro', os.W_OK):
-            pytest.skip('running as root: permissions do not stop writes')
+    import helpers
+    with helpers.ReadOnlyDir(tmp_path / 'ro') as ro:
+        target = ro / 'summary.json'
         with pytest.raises(OSError) as err:
             atomic_write_text(target, 'new')
         assert err.value.filename == str(target)
-        assert target.read_text() == 'old'
-    finally:
-        os.chmod(tmp_path / 'ro', 0o700)
+        assert not target.exists() and list(ro.iterdir()) == []
+
+
+def test_keys_file_write_error_names_the_keys_file(tmp_path):
+    import helpers
+
+    from swarm_pso_node import auth
+    with helpers.ReadOnlyDir(tmp_path / 'ro') as ro:
+        with pytest.raises(OSError) as err:
+            auth.write_keys_file(ro / 'keys.txt', auth.generate_keys(2))
+        assert err.value.filename == str(ro / 'keys.txt')
 
 
 def test_summary_shows_restarts_rejections_and_completeness(tmp_path):

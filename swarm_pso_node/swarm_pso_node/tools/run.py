@@ -288,12 +288,19 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     if summary.get('restarts'):
         print('restarts: ' + ', '.join(f"{r['robot']} at iteration {r['iteration']}"
                                        for r in summary['restarts']))
-    flood = sorted({s for r in summary.get('rejections', {}).values()
-                    for s in r.get('flood_senders', [])})
-    rejected = sum(r.get('messages_rejected', 0) for r in summary.get('rejections', {}).values())
-    if rejected or flood:
-        print(f'rejected inputs: {rejected}' + (f"; flood senders: {', '.join(flood)}"
-                                                if flood else ''))
+    per_robot = summary.get('rejections', {}).values()
+    flood = sorted({s for r in per_robot for s in r.get('flood_senders', [])})
+    rejected = sum(r.get('messages_rejected', 0) for r in per_robot)
+    kinds = {k: sum(r.get(k, 0) for r in per_robot) for k in (
+        'pbest_rejected', 'pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed',
+        'readings_rejected', 'poses_rejected', 'own_name_rejected')}
+    bridge = summary.get('bridge') or {}
+    cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands')}
+    if rejected or flood or any(cmds.values()):
+        detail = ', '.join(f'{v} {k}' for k, v in kinds.items() if v)
+        print(f'rejected inputs: {rejected}' + (f' ({detail})' if detail else '')
+              + (f"; flood senders: {', '.join(flood)}" if flood else '')
+              + ''.join(f'; bridge {k}: {v}' for k, v in cmds.items() if v))
     print(f'results in {out}/ (summary.json, fitness.png, diversity.png, best_controller.yaml, robot_<k>.jsonl)')
 
 
