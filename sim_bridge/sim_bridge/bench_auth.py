@@ -12,7 +12,10 @@ the bridge do on their hot paths:
   message (what intake does before anything else);
 * ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys);
 * ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's key minus the same without
-  (the tag alone), ``cmd_verify``: ``auth.command_ok`` on the bridge.
+  (the tag alone), ``cmd_verify``: ``auth.command_ok`` on the bridge;
+* ``bridge_cmd`` / ``bridge_cmd_noauth``: the sim bridge's whole handler of one received
+  command (``SimBridge._on_cmd_raw``: parse, range check, tag check, bookkeeping) in a
+  real bridge node (4 robots, no DDS traffic), with and without keys.
 
 Numbers are medians over repeats; the machine is shared, so compare within one run.
 """
@@ -20,6 +23,8 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
+import random
 import statistics
 import struct
 import sys
@@ -32,6 +37,7 @@ from swarm_msgs.msg import Candidate, PersonalBests
 
 from swarm_pso_node import auth
 from swarm_pso_node.cdr import TwistStampedTemplate, parse_pbest_header, sign_pbest
+from swarm_pso_node.tools.free_domain import REGISTRY, claim
 
 
 def _per_call_us(fn: Callable[[int], Any], n: int, repeats: int) -> float:
@@ -92,7 +98,44 @@ def bench(particles: int, n: int, repeats: int) -> list[dict[str, Any]]:
     key = keys['robot_1']
     row('cmd_verify', _per_call_us(lambda i: auth.command_ok(key, frames[i], stamps[i], 0.05, 0.3),
                                    n, repeats), len(tagged.buf))
+    for with_auth in (True, False):
+        us = _bridge_cmd_us(keys, n, repeats, with_auth)
+        row('bridge_cmd' + ('' if with_auth else '_noauth'), us, len(tagged.buf))
     return rows
+
+
+def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool) -> float:
+    """Microseconds per ``SimBridge._on_cmd_raw`` call for a robot's valid command."""
+    import tempfile
+
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.signals import SignalHandlerOptions
+
+    from .bridge_node import SimBridge
+    with tempfile.TemporaryDirectory() as tmp:
+        path = auth.write_keys_file(Path(tmp) / 'keys.txt', keys)
+        ctx = Context()
+        args = ['--ros-args', '-p', 'robots:=4', '-p', f'auth:={str(with_auth).lower()}',
+                '-p', f'keys_file:={path}', '-p', 'start_paused:=true']
+        # A domain of its own and no discovery beyond this host: nobody else is talked to.
+        os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+        domain = claim(os.getpid(), random.Random())
+        rclpy.init(args=args, context=ctx, domain_id=domain,
+                   signal_handler_options=SignalHandlerOptions.NO)
+        try:
+            bridge = SimBridge(context=ctx)
+            tpl = TwistStampedTemplate('robot_1/base_link', keys['robot_1'] if with_auth else None)
+            stamp = bridge._stamp
+            data = [tpl.set(stamp, 0.01 * (i % 5), 0.1) for i in range(n)]
+            us = _per_call_us(lambda i: bridge._on_cmd_raw(1, data[i]), n, repeats)
+            assert bridge.invalid_commands == 0 and bridge.unauthenticated_commands == 0
+            bridge.close()
+            bridge.destroy_node()
+        finally:
+            ctx.try_shutdown()
+            (REGISTRY / str(domain)).unlink(missing_ok=True)
+    return us
 
 
 def main(argv: list[str] | None = None) -> int:

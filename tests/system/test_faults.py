@@ -183,3 +183,54 @@ def test_an_unwritable_run_folder_is_one_line_and_exit_4(tmp_path, ros_env, engi
         assert len(errors) == 1 and f'cannot write {out}/' in errors[0], res.stderr
         assert 'Traceback' not in res.stdout + res.stderr
         assert list(out.iterdir()) == []                  # nothing half-written left
+
+
+# An outside process on the swarm's domain, without keys: personal bests under robot_1's
+# name claiming 0.99 for the poison controller (all weights 0), and wheel commands for
+# robot_0 (full of +1e308, or plausible with a made-up tag), 20 times a second.
+FORGER = '''
+import time, rclpy
+from geometry_msgs.msg import TwistStamped
+from swarm_msgs.msg import Candidate, PersonalBests
+from swarm_pso_node.qos import COMMAND_QOS, PBEST_QOS
+rclpy.init()
+node = rclpy.create_node("forger")
+pbest = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)
+cmd = node.create_publisher(TwistStamped, "/robot_0/cmd_vel", COMMAND_QOS)
+end = time.monotonic() + 300
+it = 0
+while time.monotonic() < end:
+    m = PersonalBests(robot="robot_1", robot_index=1, iteration=it % 3, round=0)
+    m.candidates = [Candidate(particle=2, born=0, is_pbest=True, position=[0.0] * 24,
+                              count=5, mean=0.99, m2=0.0)]
+    pbest.publish(m)
+    for linear, frame in ((1e308, "robot_0/base_link"), (0.05, "robot_0/base_link#" + "ab" * 16)):
+        c = TwistStamped()
+        c.header.frame_id = frame
+        c.twist.linear.x = linear
+        cmd.publish(c)
+    it += 1
+    time.sleep(0.05)
+'''
+
+
+def test_outside_forgeries_are_dropped_and_counted(tmp_path, ros_env):
+    out = tmp_path / 'run'
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=6')
+    forger = subprocess.Popen([sys.executable, '-c', FORGER], env=_env(ros_env),
+                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              start_new_session=True)
+    try:
+        log = _finish(proc)
+    finally:
+        os.killpg(forger.pid, signal.SIGKILL)
+        forger.wait()
+    assert proc.returncode == 0, log
+    summary = json.loads((out / 'summary.json').read_text())
+    for k in (0, 2):                       # robot_1's neighbours heard the forgeries
+        rej = summary['rejections'][f'robot_{k}']
+        assert rej['pbest_unauthenticated'] > 0 and rej['messages_rejected'] > 0, rej
+    assert summary['bridge']['invalid_commands'] > 0, summary['bridge']
+    assert summary['bridge']['unauthenticated_commands'] > 0, summary['bridge']
+    assert any(v != 0.0 for v in summary['best_position'])     # not the poison
+    assert 'rejected inputs:' in log and 'pbest_unauthenticated' in log, log
