@@ -1,6 +1,7 @@
 """The learner node: lockstep answers, shared candidates, validation, parameters, signals."""
 from __future__ import annotations
 
+import json
 import math
 import signal
 import struct
@@ -106,15 +107,18 @@ def test_lockstep_answers_share_candidates_and_finish(learner, rclpy_context):
         steps += 1
     assert not thread.is_alive(), 'the learner did not finish'
     # One particle per robot: 1 evaluation (2 steps), barrier (timeout: robot_1 is silent),
-    # the final announcement, the re-test of the final pool (its 3 of the 5 runs, robot_1
-    # is silent), its results, then the final test of 1 run of 2 steps.
+    # the final announcement, the re-test of the final pool (its own personal best only:
+    # all 5 runs are robot_1's, a claimant never confirms itself, so robot_0 stands still),
+    # its (empty) results, then the final test of 1 run of 2 steps.
     assert bridge.spin_until(lambda: bridge.pbests and bridge.status[-1].phase == 'done', 5)
     msg, pool = bridge.pbests[-2], bridge.pbests[-1]
     assert (msg.robot_index, msg.iteration, msg.final) == (0, 0, True)
     assert msg.candidates and all(len(c.position) == 24 for c in msg.candidates)
     assert any(c.is_pbest and c.count == 1 for c in msg.candidates)
     assert (pool.robot_index, pool.iteration, pool.final) == (0, 1, True)
-    assert [(c.is_pbest, c.count) for c in pool.candidates] == [(False, 3)]
+    assert list(pool.candidates) == []
+    final = [json.loads(r) for r in (out / 'robot_0.jsonl').read_text().splitlines()][-1]
+    assert final['selection'] == 'estimate'          # nobody else confirmed anything
     phases = [s.phase for s in bridge.status]
     assert 'evaluating' in phases and 'waiting' in phases and phases[-1] == 'done'
     records = (out / 'robot_0.jsonl').read_text().splitlines()
@@ -245,26 +249,31 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     for data in (raw, wrong_key, good, good):          # unsigned, wrong key, ok, replay
         bridge.pbest_pub.publish(data)
 
+    # (Unsigned messages of earlier tests' publishers in this domain may come on top.)
     def counted() -> bool:
-        return (node.verifier.unauthenticated, node.verifier.bad_tag,
-                node.verifier.replayed) == (1, 1, 1)
+        return (node.verifier.unauthenticated >= 1 and node.verifier.bad_tag == 1
+                and node.verifier.replayed == 1)
     assert bridge.spin_until(counted, 10), node.verifier.counts()
     for k in range(1, 4):
         bridge.step(k)
     assert 1 in node.learner.latest                     # the authentic one was used
-    assert node.learner.rejected == 0
     assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].pbest_replayed == 1, 5)
     st = bridge.status[-1]
-    assert (st.pbest_unauthenticated, st.pbest_bad_tag, st.messages_rejected) == (1, 1, 3)
+    assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 1
+    assert st.messages_rejected >= st.pbest_unauthenticated + 2
 
-    # What the learner itself sends verifies under its key, with growing seq.
+    # What the learner itself sends verifies under its key, with growing seq (unsigned
+    # robot_0 messages of earlier tests' publishers in this domain are left aside).
+    def signed() -> list:
+        return [m for m in bridge.pbests if m.seq > 0]
     k = 4
-    while not bridge.pbests and k < 200:
+    while len(signed()) < 2 and k < 400:
         bridge.step(k)
         k += 1
-    assert bridge.pbests, 'the learner shared nothing'
+    sent = signed()
+    assert len(sent) >= 2, 'the learner shared nothing signed'
     v = auth.Verifier(keys)
-    sent = bridge.pbests[0]
-    data = bytes(serialize_message(sent))
-    *_, seq, tag_at = parse_pbest_header(data)
-    assert seq == sent.seq > 0 and v.check('robot_0', seq, data, tag_at) is None
+    for m in sent:
+        data = bytes(serialize_message(m))
+        *_, seq, tag_at = parse_pbest_header(data)
+        assert seq == m.seq and v.check('robot_0', seq, data, tag_at) is None
