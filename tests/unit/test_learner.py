@@ -180,16 +180,16 @@ def test_final_pool_is_retested_and_the_best_retested_mean_is_final_tested():
     assert [p['estimate'] for p in pool] == sorted((p['estimate'] for p in pool), reverse=True)
     assert all(len(v) == 4 for v in samples.values())   # 4 runs each, spread over the robots
     # Never re-tested by its claimant; the score is the median of the others' means
-    # (the lower middle one of an even count).
+    # (of two: their mean).
     scores = []
     for j in range(6):
         by = {r['robot']: r['pool_samples'][str(j)] for r in recs if str(j) in r['pool_samples']}
         assert pool[j]['robot'] not in by and len(by) == 2
-        means = sorted(float(np.mean(v)) for v in by.values())
-        scores.append(means[0])
-        assert pool[j]['retest_mean'] == pytest.approx(means[0])
+        means = [float(np.mean(v)) for v in by.values()]
+        scores.append(sum(means) / 2)
+        assert pool[j]['retest_mean'] == pytest.approx(scores[-1])
         assert pool[j]['retest_by'] == sorted(by)
-    best = int(np.argmax(scores))
+    best = max(range(6), key=lambda j: (scores[j], -j))     # first in pool order on ties
     for r in recs:                                      # everyone agrees, on the right one
         assert r['selection'] == 'retest'
         assert r['pool'] == pool

@@ -46,11 +46,38 @@ def test_a_one_robot_swarm_confirms_itself():
     assert pool_slots(pool, 3, 1) == [[0, 0, 0]]
 
 
-def test_robust_score_is_the_lower_median():
+def test_robust_score_is_the_median():
     assert robust_score([0.2]) == 0.2
-    assert robust_score([1.0, 0.3]) == 0.3                    # one of two lying: no gain
-    assert robust_score([0.3, 1.0, 0.2]) == 0.3
-    assert robust_score([0.0, 0.4, 0.5, 0.45, 1.0]) == 0.45
+    assert robust_score([0.3, 1.0, 0.2]) == 0.3               # one of three lying up: no gain
+    assert robust_score([0.3, 0.0, 0.35]) == 0.3              # one of three lying down: none
+    assert robust_score([0.0, 0.4, 0.5, 0.45, 1.0]) == 0.45   # two of five: none
+    assert robust_score([0.0, 0.4]) == pytest.approx(0.2)     # one of two: halved, not sunk
+
+
+def test_three_robots_one_liar_deflating_everyone_else_cannot_pass_the_poison():
+    """Each honest candidate has two evaluators, one of them the liar reporting 0.0; the
+    poison's two are honest and measure its true 0.0."""
+    n = 3
+    msgs = {k: ShareMessage(f'robot_{k}', k, 0, 5, 0, True, [_rep(k, 1, 0.3 + 0.1 * k)])
+            for k in range(n)}
+    msgs[1] = faults.lie(msgs[1], 'poison', {1}, 1, pool_result=False)
+    pool = rank_pool(msgs)
+    assert pool[0][2] == 1                                  # the poison tops the estimates
+    truth = {j: (0.0 if pool[j][2] == 1 else 0.3) for j in range(n)}
+    slots = pool_slots(pool, 5, n)
+    lie_fn = {1: lambda j: 1.0 if pool[j][2] == 1 else 0.0}
+    choice = pool_choice(pool, _results(pool, slots, truth, lie_fn), n)
+    assert pool[choice['index']][2] != 1
+    assert not faults.is_poison(pool[choice['index']][3].position)
+
+
+def test_a_mean_outside_the_fitness_range_is_a_lie():
+    from swarm_pso_node.learning.fitness import FITNESS_RANGE
+    msg = ShareMessage('robot_1', 1, 0, 5, 0, True, [_rep(0, 3, -1.0, pbest=False)])
+    assert validation_error(msg, dim=4, n_robots=3, n_particles=6, iteration=5) is None
+    err = validation_error(msg, dim=4, n_robots=3, n_particles=6, iteration=5,
+                           fitness_range=FITNESS_RANGE)
+    assert err is not None and 'outside' in err
 
 
 def _results(pool, slots, truth, lying=None):

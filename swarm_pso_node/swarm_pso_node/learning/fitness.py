@@ -12,6 +12,10 @@ import math
 
 import numpy as np
 
+# Every task's F lies here (obstacle avoidance: a product of factors in [0, 1];
+# aggregation: a fraction of the robots). A shared mean outside it is a lie.
+FITNESS_RANGE = (0.0, 1.0)
+
 
 def step_fitness(left: float, right: float, proximity: np.ndarray) -> float:
     v = (abs(left) + abs(right)) / 2.0

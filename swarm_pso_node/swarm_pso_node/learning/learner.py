@@ -22,7 +22,8 @@ as the iteration barrier. Each robot then broadcasts its re-test samples (a ``fi
 message of iteration ``iterations``, reports not personal bests) and, once all are in,
 every robot picks the candidate with the highest robust re-test score (``pool_choice``:
 the median of the other robots' means, so neither the claimant nor one lying evaluator
-decides; ties: the better learning estimate) and runs the final test of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested. With
+among three or more decides; ties: the better learning estimate) and runs the final test
+of it. ``pool_runs = 0`` keeps the old rule: the highest estimate is tested. With
 ``optimiser.homogeneous`` nothing is re-tested: the replicas' personal bests are not on the
 wire, and every robot tests its replica's best (the same on all).
 
@@ -33,6 +34,7 @@ are marked stale and no longer waited for until they speak again).
 """
 from __future__ import annotations
 
+import statistics
 import time as wall_clock
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Callable
@@ -43,11 +45,12 @@ from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
 from .evaluation import TASKS, EvaluationCycle, steps_for
 from .faults import LIES, lie
+from .fitness import FITNESS_RANGE
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
 from .optimisers.base import EvalTask, OptimiserConfig
 from .protocol import CandidateReport, ShareMessage, validation_error
-from .stats import RunningStats, best_mean_index
+from .stats import RunningStats
 
 PHASES = ('evaluating', 'waiting', 'final_wait', 'pool_test', 'pool_wait', 'final_test', 'done',
           'deploy')   # see above
@@ -195,10 +198,13 @@ def pool_slots(pool: list[tuple[float, int, int, CandidateReport]], runs: int,
 
 
 def robust_score(means: list[float]) -> float:
-    """The merge of several evaluators' means: the median, the lower middle one for an
-    even count, so that one evaluator (or one of two) claiming too much decides nothing."""
-    ordered = sorted(means)
-    return ordered[(len(ordered) - 1) // 2]
+    """The merge of several evaluators' means: their median. With three or more
+    evaluators one liar among them (too high or too low) decides nothing; with two (a
+    three-robot swarm) it is their mean, so a liar who reports an honest candidate at 0
+    halves it but cannot sink it to the poison's true ~0 (the poison's own evaluators are
+    honest: its claimant never re-tests it). Two colluding liars among two evaluators
+    would win; that needs pool_runs >= 3 and N >= 4 to be ruled out."""
+    return float(statistics.median(means))
 
 
 def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
@@ -212,18 +218,17 @@ def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
         for rep in results[i].reports:
             by = per.setdefault((rep.id.particle, rep.id.born), {})
             by[i] = by.get(i, RunningStats()).merged(rep.stats)
-    table, scores = [], []
-    for est, n, sender, rep in pool:
+    table, best, best_score = [], None, None
+    for j, (est, n, sender, rep) in enumerate(pool):
         evals = {i: st for i, st in per.get((rep.id.particle, rep.id.born), {}).items()
                  if st.n > 0 and (i != sender or n_robots == 1)}
-        runs = sum(st.n for st in evals.values())
         score = robust_score([st.mean for st in evals.values()]) if evals else None
-        scores.append(RunningStats(runs, score, 0.0) if evals else RunningStats())
+        if score is not None and (best_score is None or score > best_score):
+            best, best_score = j, score          # first in pool order on a tie
         table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
                       'estimate': est, 'estimate_samples': n,
-                      'retest_mean': score, 'retest_runs': runs,
+                      'retest_mean': score, 'retest_runs': sum(st.n for st in evals.values()),
                       'retest_by': [f'robot_{i}' for i in sorted(evals)]})
-    best = best_mean_index(scores)
     return {'by': 'retest' if best is not None else 'estimate',
             'index': 0 if best is None else best, 'pool': table}
 
@@ -315,7 +320,7 @@ class RobotLearner:
         opt = self.config.optimiser
         err = validation_error(msg, dim=opt.dim, n_robots=self.config.n_robots,
                                n_particles=opt.particles_total, iteration=self.agent.iteration,
-                               max_lag=self.config.iterations + 1)
+                               max_lag=self.config.iterations + 1, fitness_range=FITNESS_RANGE)
         if err is not None:
             self.rejected += 1
             return False

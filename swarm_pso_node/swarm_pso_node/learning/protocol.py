@@ -47,11 +47,13 @@ class ShareMessage:
 
 
 def validation_error(msg: ShareMessage, *, dim: int, n_robots: int, n_particles: int,
-                     iteration: int, max_lag: int = 1_000_000) -> str | None:
+                     iteration: int, max_lag: int = 1_000_000,
+                     fitness_range: tuple[float, float] | None = None) -> str | None:
     """Why ``msg`` must be dropped, or None when it is acceptable.
 
     ``iteration`` is the receiver's current iteration; messages from the far future
-    (more than ``max_lag`` ahead) are treated as lies.
+    (more than ``max_lag`` ahead) are treated as lies; so are means outside
+    ``fitness_range`` (when given: the learner's tasks, fitness.FITNESS_RANGE).
     """
     if not (0 <= msg.sender_index < n_robots) or msg.sender != f'robot_{msg.sender_index}':
         return f'unknown sender {msg.sender!r} (index {msg.sender_index})'
@@ -77,4 +79,7 @@ def validation_error(msg: ShareMessage, *, dim: int, n_robots: int, n_particles:
             return f'personal best {rep.id} without samples'
         if not math.isfinite(rep.stats.mean):
             return f'candidate {rep.id} has a non-finite mean'
+        if (fitness_range is not None and rep.stats.n > 0
+                and not fitness_range[0] <= rep.stats.mean <= fitness_range[1]):
+            return f'candidate {rep.id} has a mean {rep.stats.mean} outside {fitness_range}'
     return None

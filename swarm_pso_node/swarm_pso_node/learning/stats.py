@@ -79,7 +79,7 @@ class RunningStats:
 
 def best_mean_index(stats: Iterable[RunningStats]) -> int | None:
     """Index of the highest mean among the statistics with samples (the first on ties);
-    None when none has a sample. The final-pool choice of every runner."""
+    None when none has a sample."""
     best, best_mean = None, -math.inf
     for j, st in enumerate(stats):
         if st.n > 0 and (best is None or st.mean > best_mean):
