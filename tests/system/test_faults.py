@@ -234,3 +234,20 @@ def test_outside_forgeries_are_dropped_and_counted(tmp_path, ros_env):
     assert summary['bridge']['unauthenticated_commands'] > 0, summary['bridge']
     assert any(v != 0.0 for v in summary['best_position'])     # not the poison
     assert 'rejected inputs:' in log and 'pbest_unauthenticated' in log, log
+
+
+def test_a_lying_robot_does_not_capture_the_swarm(tmp_path, ros_env):
+    """faults.liars through the ROS parameters: robot_1 claims 1.0 for the poison
+    controller; the others' re-tests do not confirm it, so it is not final-tested."""
+    out = tmp_path / 'run'
+    proc = _launch(out, ros_env, '--set', 'faults.liars=[1]', '--set', 'faults.lie=poison')
+    log = _finish(proc)
+    assert proc.returncode == 0, log
+    summary = json.loads((out / 'summary.json').read_text())
+    assert summary['in_run_best']['estimate'] == 1.0          # the lie topped the estimates
+    assert summary['selected']['by'] == 'retest'
+    assert any(v != 0.0 for v in summary['best_position'])     # not the poison
+    final = _records(out, 0)[-1]
+    chosen = final['pool'][final['pool_index']]
+    assert chosen['robot'] != 'robot_1'
+    assert all(r['robot'] not in r['retest_by'] for r in final['pool'])   # never by itself
