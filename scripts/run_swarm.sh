@@ -37,6 +37,8 @@ neighbourhood; then the final test of the best controller (40 runs of 20 s).
   --record [TOPICS] record the run's topics (all, or the TOPICS given, e.g. --record
                     /clock /robot_0/cmd_vel) into an MCAP bag DIR/bag/ (rosbag2 layout;
                     scripts/ros2 bag info DIR/bag); needs --engine ros
+                    (--set auth=false: no per-robot keys, unauthenticated /swarm/pbest and
+                    cmd_vel; by default the run's keys are written to DIR/keys.txt, 0600)
   -h, --help        this help
 
 Prints one line per iteration (best and mean fitness estimate, sim time, real-time factor,
@@ -123,7 +125,7 @@ prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config"
 [[ -n "$resume" ]] && prep+=(--resume "$resume")
 ((${#sets[@]})) && prep+=("${sets[@]}")
 facts="$("${prep[@]}")" || exit $?
-eval "$facts"   # ROBOTS WORLD ITERATIONS DIMENSION PARTICLES ALGORITHM
+eval "$facts"   # ROBOTS WORLD ITERATIONS DIMENSION PARTICLES ALGORITHM AUTH KEYS_FILE
 echo "run: $ALGORITHM, $ROBOTS robots, D = $DIMENSION, $PARTICLES particles, $ITERATIONS iterations -> $out"
 
 start=$SECONDS
@@ -227,6 +229,8 @@ install="$root/ros2_ws/install"
 desc=(python -m swarm_pso_node.tools.bringup shell --run-dir "$out" --robots "$ROBOTS"
       --world "$WORLD" --exits-file "$exits")
 [[ -n "$robots_file" ]] && desc+=(--robots-file "$robots_file")
+desc+=(--auth "$AUTH")
+[[ -n "$KEYS_FILE" ]] && desc+=(--keys-file "$KEYS_FILE")
 [[ -n "$deploy" ]] && desc+=(--deploy "$deploy")
 [[ -n "$recorder_pid" && "$WORLD" == sim ]] && desc+=(--start-paused)
 if [[ "$WORLD" != sim && -z "$robots_file" ]]; then

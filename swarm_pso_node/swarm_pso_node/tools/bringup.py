@@ -239,7 +239,8 @@ def compose_sim() -> str:
 ROBOT_BRIDGE_PARAMS = (('backend', '${BACKEND:-epuck}'), ('port', '/dev/robot'),
                        ('baud', '${BAUD:-115200}'),
                        ('calibration', '/calib/${ROBOT_NAME:-robot_0}.yaml'),
-                       ('firmware', '${FIRMWARE:-3.0}'))
+                       ('firmware', '${FIRMWARE:-3.0}'),
+                       ('keys_file', f'{CONTAINER_RUN_DIR}/keys.txt'))
 
 
 def compose_robot() -> str:
@@ -289,7 +290,9 @@ def _cmd_shell(args: argparse.Namespace) -> int:
         except ValueError as exc:
             print(f'bringup: {exc}', file=sys.stderr)
             return 2
-        bridges = [(e['name'], [(k, str(v)) for k, v in e.items() if k != 'name'])
+        # A hw_bridge reads no params file: the run's key settings go on its command line.
+        keys = [('auth', args.auth)] + ([('keys_file', args.keys_file)] if args.keys_file else [])
+        bridges = [(e['name'], [(k, str(v)) for k, v in e.items() if k != 'name'] + keys)
                    for e in entries]
         procs = hardware_swarm(args.run_dir, bridges, args.deploy)
     print('\n'.join(shell_lines(procs)))
@@ -323,6 +326,9 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument('--deploy', help='best_controller.yaml to run on every robot')
     p.add_argument('--exits-file', help="the launcher's exit_codes.txt (read by the bridge)")
     p.add_argument('--start-paused', action='store_true', help='start the sim bridge paused')
+    p.add_argument('--auth', choices=['true', 'false'], default='true',
+                   help="hardware: the hw_bridges' auth (the run's, from prepare)")
+    p.add_argument('--keys-file', default='', help="hardware: the run's keys file")
     p.set_defaults(func=_cmd_shell)
     p = sub.add_parser('compose', help='a compose file, generated')
     p.add_argument('variant', choices=sorted(COMPOSE))
