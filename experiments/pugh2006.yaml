@@ -3,10 +3,9 @@
 # Pugh's rule and velocity form (Table 1), 100 iterations of ~60 s evaluations. Sec. 4
 # (Fig. 5): the standard ring topology vs Model 1 (the 2 closest robots) vs Model 2 (all
 # robots within r = 40 cm), plus a global neighbourhood; Sec. 5 (Fig. 6, Table 2): Model 2
-# with r = 10, 20, 40, 80, 160 cm and the expected number of neighbours. The paper
-# averages 20 runs per bar; here 10, so that the sweep fits in about an hour on 2 cores
-# (--seeds 20 for the paper's count). The aggregation task of Sec. 6 is its own
-# reproduction (pugh2006_aggregation).
+# with r = 10, 20, 40, 80, 160 cm and the expected number of neighbours. 20 runs per
+# bar, as the paper. The aggregation task of Sec. 6 is its own reproduction
+# (pugh2006_aggregation).
 name: pugh2006
 paper: Pugh & Martinoli 2006, Sec. 4-5 (Fig. 5, Fig. 6, Table 2)
 description: >-
@@ -23,7 +22,7 @@ variants:
   r_80: [optimiser.neighbourhood=radius, learning.neighbourhood_radius=0.8]
   r_160: [optimiser.neighbourhood=radius, learning.neighbourhood_radius=1.6]
 grid: {}
-seeds: 10
+seeds: 20
 chunk: 40
 quick:
   set: [robots=4, optimiser.population=4, learning.iterations=3, learning.eval_s=2.0,

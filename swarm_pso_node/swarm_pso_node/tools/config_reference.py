@@ -25,6 +25,7 @@ SECTIONS = {
     'controller': 'The candidate controller',
     'learning': 'The learning process of every robot',
     'optimiser': 'The optimiser (one agent per robot)',
+    'faults': 'Fault injection: lying robots',
     'transfer': 'Hybrid simulate-and-transfer (batch engine)',
     'benchmark': 'Noisy benchmark functions (functions engine)',
 }
