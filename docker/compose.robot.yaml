@@ -7,7 +7,8 @@
 # of the swarm shares one ROS domain on the LAN. Per host, e.g.:
 #   ROBOT_NAME=robot_2 BACKEND=epuck ROBOT_PORT=/dev/rfcomm2 \
 #     docker compose -f docker/compose.robot.yaml up
-# RUN_DIR holds the prepared run (params/learner.yaml, made once with
+# RUN_DIR holds the prepared run (params/learner.yaml and keys.txt, the swarm's per-robot
+# keys (mode 0600, keep it secret), made once with
 #   docker compose -f docker/compose.robot.yaml --profile prepare run --rm prepare
 # and copied to every host) and receives records and checkpoints; CALIB_DIR holds
 # <robot>.yaml calibration files from `calibrate`. On the tracking host, start the pose
