@@ -92,6 +92,7 @@ MAX_TRACKED_NAMES = 256   # bound on the per-name bookkeeping of unknown senders
 STATUS_PERIOD_S = 1.0     # status is re-published at least this often (wall)
 PBEST_POLL_S = 0.001      # /swarm/pbest is taken at most this often (wall)
 RESEND_STEPS = 4          # while waiting, the last message is re-sent every this many steps
+DISCOVERY_S = 30.0        # wall s the first reading waits for every other learner on /swarm/pbest
 
 
 class ConfigError(Exception):
@@ -205,6 +206,13 @@ class Learner(Node):
         self.last_stamp = None
         self.last_step = -1
         self.last_input_wall = time.monotonic()
+        # The first reading is answered once every learner's /swarm/pbest publisher is
+        # discovered (or after DISCOVERY_S): under load, discovery between learners can
+        # take longer than the first barrier, and robots that have not yet heard of each
+        # other would start out marking each other stale. The bridge's start-up waits.
+        self.peers = 1 if deploy is not None else exp['robots']
+        self.discovery_deadline: float | None = None
+        self.held_reading: bytes | None = None
         self.readings_rejected = 0
         self.poses_rejected = 0
         self.own_name_rejected = 0
@@ -333,6 +341,9 @@ class Learner(Node):
             return
         if stamp == self.last_stamp:
             self.cmd_pub.publish(self.cmd)        # a re-sent reading: answer it again
+            return
+        if self.last_stamp is None and not self._peers_discovered():
+            self.held_reading = data              # answered by run() once they are
             return
         if step < self.last_step:
             self.stop_wheels()
@@ -549,12 +560,29 @@ class Learner(Node):
         self._next_status = time.monotonic() + STATUS_PERIOD_S
 
     # ------------------------------------------------------------------ run
+    def _peers_discovered(self) -> bool:
+        if self.peers <= 1 or self.count_publishers('/swarm/pbest') >= self.peers:
+            return True
+        now = time.monotonic()
+        if self.discovery_deadline is None:
+            self.discovery_deadline = now + DISCOVERY_S
+        if now < self.discovery_deadline:
+            return False
+        self.get_logger().warning(
+            f'{self.robot}: {self.count_publishers("/swarm/pbest")} of {self.peers} learners '
+            f'discovered after {DISCOVERY_S:g} s; starting anyway')
+        self.peers = 1                            # warn once
+        return True
+
     def run(self) -> None:
         if self.already_done and self.exit_when_done:
             return
         timeout = self.bridge_timeout
         while rclpy.ok(context=self.context) and not (self.done and self.exit_when_done):
-            self.loop.spin_once(0.2)
+            self.loop.spin_once(0.2 if self.held_reading is None else 0.02)
+            if self.held_reading is not None and self._peers_discovered():
+                data, self.held_reading = self.held_reading, None
+                self._on_proximity(data)
             now = time.monotonic()
             if now >= self._next_status:
                 self._publish_status()

@@ -62,6 +62,12 @@ def run_node(prog: str, make: Callable[[], N], run: Callable[[N], int | None], *
         code = exc.code
     except (KeyboardInterrupt, ExternalShutdownException):
         code = 0
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while the node was publishing or waiting (rcl then
+        # raises RCLError "context is invalid"): a normal stop, not a failure.
+        code = 0
     finally:
         if node is not None and cleanup is not None:
             cleanup(node)
