@@ -206,11 +206,13 @@ class Learner(Node):
         self.last_stamp = None
         self.last_step = -1
         self.last_input_wall = time.monotonic()
-        # The first reading is answered once every learner's /swarm/pbest publisher is
-        # discovered (or after DISCOVERY_S): under load, discovery between learners can
-        # take longer than the first barrier, and robots that have not yet heard of each
-        # other would start out marking each other stale. The bridge's start-up waits.
-        self.peers = 1 if deploy is not None else exp['robots']
+        # A fresh start answers its first reading once every learner's /swarm/pbest
+        # publisher is discovered (or after DISCOVERY_S): under load, discovery between
+        # learners can take longer than the first barrier, and robots that have not yet
+        # heard of each other would start out marking each other stale. The bridge's
+        # start-up waits. A resumed learner rejoins a running swarm at once.
+        fresh = deploy is None and self.learner.epoch == 0
+        self.peers = exp['robots'] if fresh else 1
         self.discovery_deadline: float | None = None
         self.held_reading: bytes | None = None
         self.readings_rejected = 0

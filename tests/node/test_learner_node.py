@@ -316,6 +316,7 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     accepts only authentic, new messages; unsigned, wrongly keyed and replayed ones are
     dropped at intake and counted on status."""
     from rclpy.serialization import serialize_message
+    started_ns = time.time_ns()      # seq is wall-clock ns: what this learner signs is later
     node, thread, out = learner
     keys = auth.load_keys_file(out / 'keys.txt')
     bridge = FakeBridge(rclpy_context)
@@ -350,10 +351,11 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 1
     assert st.messages_rejected >= st.pbest_unauthenticated + 2
 
-    # What the learner itself sends verifies under its key, with growing seq (unsigned
-    # robot_0 messages of earlier tests' publishers in this domain are left aside).
+    # What the learner itself sends verifies under its key, with growing seq (robot_0
+    # messages of earlier tests' learners in this domain, unsigned or signed with their
+    # own keys before this test began, are left aside).
     def signed() -> list:
-        return [m for m in bridge.pbests if m.seq > 0]
+        return [m for m in bridge.pbests if m.seq >= started_ns]
     k = 4
     while len(signed()) < 2 and k < 400:
         bridge.step(k)
