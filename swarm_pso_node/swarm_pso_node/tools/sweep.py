@@ -23,8 +23,8 @@ seeds; every key is an experiment key as for ``--set`` (validated the same way):
     lines: variant                       # figures: one line (box) per value of this key, one
                                          # panel per combination of the others (default: last key)
 
-Each run lives in DIR/runs/<key>/, key = hash of its resolved configuration and seed,
-with the engine's usual outputs (summary.json, robot_<k>.jsonl, fitness.png,
+Each run lives in DIR/runs/<key>/, key = hash of its resolved configuration and seed
+(values equal to the schema's defaults left out, so a key added later keeps the keys), with the engine's usual outputs (summary.json, robot_<k>.jsonl, fitness.png,
 best_controller.yaml) and ``result.json`` (status, metrics, the grid values). A run's
 folder is written under a temporary name and renamed when complete, so a sweep killed
 at any point and started again with ``--resume`` skips finished runs and redoes the
