@@ -191,12 +191,23 @@ def test_an_unwritable_run_folder_is_one_line_and_exit_4(tmp_path, ros_env, engi
 FORGER = '''
 import time, rclpy
 from geometry_msgs.msg import TwistStamped
+from std_srvs.srv import SetBool
 from swarm_msgs.msg import Candidate, PersonalBests
 from swarm_pso_node.qos import COMMAND_QOS, PBEST_QOS
 rclpy.init()
 node = rclpy.create_node("forger")
 pbest = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)
 cmd = node.create_publisher(TwistStamped, "/robot_0/cmd_vel", COMMAND_QOS)
+# The swarm waits paused until every learner and the bridge have matched the forger's
+# publishers; then the forger resumes it (no race between its start and a short run).
+deadline = time.monotonic() + 120
+while time.monotonic() < deadline and (pbest.get_subscription_count() < 3
+                                       or cmd.get_subscription_count() < 1):
+    time.sleep(0.05)
+pause = node.create_client(SetBool, "/bridge/pause")
+pause.wait_for_service(timeout_sec=120)
+rclpy.spin_until_future_complete(node, pause.call_async(SetBool.Request(data=False)),
+                                 timeout_sec=30)
 end = time.monotonic() + 300
 it = 0
 while time.monotonic() < end:
@@ -216,7 +227,8 @@ while time.monotonic() < end:
 
 def test_outside_forgeries_are_dropped_and_counted(tmp_path, ros_env):
     out = tmp_path / 'run'
-    proc = _launch(out, ros_env, '--set', 'learning.iterations=6')
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=6',
+                   '--set', 'bridge.start_paused=true')       # the forger resumes it
     forger = subprocess.Popen([sys.executable, '-c', FORGER], env=_env(ros_env),
                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                               start_new_session=True)
