@@ -92,6 +92,7 @@ from std_srvs.srv import SetBool, Trigger
 from swarm_msgs.msg import BridgeStatus, Proximity, RangeBearing, RobotPose2D, TrackedPoses
 
 from swarm_pso_node import auth
+from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from swarm_pso_node.waitloop import WaitLoop
@@ -165,39 +166,45 @@ def _frange(lo: float, hi: float) -> dict[str, Any]:
     return {'floating_point_range': [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]}
 
 
+def _schema(section: str, name: str, default: Any = None) -> tuple[Any, str, dict[str, Any]]:
+    """A bridge parameter that is an experiment key: its meaning and range come from the
+    one schema (``learning.experiment.PARAMETERS``); only the bridge's default may differ."""
+    p = experiment.PARAMETERS[section][name]
+    text = p.description + (f' (one of {", ".join(p.choices)})' if p.choices else '')
+    extras: dict[str, Any] = {}
+    if p.low is not None:
+        extras = (_irange(int(p.low), int(p.high)) if isinstance(p.default, int)
+                  and not isinstance(p.default, bool) else _frange(float(p.low), float(p.high)))
+    return (p.default if default is None else default), text, extras
+
+
 # name -> (default, description, range or constraint text, descriptor extras).
 # A default of a Parameter.Type means "optional, no default".
 _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
-    'robots': (4, 'number of robots robot_0 .. robot_{N-1} (ignored if robot_names is set)',
-               _irange(1, 200)),
+    'robots': _schema('', 'robots'),                   # (ignored if robot_names is set)
     'robot_names': (Parameter.Type.STRING_ARRAY,
                     'explicit robot names (namespaces); overrides robots', {}),
-    'profile': ('khepera3', 'robot profile: a name (khepera3, epuck) or a YAML path', {}),
-    'arena_side': (1.0, 'side of the square arena (m)', _frange(0.4, 20.0)),
-    'control_period': (0.128, 'control period (simulated s per step)', _frange(0.001, 10.0)),
-    'substeps': (8, 'physics substeps per control period', _irange(1, 10000)),
+    'profile': _schema('arena', 'profile'),
+    'arena_side': _schema('arena', 'side'),
+    'control_period': _schema('arena', 'control_period'),
+    'substeps': _schema('arena', 'substeps'),
     'sensor_noise': (-1.0, 'IR noise std (< 0: profile default)', _frange(-1.0, 1.0)),
     'wheel_slip': (-1.0, 'relative wheel slip std (< 0: profile default)', _frange(-1.0, 1.0)),
-    'heterogeneity': ('none', "sensor heterogeneity: 'none', 'offset' or 'scale'", {}),
-    'heterogeneity_sigma': (0.0, 'std of the per-sensor offset or scale',
-                            _frange(0.0, 10.0)),
-    'seed': (0, 'arena seed (placement, noise, slip, heterogeneity)', _irange(0, 2**62)),
-    'mode': ('lockstep', "'lockstep' (wait for every live robot) or 'free_run'", {}),
-    'real_time_factor': (1.0, 'free run: target x real time (0: as fast as possible)',
-                         _frange(0.0, 10000.0)),
-    'step_timeout': (0.5, 'wall s a live robot may take to answer a step', _frange(0.001, 600.0)),
-    'max_misses': (3, 'consecutive timeouts before a robot is no longer waited for',
-                   _irange(1, 1000000)),
-    'startup_timeout': (60.0, 'wall s to wait for every robot at start, then go on',
-                        _frange(0.0, 86400.0)),
+    'heterogeneity': _schema('arena', 'heterogeneity'),
+    'heterogeneity_sigma': _schema('arena', 'heterogeneity_sigma'),
+    'seed': _schema('', 'seed', default=0),
+    'mode': _schema('bridge', 'mode'),
+    'real_time_factor': _schema('bridge', 'real_time_factor'),
+    'step_timeout': _schema('bridge', 'step_timeout'),
+    'max_misses': _schema('bridge', 'max_misses'),
+    'startup_timeout': _schema('bridge', 'startup_timeout'),
     'max_steps': (0, 'exit 0 after this many steps (0: unlimited)', _irange(0, 2**62)),
     'max_sim_time': (0.0, 'exit 0 at this simulated time in s (0: unlimited)',
                      _frange(0.0, 1e9)),
     'publish_rab': (False, 'publish /robot_<k>/range_bearing every step', {}),
     'scatter_every': (0, 're-place all robots at random every this many steps (0: never)',
                       _irange(0, 2**31 - 1)),
-    'start_paused': (False, 'start paused (resume with /bridge/pause false), e.g. to let '
-                            'tools discover the swarm first', {}),
+    'start_paused': _schema('bridge', 'start_paused'),
     'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
                             'objects)', {}),
     'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "

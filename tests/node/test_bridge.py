@@ -446,3 +446,21 @@ def test_invalid_params_file_exits_2(start, tmp_path: Path, text: str) -> None:
     assert proc.proc.wait(timeout=60) == 2, proc.output()
     out = proc.output()
     assert 'Traceback' not in out and 'invalid' in out, out
+
+
+def test_experiment_keys_take_their_meaning_and_range_from_the_schema() -> None:
+    """One owner: the bridge's parameters that are experiment keys have the schema's range."""
+    from sim_bridge import bridge_node
+    from swarm_pso_node.learning import experiment
+    same = {'robots': ('', 'robots'), 'seed': ('', 'seed'), 'arena_side': ('arena', 'side'),
+            'control_period': ('arena', 'control_period'), 'substeps': ('arena', 'substeps'),
+            'heterogeneity_sigma': ('arena', 'heterogeneity_sigma'),
+            'real_time_factor': ('bridge', 'real_time_factor'),
+            'step_timeout': ('bridge', 'step_timeout'), 'max_misses': ('bridge', 'max_misses'),
+            'startup_timeout': ('bridge', 'startup_timeout')}
+    for name, (section, key) in same.items():
+        _default, text, extras = bridge_node._PARAMETERS[name]
+        p = experiment.PARAMETERS[section][key]
+        rng = (extras.get('integer_range') or extras.get('floating_point_range'))[0]
+        assert (rng.from_value, rng.to_value) == (p.low, p.high), name
+        assert text.startswith(p.description), name

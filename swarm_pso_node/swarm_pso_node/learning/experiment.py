@@ -113,7 +113,8 @@ PARAMETERS: dict[str, dict[str, Param]] = {
     },
     'bridge': {
         'mode': Param('lockstep', 'lockstep or free_run', choices=('lockstep', 'free_run')),
-        'real_time_factor': Param(1.0, 'free-run speed (x real time)', 0.01, 1000.0),
+        'real_time_factor': Param(1.0, 'free run: target x real time (0: as fast as possible)',
+                                  0.0, 10000.0),
         'step_timeout': Param(0.5, 'wall seconds a robot may take to answer a step', 0.001, 60.0),
         'max_misses': Param(3, 'timeouts before a robot is no longer waited for', 1, 1000),
         'startup_timeout': Param(60.0, 'wall seconds to wait for every robot at start', 0.0, 3600.0),
