@@ -80,8 +80,7 @@ import numpy as np
 from swarm_pso_node.cdr import CDR_LE, parse_twist_stamped
 from swarm_pso_node.node_main import run_node
 from geometry_msgs.msg import TwistStamped
-from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
-                                SetParametersResult)
+from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.node import Node
@@ -93,6 +92,7 @@ from swarm_msgs.msg import BridgeStatus, Proximity, RangeBearing, RobotPose2D, T
 
 from swarm_pso_node import auth
 from swarm_pso_node.learning import experiment
+from swarm_pso_node.params import descriptor_fields, float_range, integer_range
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from swarm_pso_node.waitloop import WaitLoop
@@ -158,24 +158,12 @@ class BridgeConfig:
                            scatter_every=self.scatter_every)
 
 
-def _irange(lo: int, hi: int) -> dict[str, Any]:
-    return {'integer_range': [IntegerRange(from_value=lo, to_value=hi, step=1)]}
-
-
-def _frange(lo: float, hi: float) -> dict[str, Any]:
-    return {'floating_point_range': [FloatingPointRange(from_value=lo, to_value=hi, step=0.0)]}
-
-
 def _schema(section: str, name: str, default: Any = None) -> tuple[Any, str, dict[str, Any]]:
     """A bridge parameter that is an experiment key: its meaning and range come from the
     one schema (``learning.experiment.PARAMETERS``); only the bridge's default may differ."""
     p = experiment.PARAMETERS[section][name]
-    text = p.description + (f' (one of {", ".join(p.choices)})' if p.choices else '')
-    extras: dict[str, Any] = {}
-    if p.low is not None:
-        extras = (_irange(int(p.low), int(p.high)) if isinstance(p.default, int)
-                  and not isinstance(p.default, bool) else _frange(float(p.low), float(p.high)))
-    return (p.default if default is None else default), text, extras
+    fields = descriptor_fields(p)
+    return (p.default if default is None else default), fields.pop('description'), fields
 
 
 # name -> (default, description, range or constraint text, descriptor extras).
@@ -188,8 +176,8 @@ _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
     'arena_side': _schema('arena', 'side'),
     'control_period': _schema('arena', 'control_period'),
     'substeps': _schema('arena', 'substeps'),
-    'sensor_noise': (-1.0, 'IR noise std (< 0: profile default)', _frange(-1.0, 1.0)),
-    'wheel_slip': (-1.0, 'relative wheel slip std (< 0: profile default)', _frange(-1.0, 1.0)),
+    'sensor_noise': (-1.0, 'IR noise std (< 0: profile default)', float_range(-1.0, 1.0)),
+    'wheel_slip': (-1.0, 'relative wheel slip std (< 0: profile default)', float_range(-1.0, 1.0)),
     'heterogeneity': _schema('arena', 'heterogeneity'),
     'heterogeneity_sigma': _schema('arena', 'heterogeneity_sigma'),
     'seed': _schema('', 'seed', default=0),
@@ -198,12 +186,12 @@ _PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
     'step_timeout': _schema('bridge', 'step_timeout'),
     'max_misses': _schema('bridge', 'max_misses'),
     'startup_timeout': _schema('bridge', 'startup_timeout'),
-    'max_steps': (0, 'exit 0 after this many steps (0: unlimited)', _irange(0, 2**62)),
+    'max_steps': (0, 'exit 0 after this many steps (0: unlimited)', integer_range(0, 2**62)),
     'max_sim_time': (0.0, 'exit 0 at this simulated time in s (0: unlimited)',
-                     _frange(0.0, 1e9)),
+                     float_range(0.0, 1e9)),
     'publish_rab': (False, 'publish /robot_<k>/range_bearing every step', {}),
     'scatter_every': (0, 're-place all robots at random every this many steps (0: never)',
-                      _irange(0, 2**31 - 1)),
+                      integer_range(0, 2**31 - 1)),
     'start_paused': _schema('bridge', 'start_paused'),
     'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
                             'objects)', {}),

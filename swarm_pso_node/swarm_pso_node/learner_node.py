@@ -41,7 +41,7 @@ from pathlib import Path
 import numpy as np
 import rclpy
 from geometry_msgs.msg import TwistStamped
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message, serialize_message
@@ -60,6 +60,7 @@ from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, l
                                read_records, save_checkpoint)
 from .learning.robot_profile import load_profile
 from .node_main import NodeExit, run_node
+from .params import descriptor_fields
 from .qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from .waitloop import WaitLoop
 
@@ -106,14 +107,7 @@ def _output_error(robot: str, path: Path | str, exc: OSError) -> NodeExit:
 
 
 def _descriptor(name: str, p: experiment.Param) -> ParameterDescriptor:
-    text = p.description + (f' (one of {", ".join(p.choices)})' if p.choices else '')
-    d = ParameterDescriptor(name=name, description=text, dynamic_typing=True)
-    if p.low is not None and isinstance(p.default, int) and not isinstance(p.default, bool):
-        d.integer_range = [IntegerRange(from_value=int(p.low), to_value=int(p.high), step=1)]
-    elif p.low is not None and isinstance(p.default, float):
-        d.floating_point_range = [FloatingPointRange(from_value=float(p.low),
-                                                     to_value=float(p.high), step=0.0)]
-    return d
+    return ParameterDescriptor(name=name, dynamic_typing=True, **descriptor_fields(p))
 
 
 class Learner(Node):

@@ -337,7 +337,7 @@ def _run_group(runs: list, substeps: int) -> None:
     def begin(i: int) -> None:
         run = runs[i]
         rows = slice(i * n, (i + 1) * n)
-        if getattr(run, 'transfer_due', False):
+        if run.transfer_due:
             world.reconfigure(i, _arena_spec(experiment.transferred(run.exp), profile))
             run.transfer_due = False
         if run.scatter:
@@ -519,6 +519,7 @@ class _TestRun:
         self.weights = np.asarray(weights, dtype=float)
         self.fitness_measured = learn['fitness_sensing'] == 'measured'
         self.scatter = experiment.scatter_steps(exp) > 0
+        self.transfer_due = False           # a fixed controller's test stays in one world
         self.left = runs
         self.samples: list[float] = []
 

@@ -102,6 +102,10 @@ class BatchWorld:
         self.rng_noise = [stream_rng(s.seed, STREAM_NOISE) for s in arenas]
         self.rng_slip = [stream_rng(s.seed, STREAM_SLIP) for s in arenas]
         self.rng_rab = [stream_rng(s.seed, STREAM_RAB) for s in arenas]
+        # Range-and-bearing settings per arena, (A, 1, 1) each, and the pairs i != j.
+        self._rab = tuple(np.array([getattr(s, f) for s in arenas], dtype=float)[:, None, None]
+                          for f in ('rab_range_noise', 'rab_bearing_noise', 'rab_range'))
+        self._others = ~np.eye(n, dtype=bool)
         self._precompute_rays()
         self._precompute_pairs()
         # State: centres as complex x + iy, headings as unit complex e^{i theta}.
@@ -133,8 +137,9 @@ class BatchWorld:
         settings would have had from the start (same seed, same draws).
         """
         old = self.specs[k]
-        if (spec.side, spec.seed) != (old.side, old.seed):
-            raise ValueError('a transfer keeps the arena side and the seed')
+        if (spec.side, spec.seed, spec.rab_range, spec.rab_range_noise, spec.rab_bearing_noise) \
+                != (old.side, old.seed, old.rab_range, old.rab_range_noise, old.rab_bearing_noise):
+            raise ValueError('a transfer keeps the arena side, the seed and the range and bearing')
         self.specs[k] = spec
         self._set_heterogeneity(k, spec)
 
@@ -207,11 +212,10 @@ class BatchWorld:
         bearing = np.angle(delta * np.conj(head)[:, :, None])     # from robot i's heading
         noise = np.stack([np.stack([rng.standard_normal((n, n)), rng.standard_normal((n, n))])
                           for rng in self.rng_rab])              # (arena, 2, i, j)
-        sig_r, sig_b, reach = (np.array([getattr(s, f) for s in self.specs])[:, None, None]
-                               for f in ('rab_range_noise', 'rab_bearing_noise', 'rab_range'))
+        sig_r, sig_b, reach = self._rab
         ranges = np.maximum(dist * (1.0 + sig_r * noise[:, 0]), 0.0)
         bearings = bearing + sig_b * noise[:, 1]
-        within = (dist <= reach) & ~np.eye(n, dtype=bool)
+        within = (dist <= reach) & self._others
         count = within.sum(axis=2)
         xy = np.where(within, ranges * np.exp(1j * bearings), 0.0).sum(axis=2) / np.maximum(count, 1)
         return np.column_stack([xy.real.ravel(), xy.imag.ravel()]), count.ravel()

@@ -214,7 +214,8 @@ def benchmark_iterations(exp: dict) -> int:
 def run_benchmark(exp: dict) -> dict:
     """One run of the functions engine: the experiment's optimiser on its noisy benchmark.
 
-    Returns run_function_swarm's result plus 'benchmark' (the section) and 'metrics':
+    Returns run_function_swarm's result plus 'benchmark' (the section), 'particles' and
+    'metrics':
     ``true_value`` (noise-free value of the returned best, in [0, 1], lower is better),
     ``estimate`` (its noisy estimate), ``overestimation`` (true - estimate: how much
     better the best looks than it is), ``iterations`` and ``evaluations``.
@@ -224,13 +225,15 @@ def run_benchmark(exp: dict) -> dict:
     bench = NoisyBenchmark(b['function'], b['dim'], sigma=b['sigma'],
                            bernoulli_amplitude=b['bernoulli_amplitude'], bernoulli_p=b['bernoulli_p'])
     iterations = benchmark_iterations(exp)
-    out = run_function_swarm(benchmark_config(exp), bench.fitness, iterations, exp['seed'],
+    config = benchmark_config(exp)
+    out = run_function_swarm(config, bench.fitness, iterations, exp['seed'],
                              true_fitness=bench.true_value,
                              k=exp['learning']['neighbourhood_k'],
                              radius=exp['learning']['neighbourhood_radius'])
     final = out['final']
     estimate = -final['best_estimate']                 # the optimisers maximise -f
     out['benchmark'] = dict(b)
+    out['particles'] = config.particles_total
     out['metrics'] = {'true_value': final['best_true'], 'estimate': estimate,
                       'overestimation': final['best_true'] - estimate,
                       'iterations': iterations, 'evaluations': final['evaluations']}

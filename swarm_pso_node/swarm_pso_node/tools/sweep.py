@@ -288,12 +288,12 @@ def _run_single(engine: str, item: tuple[str, dict, dict, int], root: Path) -> d
 
 
 def _run_function(item: tuple[str, dict, dict, int], root: Path) -> dict:
-    from ..learning.swarm_driver import benchmark_config, run_benchmark
+    from ..learning.swarm_driver import run_benchmark
     key, config, exp, seed = item
     tmp = _tmp_dir(root, key)
     start = time.monotonic()
     out = run_benchmark(exp)
-    particles = benchmark_config(exp).particles_total
+    particles = out['particles']
     atomic_write_text(tmp / 'config.yaml', yaml.safe_dump(exp, sort_keys=False))
     atomic_write_text(tmp / 'benchmark.json', json.dumps(
         {k: out[k] for k in ('algorithm', 'seed', 'config', 'benchmark', 'metrics', 'rejected')}

@@ -1,0 +1,33 @@
+"""ROS parameter descriptors from the experiment schema (shared by every node).
+
+A node parameter that is an experiment key takes its description, choices and range from
+``learning.experiment.PARAMETERS``, so ``ros2 param describe`` and the launcher agree.
+"""
+from __future__ import annotations
+
+from typing import Any
+
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange
+
+from .learning.experiment import Param
+
+
+def integer_range(low: int, high: int) -> dict[str, Any]:
+    return {'integer_range': [IntegerRange(from_value=int(low), to_value=int(high), step=1)]}
+
+
+def float_range(low: float, high: float) -> dict[str, Any]:
+    return {'floating_point_range': [FloatingPointRange(from_value=float(low),
+                                                        to_value=float(high), step=0.0)]}
+
+
+def descriptor_fields(p: Param) -> dict[str, Any]:
+    """``ParameterDescriptor`` keyword arguments for a schema entry: description (with
+    the choices) and its integer or floating-point range."""
+    fields: dict[str, Any] = {'description': p.description + (
+        f' (one of {", ".join(p.choices)})' if p.choices else '')}
+    if p.low is not None and isinstance(p.default, int) and not isinstance(p.default, bool):
+        fields.update(integer_range(p.low, p.high))
+    elif p.low is not None and isinstance(p.default, float):
+        fields.update(float_range(p.low, p.high))
+    return fields
