@@ -351,11 +351,14 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 1
     assert st.messages_rejected >= st.pbest_unauthenticated + 2
 
-    # What the learner itself sends verifies under its key, with growing seq (robot_0
-    # messages of earlier tests' learners in this domain, unsigned or signed with their
-    # own keys before this test began, are left aside).
+    # What the learner itself sends arrives as it was signed and verifies under its key,
+    # with growing seq. Other robot_0 publishers in this domain (learner processes of
+    # earlier tests, with their own keys) are told apart by the learner's own record of
+    # what it published.
     def signed() -> list:
-        return [m for m in bridge.pbests if m.seq >= started_ns]
+        own = list(node._sent)
+        return [m for m in bridge.pbests if m.seq >= started_ns
+                and bytes(serialize_message(m)) in own]
     k = 4
     while len(signed()) < 2 and k < 400:
         bridge.step(k)
