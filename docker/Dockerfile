@@ -27,6 +27,7 @@ COPY msgs src/swarm_msgs
 COPY swarm_pso_node src/swarm_pso_node
 COPY sim_bridge src/sim_bridge
 COPY hw_bridge src/hw_bridge
+COPY swarm_bringup src/swarm_bringup
 COPY configs /ws/configs
 COPY docker/entrypoint.sh /entrypoint.sh
 

@@ -5,13 +5,13 @@
 #   scripts/bench.sh [--quick] [--json FILE] [--rows arena,bridge_lockstep,...]
 #
 # Rows (RTF = simulated seconds per wall second):
-#   arena            the PyBullet arena alone          python -m sim_bridge.bench_arena
-#   bridge_lockstep  bridge + N trivial responders     python -m sim_bridge.bench_bridge
-#   swarm_lockstep   bridge + N learner processes      python -m sim_bridge.bench_swarm
-#   in_process       all learners + arena, one process python -m sim_bridge.bench_swarm
-#   batch            batch engine, arenas x robots     python -m sim_bridge.bench_batch
+#   arena            the PyBullet arena alone          python -m swarm_bringup.bench_arena
+#   bridge_lockstep  bridge + N trivial responders     python -m swarm_bringup.bench_bridge
+#   swarm_lockstep   bridge + N learner processes      python -m swarm_bringup.bench_swarm
+#   in_process       all learners + arena, one process python -m swarm_bringup.bench_swarm
+#   batch            batch engine, arenas x robots     python -m swarm_bringup.bench_batch
 #                    learning at once, Table II alone and x30, and an in_process row
-#   auth             authentication cost per message   python -m sim_bridge.bench_auth
+#   auth             authentication cost per message   python -m swarm_bringup.bench_auth
 #                    (sign/verify /swarm/pbest, tag/verify cmd_vel; us per message)
 # A row whose module does not exist (yet) is skipped with a notice.
 # Every benchmark isolates itself (own ROS_DOMAIN_ID, LOCALHOST discovery) and stops
@@ -79,11 +79,11 @@ trap 'exit 130' INT TERM
 # ---- the rows: name -> module and its arguments. Add later rows here. ----------------
 row_module() {
   case "$1" in
-    arena)           echo "sim_bridge.bench_arena" ;;
-    bridge_lockstep) echo "sim_bridge.bench_bridge" ;;
-    swarm_lockstep|in_process) echo "sim_bridge.bench_swarm" ;;
-    batch)           echo "sim_bridge.bench_batch" ;;
-    auth)            echo "sim_bridge.bench_auth" ;;
+    arena)           echo "swarm_bringup.bench_arena" ;;
+    bridge_lockstep) echo "swarm_bringup.bench_bridge" ;;
+    swarm_lockstep|in_process) echo "swarm_bringup.bench_swarm" ;;
+    batch)           echo "swarm_bringup.bench_batch" ;;
+    auth)            echo "swarm_bringup.bench_auth" ;;
     *) return 1 ;;
   esac
 }

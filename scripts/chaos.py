@@ -276,7 +276,7 @@ def sc_flood(ctx: Ctx) -> dict[str, Any]:
     run.pids()
     if not wait_for(lambda: len(iterations(run.out, 0)) >= 1, 180):
         return _result('flood', 'no progress before the fault', False, '?', '?', '?', '?')
-    flood = subprocess.Popen([sys.executable, '-m', 'swarm_pso_node.tools.flood', '--rate',
+    flood = subprocess.Popen([sys.executable, '-m', 'swarm_bringup.flood', '--rate',
                               os.environ.get('CHAOS_FLOOD_RATE', '35000'), '--duration', '240',
                               '--senders', 'robot_1', '--wait-subscribers', '5'],
                              env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,

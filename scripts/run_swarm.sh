@@ -118,7 +118,7 @@ if [[ -z "$resume" && -z "$deploy" ]] && compgen -G "$out/checkpoints/robot_*.js
   exit 2
 fi
 
-prep=(python -m swarm_pso_node.tools.run prepare --out "$out" --config "$config" --engine "$engine")
+prep=(python -m swarm_bringup.run prepare --out "$out" --config "$config" --engine "$engine")
 [[ -n "$robots" ]] && prep+=(--robots "$robots")
 [[ -n "$seed" ]] && prep+=(--seed "$seed")
 [[ -n "$world" ]] && prep+=(--world "$world")
@@ -134,7 +134,7 @@ if [[ -n "$deploy" && "$engine" == inprocess ]]; then
 fi
 if [[ "$engine" != ros ]]; then
   [[ "$WORLD" == sim ]] || { echo "run_swarm.sh: --engine $engine simulates; --world $WORLD needs --engine ros" >&2; exit 2; }
-  ip=(python -m swarm_pso_node.tools.run "$engine" "$out")
+  ip=(python -m swarm_bringup.run "$engine" "$out")
   [[ -n "$resume" ]] && ip+=(--resume)
   exec "${ip[@]}"
 fi
@@ -142,7 +142,7 @@ fi
 # Isolation: one DDS domain per run unless given, and discovery on this machine only.
 claimed_domain=""
 if [[ -z "$domain_id" ]]; then
-  domain_id=$(python -m swarm_pso_node.tools.free_domain $$)
+  domain_id=$(python -m swarm_bringup.free_domain $$)
   claimed_domain="$domain_id"
 fi
 export ROS_DOMAIN_ID="$domain_id"
@@ -166,17 +166,17 @@ stop_pids() {
     ((any)) || return 0
     sleep 0.3
   done
-  python -m swarm_pso_node.tools.shm snapshot "$out/.shm_files" "$@" 2>/dev/null || true
+  python -m swarm_bringup.shm snapshot "$out/.shm_files" "$@" 2>/dev/null || true
   for pid in "$@"; do kill -KILL "$pid" 2>/dev/null || true; done
 }
 cleanup() {
   local code=$?
   trap - EXIT INT TERM
   stop_pids "${pids[@]+"${pids[@]}"}"
-  python -m swarm_pso_node.tools.shm clean "$out/.shm_files" 2>/dev/null || true
+  python -m swarm_bringup.shm clean "$out/.shm_files" 2>/dev/null || true
   rm -f "$out/.shm_files"
   if [[ -n "$claimed_domain" ]]; then
-    python -m swarm_pso_node.tools.free_domain --release "$claimed_domain" $$ 2>/dev/null || true
+    python -m swarm_bringup.free_domain --release "$claimed_domain" $$ 2>/dev/null || true
   fi
   if ((code == 130)); then
     echo "run_swarm.sh: interrupted; continue with: scripts/run_swarm.sh --resume $out" >&2
@@ -202,7 +202,7 @@ if ((record)); then
   # every 0.1 s). A new bag folder on --resume.
   bag="$out/bag"
   for ((n = 2; ; n++)); do [[ -e "$bag" ]] || break; bag="$out/bag_$n"; done
-  rec=(python -m swarm_pso_node.tools.ros2cli bag record -o "$bag" --polling-interval 0.1
+  rec=(python -m swarm_bringup.ros2cli bag record -o "$bag" --polling-interval 0.1
        --contract "$ROBOTS")
   # In simulation the bridge starts paused and the recorder resumes it once it has
   # matched every robot's publishers (discovery of a learner can take over a second,
@@ -222,11 +222,11 @@ fi
 
 install="$root/ros2_ws/install"
 # The processes and their command lines come from the one process description
-# (swarm_pso_node/tools/bringup.py), like the launch files and the compose files: one
+# (swarm_bringup/bringup.py), like the launch files and the compose files: one
 # line per process, "ROLE NAME PACKAGE EXECUTABLE ARGS..." (shell-quoted), bridges first.
 # Every learner has resume:=auto: restarted with its command line (first line of its log)
 # it continues from its checkpoint; a fresh run has none and starts at iteration 0.
-desc=(python -m swarm_pso_node.tools.bringup shell --run-dir "$out" --robots "$ROBOTS"
+desc=(python -m swarm_bringup.bringup shell --run-dir "$out" --robots "$ROBOTS"
       --world "$WORLD" --exits-file "$exits")
 [[ -n "$robots_file" ]] && desc+=(--robots-file "$robots_file")
 desc+=(--auth "$AUTH")
@@ -260,7 +260,7 @@ done <<<"$lines"
 echo "learner pids ${learner_pids[*]} (logs $logs/robot_<k>.log)"
 echo "$$ ${pids[*]}" >"$out/pids"
 
-python -m swarm_pso_node.tools.run monitor "$out" --pids "$(IFS=,; echo "${learner_pids[*]}")" \
+python -m swarm_bringup.run monitor "$out" --pids "$(IFS=,; echo "${learner_pids[*]}")" \
   --watch "$(IFS=,; echo "${pids[*]}")" &
 monitor_pid=$!
 pids+=("$monitor_pid")
@@ -317,7 +317,7 @@ if [[ -n "$recorder_pid" ]]; then
   stop_pids "$recorder_pid"
   echo "bag: $bag ($(grep -o 'Recorded [0-9]* messages' "$logs/recorder.log" | tail -n 1); scripts/ros2 bag info $bag)"
 fi
-coll=(python -m swarm_pso_node.tools.run collect "$out" --wall $((SECONDS - start))
+coll=(python -m swarm_bringup.run collect "$out" --wall $((SECONDS - start))
       --exit-codes "$exits")
 [[ -n "$incomplete" ]] && coll+=(--incomplete "$incomplete")
 set +e

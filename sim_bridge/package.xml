@@ -15,6 +15,7 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <!-- pybullet: from PyPI (requirements.txt); no other package needs it -->
   <test_depend>python3-pytest</test_depend>
   <export>
     <build_type>ament_python</build_type>

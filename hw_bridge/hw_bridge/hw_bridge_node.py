@@ -44,7 +44,7 @@ import time
 from dataclasses import dataclass
 
 import rclpy
-from swarm_pso_node.node_main import run_node
+from swarm_pso_node.ros.node_main import run_node
 import serial
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -55,7 +55,7 @@ from swarm_msgs.msg import Proximity
 from swarm_pso_node import auth
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
-from swarm_pso_node.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
+from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 
 from .protocol import (BACKENDS, AnswerTimeout, Backend, CalibrationError, IrCalibration,
                        LinkError, ProtocolError, SerialLink, load_calibration, make_backend)

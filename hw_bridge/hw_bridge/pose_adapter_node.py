@@ -21,7 +21,7 @@ import time
 from dataclasses import dataclass
 
 import rclpy
-from swarm_pso_node.node_main import run_node
+from swarm_pso_node.ros.node_main import run_node
 from geometry_msgs.msg import PoseStamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 ParameterType)
@@ -30,7 +30,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from swarm_msgs.msg import RobotPose2D, TrackedPoses
-from swarm_pso_node.qos import TRACKING_QOS
+from swarm_pso_node.ros.qos import TRACKING_QOS
 
 _NAME_CHARS = set('abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_')
 

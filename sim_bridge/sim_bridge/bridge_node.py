@@ -77,8 +77,8 @@ from functools import partial
 from typing import Any, Callable, Optional, Sequence
 
 import numpy as np
-from swarm_pso_node.cdr import CDR_LE, parse_twist_stamped
-from swarm_pso_node.node_main import run_node
+from swarm_pso_node.ros.cdr import CDR_LE, parse_twist_stamped
+from swarm_pso_node.ros.node_main import run_node
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
@@ -92,10 +92,10 @@ from swarm_msgs.msg import BridgeStatus, Proximity, RangeBearing, RobotPose2D, T
 
 from swarm_pso_node import auth
 from swarm_pso_node.learning import experiment
-from swarm_pso_node.params import descriptor_fields, float_range, integer_range
+from swarm_pso_node.ros.params import descriptor_fields, float_range, integer_range
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
-from swarm_pso_node.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
-from swarm_pso_node.waitloop import WaitLoop
+from swarm_pso_node.ros.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
+from swarm_pso_node.ros.waitloop import WaitLoop
 
 from sim_bridge.arena import Arena, ArenaConfig, Readings
 

@@ -23,7 +23,7 @@ import time
 from typing import Optional
 
 import numpy as np
-from swarm_pso_node.node_main import run_node
+from swarm_pso_node.ros.node_main import run_node
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.exceptions import ParameterException
@@ -31,11 +31,11 @@ from rclpy.node import Node
 from swarm_msgs.msg import Proximity
 
 from swarm_pso_node import auth
-from swarm_pso_node.cdr import TwistStampedTemplate
+from swarm_pso_node.ros.cdr import TwistStampedTemplate
 from swarm_pso_node.learning.drive import wheels_to_twist
 from swarm_pso_node.learning.robot_profile import load_profile
-from swarm_pso_node.qos import COMMAND_QOS, SENSOR_QOS
-from swarm_pso_node.waitloop import WaitLoop
+from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS
+from swarm_pso_node.ros.waitloop import WaitLoop
 
 BEHAVIOURS = ('braitenberg', 'constant', 'stop')
 _CDR_LE = b'\x00\x01\x00\x00'

@@ -49,9 +49,9 @@ from swarm_msgs.msg import (BridgeStatus, LearnerStatus, PersonalBests, Proximit
                              TrackedPoses)
 
 from . import auth
-from .cdr import (TwistStampedTemplate, parse_pbest_header, parse_proximity, sign_pbest,
+from .ros.cdr import (TwistStampedTemplate, parse_pbest_header, parse_proximity, sign_pbest,
                   stamp_seconds)
-from .convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
+from .ros.convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
 from .learning.controller import controller_dimension
 from .learning.drive import wheels_to_twist
@@ -59,10 +59,10 @@ from .learning.learner import RobotLearner
 from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, load_controller,
                                read_records, save_checkpoint)
 from .learning.robot_profile import load_profile
-from .node_main import NodeExit, run_node
-from .params import descriptor_fields
-from .qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
-from .waitloop import WaitLoop
+from .ros.node_main import NodeExit, run_node
+from .ros.params import descriptor_fields
+from .ros.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
+from .ros.waitloop import WaitLoop
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
 LEARNER_KEYS = {'': ('robots', 'seed', 'auth'), 'arena': ('profile', 'control_period', 'scatter_s'),
@@ -174,7 +174,7 @@ class Learner(Node):
         self.status_pub = self.create_publisher(LearnerStatus, 'status', STATUS_QOS)
         self.loop = WaitLoop(self)
         noop = lambda _msg: None  # noqa: E731  (messages are taken by the wait loop)
-        # The hot path works on serialised bytes (swarm_pso_node.cdr): see docs/architecture.md section 10.
+        # The hot path works on serialised bytes (swarm_pso_node.ros.cdr): see docs/architecture.md section 10.
         self.loop.add(self.create_subscription(Proximity, 'proximity', noop, SENSOR_QOS, raw=True),
                       self._on_proximity)
         # Polled at most every PBEST_POLL_S: a flood costs a bounded number of wake-ups.

@@ -83,7 +83,7 @@ class Observer:
         from std_srvs.srv import SetBool, Trigger
         from swarm_msgs.msg import BridgeStatus, Proximity, TrackedPoses
 
-        from swarm_pso_node.qos import CLOCK_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
+        from swarm_pso_node.ros.qos import CLOCK_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 
         self.node = Node('bridge_observer', context=context)
         self.executor = SingleThreadedExecutor(context=context)
@@ -298,7 +298,7 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
     from geometry_msgs.msg import TwistStamped
 
     from swarm_pso_node import auth
-    from swarm_pso_node.qos import COMMAND_QOS
+    from swarm_pso_node.ros.qos import COMMAND_QOS
     keys = auth.generate_keys(2)
     keys_file = auth.write_keys_file(tmp_path / 'keys.txt', keys)
     bridge, responder = start

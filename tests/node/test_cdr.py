@@ -8,7 +8,7 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from swarm_msgs.msg import Proximity
 
-from swarm_pso_node.cdr import TwistStampedTemplate, parse_proximity, stamp_seconds
+from swarm_pso_node.ros.cdr import TwistStampedTemplate, parse_proximity, stamp_seconds
 
 
 @pytest.mark.parametrize('robot,frame,n,m', [('robot_0', 'robot_0/base_link', 9, 9),
@@ -51,7 +51,7 @@ def test_twist_template_serialises_like_rclpy():
 
 @pytest.mark.parametrize('frame', ['', 'a', 'robot_10/base_link', 'x' * 13])
 def test_parse_twist_stamped_matches_deserialize(frame):
-    from swarm_pso_node.cdr import parse_twist_stamped
+    from swarm_pso_node.ros.cdr import parse_twist_stamped
     msg = TwistStamped()
     msg.header.frame_id = frame
     msg.header.stamp.sec, msg.header.stamp.nanosec = 3, 5
@@ -63,7 +63,7 @@ def test_parse_twist_stamped_matches_deserialize(frame):
 
 def test_signed_twist_template_carries_a_tag_the_bridge_accepts():
     from swarm_pso_node import auth
-    from swarm_pso_node.cdr import parse_twist_stamped
+    from swarm_pso_node.ros.cdr import parse_twist_stamped
     keys = auth.generate_keys(2)
     tpl = TwistStampedTemplate('robot_1/base_link', keys['robot_1'])
     stamp = struct.pack('<iI', 9, 256_000_000)
@@ -84,7 +84,7 @@ def test_signed_twist_template_carries_a_tag_the_bridge_accepts():
 def test_parse_pbest_header_matches_deserialize(robot, frame):
     from swarm_msgs.msg import Candidate, PersonalBests
 
-    from swarm_pso_node.cdr import parse_pbest_header
+    from swarm_pso_node.ros.cdr import parse_pbest_header
     msg = PersonalBests(robot=robot, robot_index=int(robot.split('_')[1]), epoch=2,
                         iteration=41, round=3, final=True)
     msg.header.frame_id = frame
@@ -104,7 +104,7 @@ def test_signed_pbest_has_seq_and_tag_where_rclpy_puts_them():
     from swarm_msgs.msg import Candidate, PersonalBests
 
     from swarm_pso_node import auth
-    from swarm_pso_node.cdr import parse_pbest_header, sign_pbest
+    from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest
     keys = auth.generate_keys(3)
     signer = auth.Signer(keys['robot_2'])
     for robot_name in ('robot_2', 'robot_123'):      # two alignments of the seq field

@@ -31,7 +31,7 @@ from rclpy.node import Node  # noqa: E402
 from rclpy.signals import SignalHandlerOptions  # noqa: E402
 from std_msgs.msg import String  # noqa: E402
 from swarm_msgs.msg import Proximity  # noqa: E402
-from swarm_pso_node.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
+from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
 
 from hw_bridge.fake_robot import FakeRobot  # noqa: E402
 from swarm_pso_node import auth  # noqa: E402

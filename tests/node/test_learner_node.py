@@ -17,9 +17,9 @@ from rclpy.parameter import Parameter
 from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests, Proximity
 
 from swarm_pso_node import auth
-from swarm_pso_node.cdr import parse_pbest_header, sign_pbest
+from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest
 from swarm_pso_node.learner_node import Learner
-from swarm_pso_node.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS
+from swarm_pso_node.ros.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS
 
 ROOT = Path(__file__).resolve().parents[2]
 LEARNER = ROOT / 'ros2_ws' / 'install' / 'swarm_pso_node' / 'lib' / 'swarm_pso_node' / 'learner'

@@ -9,7 +9,7 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 import helpers
-from swarm_pso_node.tools.ros2cli.common import message_to_dict
+from swarm_bringup.ros2cli.common import message_to_dict
 
 EXPECTED_TYPES = {'BridgeStatus', 'Candidate', 'LearnerStatus', 'PersonalBests',
                   'Proximity', 'RangeBearing', 'RobotPose2D', 'TrackedPoses'}

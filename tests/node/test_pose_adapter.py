@@ -14,7 +14,7 @@ from rclpy.executors import SingleThreadedExecutor  # noqa: E402
 from rclpy.node import Node  # noqa: E402
 from rclpy.parameter import Parameter  # noqa: E402
 from swarm_msgs.msg import TrackedPoses  # noqa: E402
-from swarm_pso_node.qos import TRACKING_QOS  # noqa: E402
+from swarm_pso_node.ros.qos import TRACKING_QOS  # noqa: E402
 
 from hw_bridge.pose_adapter_node import ConfigError, PoseAdapter, yaw_from_quaternion  # noqa: E402
 

@@ -378,7 +378,7 @@ def test_bag_play_republishes(rclpy_context: Any, ros_env: dict[str, str],
     from rclpy.serialization import serialize_message
     from swarm_msgs.msg import Proximity
 
-    from swarm_pso_node.tools.ros2cli.bag import BagWriter
+    from swarm_bringup.ros2cli.bag import BagWriter
 
     # A bag of 20 Proximity messages 50 ms apart, written without ROS in the loop.
     bag = tmp_path / 'play_bag'

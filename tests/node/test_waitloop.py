@@ -1,4 +1,4 @@
-"""swarm_pso_node/waitloop.py is the one module on rclpy's private API; this fails loudly
+"""swarm_pso_node/ros/waitloop.py is the one module on rclpy's private API; this fails loudly
 when rclpy changes under it, and when another module starts using private rclpy."""
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from rclpy.subscription import Subscription
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 
-from swarm_pso_node import waitloop
+from swarm_pso_node.ros import waitloop
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -22,7 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 def test_rclpy_is_the_version_the_private_api_was_checked_against() -> None:
     installed = version('ros-rclpy')        # the wheel that ships rclpy (requirements.txt)
     assert installed == waitloop.RCLPY_VERSION, (
-        f'rclpy {installed} is installed, swarm_pso_node/waitloop.py was checked against '
+        f'rclpy {installed} is installed, swarm_pso_node/ros/waitloop.py was checked against '
         f'{waitloop.RCLPY_VERSION}: re-check its private API use ({", ".join(waitloop.PRIVATE_API)}), '
         f'run tests/node and bash scripts/bench.sh, then update RCLPY_VERSION')
 

@@ -155,7 +155,7 @@ def test_collect_on_a_full_disk_names_the_path(tmp_path, ros_env, what):
     # in the run folder, so a directory that refuses new files is the full disk here.
     code = (
         'import errno, sys, tempfile\n'
-        'from swarm_pso_node.tools import run\n'
+        'from swarm_bringup import run\n'
         'real = tempfile.mkstemp\n'
         'def full(*a, **k):\n'
         f'    if k.get("prefix", "").startswith(".{what}"):\n'
@@ -193,7 +193,7 @@ import time, rclpy
 from geometry_msgs.msg import TwistStamped
 from std_srvs.srv import SetBool
 from swarm_msgs.msg import Candidate, PersonalBests
-from swarm_pso_node.qos import COMMAND_QOS, PBEST_QOS
+from swarm_pso_node.ros.qos import COMMAND_QOS, PBEST_QOS
 rclpy.init()
 node = rclpy.create_node("forger")
 pbest = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)

@@ -47,7 +47,7 @@ def test_simulation_pool_continues_on_fake_robots(tmp_path, ros_env, ros_process
     from rclpy.node import Node
     from swarm_msgs.msg import RobotPose2D, TrackedPoses
 
-    from swarm_pso_node.qos import TRACKING_QOS
+    from swarm_pso_node.ros.qos import TRACKING_QOS
     node = Node('tracker_stand_in', context=rclpy_context)
     pub = node.create_publisher(TrackedPoses, '/tracking/poses', TRACKING_QOS)
     stop = threading.Event()

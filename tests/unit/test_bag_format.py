@@ -8,8 +8,8 @@ import pytest
 import yaml
 
 import helpers
-from swarm_pso_node.tools.ros2cli import bag as bagmod
-from swarm_pso_node.tools.ros2cli.common import ToolError
+from swarm_bringup.ros2cli import bag as bagmod
+from swarm_bringup.ros2cli.common import ToolError
 
 MSGS = helpers.REPO_ROOT / 'msgs' / 'msg'
 

@@ -1,4 +1,4 @@
-"""One description of the processes (swarm_pso_node/tools/bringup.py): the compose files
+"""One description of the processes (swarm_bringup/bringup.py): the compose files
 are what it generates, the launch files build its processes, run_swarm.sh takes its
 command lines from it, and every learner resumes the same way (resume:=auto)."""
 from __future__ import annotations
@@ -17,10 +17,10 @@ import pytest
 import yaml
 
 import helpers
-from swarm_pso_node.tools import bringup
+from swarm_bringup import bringup
 
 ROOT = helpers.REPO_ROOT
-LAUNCH = ROOT / 'swarm_pso_node' / 'launch'
+LAUNCH = ROOT / 'swarm_bringup' / 'launch'
 
 
 @pytest.mark.parametrize('variant', sorted(bringup.COMPOSE))
@@ -28,7 +28,7 @@ def test_committed_compose_file_is_the_generated_one(variant: str) -> None:
     make, path = bringup.COMPOSE[variant]
     assert (ROOT / path).read_text() == make(), (
         f'{path} differs from the process description: regenerate it with '
-        f'`python -m swarm_pso_node.tools.bringup compose {variant} > {path}`')
+        f'`python -m swarm_bringup.bringup compose {variant} > {path}`')
     assert bringup.main(['compose', variant, '--check', str(ROOT / path)]) == 0
 
 
@@ -89,7 +89,7 @@ def test_shell_lines_survive_bash_eval(tmp_path: Path) -> None:
 
 def test_run_swarm_takes_its_processes_from_the_description() -> None:
     text = (ROOT / 'scripts' / 'run_swarm.sh').read_text()
-    assert 'python -m swarm_pso_node.tools.bringup shell' in text
+    assert 'python -m swarm_bringup.bringup shell' in text
     script = '\n'.join(line.split('#', 1)[0] for line in text.splitlines())   # code only
     # No hand-written node command lines left beside it.
     for exe in ('lib/swarm_pso_node/learner', 'lib/sim_bridge/bridge', 'lib/hw_bridge/hw_bridge',
@@ -145,7 +145,7 @@ def test_launch_files_compile_and_are_installed() -> None:
     for f in files:
         py_compile.compile(str(f), doraise=True)
         ast.parse(f.read_text())
-    assert "glob('launch/*.launch.py')" in (ROOT / 'swarm_pso_node' / 'setup.py').read_text()
+    assert "glob('launch/*.launch.py')" in (ROOT / 'swarm_bringup' / 'setup.py').read_text()
 
 
 def test_sim_launch_starts_the_descriptions_processes(monkeypatch: pytest.MonkeyPatch) -> None:

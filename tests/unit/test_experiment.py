@@ -101,8 +101,8 @@ def test_bad_algorithm_parameters_give_one_line_errors(bad, text):
 
 
 def test_the_configuration_reference_is_generated_from_the_schema() -> None:
-    from swarm_pso_node.tools import config_reference
-    assert config_reference.main(['--check']) == 0, 'run: python -m swarm_pso_node.tools.config_reference --write'
+    from swarm_bringup import config_reference
+    assert config_reference.main(['--check']) == 0, 'run: python -m swarm_bringup.config_reference --write'
     text = config_reference.render()
     for section, params in experiment.PARAMETERS.items():
         for name in params:

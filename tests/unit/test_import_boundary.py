@@ -17,15 +17,13 @@ from pathlib import Path
 import pytest
 
 import helpers
+from layers import CORE, LAYERS
 
-# (package folder, import name of the library part) relative to the repository root.
-LIBRARY_PARTS = [
-    ('swarm_pso_node', 'swarm_pso_node.learning'),
-    ('swarm_pso_node', 'swarm_pso_node.auth'),
-    ('sim_bridge', 'sim_bridge.arena'),
-    ('sim_bridge', 'sim_bridge.batch'),
-    ('hw_bridge', 'hw_bridge.protocol'),
-]
+# (package folder, import name of the library part) relative to the repository root:
+# the core layer of tests/layers.py (a package root there stands for its loose modules
+# and is not itself a library part).
+LIBRARY_PARTS = [(name.split('.')[0], name) for name, layer in LAYERS.items()
+                 if layer == CORE and '.' in name]
 # Top-level modules that belong to ROS: the client library, its C layers and interface
 # packages (*_msgs, *_srvs, *_interfaces, *_actions, rosidl_*).
 FORBIDDEN_EXACT = {'rclpy', 'rpyutils', 'rmw', 'rcl', 'launch', 'launch_ros'}

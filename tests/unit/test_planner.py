@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from swarm_pso_node.learning.planner import plan, total_evaluation_time, wall_clock_time
-from swarm_pso_node.tools.plan import main, parse_duration
+from swarm_bringup.plan import main, parse_duration
 
 REPO = Path(__file__).resolve().parents[2]
 KEYS = {'population', 'iterations', 'eval_s', 'reevaluations', 'particles_per_robot',

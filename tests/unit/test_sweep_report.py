@@ -10,7 +10,7 @@ import yaml
 from scipy import stats
 
 import helpers
-from swarm_pso_node.tools import report, sweep
+from swarm_bringup import report, sweep
 
 SMOKE_SPEC = helpers.TESTS_DIR / 'data' / 'sweep_smoke.yaml'
 
@@ -119,7 +119,7 @@ def test_report_of_a_folder_that_is_no_sweep(tmp_path: Path) -> None:
 
 
 def test_claims_verdicts_are_computed_from_the_runs() -> None:
-    from swarm_pso_node.tools.reproduce import evaluate
+    from swarm_bringup.reproduce import evaluate
     rng = np.random.default_rng(5)
 
     def runs(config: dict, xs) -> list[dict]:
@@ -152,7 +152,7 @@ def test_claims_verdicts_are_computed_from_the_runs() -> None:
 
 
 def test_fan_symbols_follow_their_rule() -> None:
-    from swarm_pso_node.tools.reproduce import fan_symbol
+    from swarm_bringup.reproduce import fan_symbol
     assert [fan_symbol(p) for p in (0.01, 0.05, 0.5, 0.90, 0.95)] == ['>>', '>', '>', '>', '=']
 
 
@@ -209,7 +209,7 @@ def test_functions_engine_runs_are_deterministic_and_spend_the_budget(tmp_path: 
 
 
 def test_not_less_and_not_greater_claims() -> None:
-    from swarm_pso_node.tools.reproduce import evaluate
+    from swarm_bringup.reproduce import evaluate
     rng = np.random.default_rng(7)
     results = [{'status': 'ok', 'config': {'variant': v}, 'seed': i, 'metrics': {'true_value': float(x)}}
                for v, mu in (('low', 0.1), ('high', 0.3), ('same', 0.1))
@@ -235,7 +235,7 @@ def test_run_keys_survive_a_key_added_to_the_schema(monkeypatch) -> None:
 
 
 def test_report_only_recomputes_claims_without_running(tmp_path: Path) -> None:
-    from swarm_pso_node.tools import reproduce
+    from swarm_bringup import reproduce
     out = fake_sweep(tmp_path, {'pso': [0.4, 0.42, 0.41], 'ba': [0.30, 0.31, 0.29]})
     meta = json.loads((out / 'sweep.json').read_text())
     meta['spec'].update(claims=[], metric='final_mean', quick=False)

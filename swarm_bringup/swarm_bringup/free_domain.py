@@ -1,7 +1,7 @@
 """Print a ROS_DOMAIN_ID no other running swarm on this machine uses.
 
-    python -m swarm_pso_node.tools.free_domain [OWNER_PID]        # claim one, print it
-    python -m swarm_pso_node.tools.free_domain --release ID OWNER_PID
+    python -m swarm_bringup.free_domain [OWNER_PID]        # claim one, print it
+    python -m swarm_bringup.free_domain --release ID OWNER_PID
 
 Each launcher claims an id by creating /tmp/swarm-domains/<id> holding its PID (the
 argument, else the parent of this process); it releases the claim on exit, and an id

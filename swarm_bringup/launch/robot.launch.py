@@ -1,9 +1,9 @@
 """One robot host with `ros2 launch`: its hw_bridge and its learner (e.g. in the image).
 
-    ros2 launch swarm_pso_node robot.launch.py robot:=robot_2 backend:=epuck port:=/dev/rfcomm2 \
+    ros2 launch swarm_bringup robot.launch.py robot:=robot_2 backend:=epuck port:=/dev/rfcomm2 \
         calibration:=/calib/robot_2.yaml run_dir:=/runs/current
 
-The processes and their arguments come from swarm_pso_node/tools/bringup.py, the one
+The processes and their arguments come from swarm_bringup/bringup.py, the one
 process description that run_swarm.sh and the compose files use (resume:=auto for the
 learner). ``ros2 launch`` restarts nothing; use compose.robot.yaml for restart policies.
 """
@@ -11,7 +11,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
 
-from swarm_pso_node.tools import bringup
+from swarm_bringup import bringup
 
 BRIDGE_ARGUMENTS = ('backend', 'port', 'baud', 'calibration', 'firmware')
 

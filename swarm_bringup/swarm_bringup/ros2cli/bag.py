@@ -5,7 +5,7 @@ MCAP file follows the ``ros2`` profile (message encoding ``cdr``, schemas ``ros2
 complete .msg definition of each type with its dependencies), so ``ros2 bag info`` /
 ``ros2 bag play`` of a real ROS 2 install and Foxglove open it. Messages are recorded as
 the raw CDR bytes DDS delivers (never deserialised), on the wait loop of the learner and
-the bridge (``swarm_pso_node.waitloop``), so a recorder costs the swarm little.
+the bridge (``swarm_pso_node.ros.waitloop``), so a recorder costs the swarm little.
 
 ``scripts/run_swarm.sh --record [TOPICS]`` runs ``bag record`` beside the swarm and writes
 ``<run>/bag/``.
@@ -430,8 +430,8 @@ class SwarmStarter:
 
 def cmd_record(args: argparse.Namespace) -> int:
     from rclpy.qos import QoSProfile
-    from swarm_pso_node.qos import contract_topics
-    from swarm_pso_node.waitloop import WaitLoop
+    from swarm_pso_node.ros.qos import contract_topics
+    from swarm_pso_node.ros.waitloop import WaitLoop
     wanted = {normalise_topic(t) for t in args.topics}
     if wanted and (args.all or args.regex):
         raise ToolError('give topics, or -a/--all, or -e/--regex, not several')

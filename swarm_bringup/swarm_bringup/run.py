@@ -1,12 +1,12 @@
 """The Python half of scripts/run_swarm.sh: prepare a run, follow it, collect results.
 
-    python -m swarm_pso_node.tools.run prepare --out DIR [--config F] [--robots N] [--seed S] [--set k=v ...]
+    python -m swarm_bringup.run prepare --out DIR [--config F] [--robots N] [--seed S] [--set k=v ...]
                                                [--engine ros|inprocess|batch]
-    python -m swarm_pso_node.tools.run monitor DIR --pids P0,P1,... [--watch P,...]
-    python -m swarm_pso_node.tools.run collect DIR --wall SECONDS [--exit-codes FILE]
+    python -m swarm_bringup.run monitor DIR --pids P0,P1,... [--watch P,...]
+    python -m swarm_bringup.run collect DIR --wall SECONDS [--exit-codes FILE]
                                                    [--incomplete REASON]
-    python -m swarm_pso_node.tools.run inprocess DIR
-    python -m swarm_pso_node.tools.run batch DIR
+    python -m swarm_bringup.run inprocess DIR
+    python -m swarm_bringup.run batch DIR
 
 The shell script owns the processes (it starts them and kills them by PID); this
 module only writes and reads files, so it never imports rclpy.
@@ -31,10 +31,10 @@ from typing import Any, Callable
 
 import yaml
 
-from .. import auth
-from ..learning import experiment
-from ..learning.results import CheckpointError, atomic_write_text, collect, read_records
-from ..learning.robot_profile import load_profile
+from swarm_pso_node import auth
+from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.results import CheckpointError, atomic_write_text, collect, read_records
+from swarm_pso_node.learning.robot_profile import load_profile
 
 EXIT_OK, EXIT_ROBOTS_FAILED, EXIT_CONFIG, EXIT_INCOMPLETE, EXIT_OUTPUT = 0, 1, 2, 3, 4
 
@@ -186,7 +186,7 @@ def _alive(pid: int) -> bool:
 
 def monitor(args: argparse.Namespace) -> int:
     """Print one line per completed iteration until every learner process has ended."""
-    from ..learning.results import iteration_table
+    from swarm_pso_node.learning.results import iteration_table
     out = Path(args.dir)
     exp = yaml.safe_load((out / 'experiment.yaml').read_text())
     n, iterations = exp['robots'], exp['learning']['iterations']
@@ -240,7 +240,7 @@ def collect_cmd(args: argparse.Namespace) -> int:
             robot, code = line.split()
             # A learner whose last record is the final test of all the run's iterations
             # did its job, even if DDS teardown then had to be cut short (see
-            # swarm_pso_node.node_main); an older final test (a resumed run that asks
+            # swarm_pso_node.ros.node_main); an older final test (a resumed run that asks
             # for more iterations) does not count.
             records = read_records(out / f'{robot}.jsonl')
             its = [r['iteration'] for r in records if r.get('type') == 'iteration']
@@ -316,7 +316,7 @@ def _prepared(out: Path) -> dict[str, Any]:
 
 def _progress_printer(exp: dict[str, Any], start: float) -> Callable[[dict], None]:
     """A record sink that prints the progress line once every robot reported an iteration."""
-    from ..learning.results import iteration_table
+    from swarm_pso_node.learning.results import iteration_table
     n, iterations = exp['robots'], exp['learning']['iterations']
     seen: dict[int, list[dict]] = {}
 
@@ -362,7 +362,7 @@ def batch(args: argparse.Namespace) -> int:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog='swarm_pso_node.tools.run', description=__doc__,
+    ap = argparse.ArgumentParser(prog='swarm_bringup.run', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest='cmd', required=True)
     p = sub.add_parser('prepare', help='resolve the experiment, write params files')

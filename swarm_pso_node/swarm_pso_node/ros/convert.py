@@ -5,8 +5,8 @@ import numpy as np
 from builtin_interfaces.msg import Time
 from swarm_msgs.msg import Candidate, PersonalBests
 
-from .learning.protocol import CandidateId, CandidateReport, ShareMessage
-from .learning.stats import RunningStats
+from ..learning.protocol import CandidateId, CandidateReport, ShareMessage
+from ..learning.stats import RunningStats
 
 
 def stamp_to_s(stamp: Time) -> float:

@@ -1,6 +1,6 @@
 """Flood /swarm/pbest with valid-looking personal bests (a fault-injection tool).
 
-    python -m swarm_pso_node.tools.flood --rate 35000 --duration 20 [--senders robot_1,robot_9]
+    python -m swarm_bringup.flood --rate 35000 --duration 20 [--senders robot_1,robot_9]
 
 Stands in for a misbehaving or hostile process on the swarm's domain: it publishes
 well-formed ``PersonalBests`` messages (the right dimension, plausible statistics,
@@ -86,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.node import Node
     from swarm_msgs.msg import PersonalBests
 
-    from ..qos import PBEST_QOS
+    from swarm_pso_node.ros.qos import PBEST_QOS
     rclpy.init()
     node = Node('pbest_flood')
     try:

@@ -10,7 +10,7 @@ Multi-arena rows run once in one process and once spread over ``--workers`` proc
 alone and as 30 seeds together, wall seconds for learning plus the batch engine's own
 final test, and with the PyBullet final test.
 
-    python -m sim_bridge.bench_batch [--quick] [--json FILE] [--shapes 1x4,64x4,...]
+    python -m swarm_bringup.bench_batch [--quick] [--json FILE] [--shapes 1x4,64x4,...]
         [--workers 2] [--no-table2] [--no-in-process]
 """
 from __future__ import annotations
@@ -25,8 +25,8 @@ from typing import Any
 
 from swarm_pso_node.learning import experiment
 
-from .batch.runner import reference_final_test, run_batch
-from .inprocess import run_in_process
+from sim_bridge.batch.runner import reference_final_test, run_batch
+from sim_bridge.inprocess import run_in_process
 
 ROOT = Path(__file__).resolve().parents[2]
 SHAPES = '1x4,64x4,16x10,8x20,1x100,1x1000'

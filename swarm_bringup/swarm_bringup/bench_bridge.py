@@ -1,6 +1,6 @@
 """Benchmark row ``bridge_lockstep``: the bridge + N trivial responder processes.
 
-    python -m sim_bridge.bench_bridge [--quick] [--json FILE] [--robots 1,4,10,20]
+    python -m swarm_bringup.bench_bridge [--quick] [--json FILE] [--robots 1,4,10,20]
 
 Per robot count: one bridge process (real PyBullet arena, lockstep) and N
 ``sim_bridge.responder`` processes (each answers every reading at once), in a DDS domain
@@ -33,7 +33,7 @@ import time
 from pathlib import Path
 from typing import Any, Optional, Sequence
 
-from swarm_pso_node.tools.free_domain import REGISTRY, claim
+from swarm_bringup.free_domain import REGISTRY, claim
 
 ROBOTS_PER_M2 = 4.0
 COLUMNS = ('name', 'robots', 'rtf', 'ms_per_step', 'arena_ms', 'publish_ms', 'wait_ms',

@@ -9,7 +9,7 @@ from typing import Any
 
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange
 
-from .learning.experiment import Param
+from ..learning.experiment import Param
 
 
 def integer_range(low: int, high: int) -> dict[str, Any]:

@@ -62,10 +62,10 @@ from typing import Any, Callable
 
 import yaml
 
-from ..learning import experiment
-from ..learning.results import atomic_write_text, collect, read_records
+from swarm_pso_node.learning import experiment
+from swarm_pso_node.learning.results import atomic_write_text, collect, read_records
 
-ROOT = Path(__file__).resolve().parents[3]      # the repository (packages are symlinked)
+ROOT = Path(__file__).resolve().parents[2]      # the repository (packages are symlinked)
 ENGINES = ('batch', 'inprocess', 'ros', 'functions')
 SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 'exclude', 'seeds',
              'quick', 'engine', 'chunk', 'metric', 'lines', 'claims'}
@@ -288,7 +288,7 @@ def _run_single(engine: str, item: tuple[str, dict, dict, int], root: Path) -> d
 
 
 def _run_function(item: tuple[str, dict, dict, int], root: Path) -> dict:
-    from ..learning.swarm_driver import run_benchmark
+    from swarm_pso_node.learning.swarm_driver import run_benchmark
     key, config, exp, seed = item
     tmp = _tmp_dir(root, key)
     start = time.monotonic()
@@ -319,7 +319,7 @@ def _publish(root: Path, tmp: Path, key: str, result: dict) -> dict:
 def _finish(root: Path, tmp: Path, item: tuple[str, dict, dict, int], wall: float,
             engine: str) -> dict:
     from .run import _profile_dict
-    from ..learning.robot_profile import load_profile
+    from swarm_pso_node.learning.robot_profile import load_profile
     key, config, exp, seed = item
     summary_path = tmp / 'summary.json'
     if summary_path.is_file():                 # the ros engine's launcher wrote it

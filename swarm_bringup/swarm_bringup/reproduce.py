@@ -42,7 +42,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from ..learning.results import atomic_write_text
+from swarm_pso_node.learning.results import atomic_write_text
 from . import report as report_tool
 from . import sweep as sweep_tool
 

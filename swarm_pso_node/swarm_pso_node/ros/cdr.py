@@ -15,7 +15,7 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from swarm_msgs.msg import Proximity
 
-from . import auth
+from .. import auth
 
 CDR_LE = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')

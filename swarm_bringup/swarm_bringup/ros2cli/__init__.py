@@ -5,7 +5,7 @@ gives the verbs the project needs, with ros2cli's flags and output shapes where 
 overlap: ``topic`` (list, info, echo, hz, pub), ``node`` (list, info), ``param`` (list,
 get, set), ``service`` (list, type, call) and ``bag`` (record, info, play; MCAP).
 
-    python -m swarm_pso_node.tools.ros2cli topic list -t     (scripts/ros2 sources env.sh)
+    python -m swarm_bringup.ros2cli topic list -t     (scripts/ros2 sources env.sh)
 """
 
 from __future__ import annotations

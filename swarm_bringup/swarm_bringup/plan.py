@@ -16,7 +16,7 @@ import re
 import sys
 from typing import Sequence
 
-from ..learning.planner import POSE_RANDOMISATION_S, plan
+from swarm_pso_node.learning.planner import POSE_RANDOMISATION_S, plan
 
 _UNITS = {'h': 3600.0, 'm': 60.0, 's': 1.0}
 _NUMBER = r'(?:\d+(?:\.\d*)?|\.\d+)'

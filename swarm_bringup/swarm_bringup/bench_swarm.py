@@ -6,7 +6,7 @@ simulated seconds per wall second of the learning phase, measured from the robot
 iteration records (start-up and the final test are left out, so process start-up does
 not count).
 
-    python -m sim_bridge.bench_swarm [--quick] [--json FILE] [--robots 1,4,10,20] [--no-auth]
+    python -m swarm_bringup.bench_swarm [--quick] [--json FILE] [--robots 1,4,10,20] [--no-auth]
 
 ``swarm_lockstep`` runs with the launcher's default per-robot authentication; with
 ``--no-auth`` as ``swarm_lockstep_noauth`` (``--set auth=false``), for the comparison.
@@ -52,7 +52,7 @@ def _learning_rtf(out: Path, robots: int) -> tuple[float, float, float]:
 
 
 def bench_in_process(robots: int, sim_s: float) -> dict[str, Any]:
-    from .inprocess import run_in_process
+    from sim_bridge.inprocess import run_in_process
     exp = experiment.load(None, _overrides(robots, sim_s))
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()

@@ -40,7 +40,7 @@ from typing import Any
 import numpy as np
 from scipy import stats
 
-from ..learning.results import atomic_write_text
+from swarm_pso_node.learning.results import atomic_write_text
 from .sweep import METRICS
 
 

@@ -1,9 +1,9 @@
 """A simulated swarm with `ros2 launch` (hosts with ROS 2 installed, e.g. the Docker image).
 
-    python3 -m swarm_pso_node.tools.run prepare --out /runs/current --config configs/smoke.yaml --robots 4
-    ros2 launch swarm_pso_node sim.launch.py run_dir:=/runs/current robots:=4
+    python3 -m swarm_bringup.run prepare --out /runs/current --config configs/smoke.yaml --robots 4
+    ros2 launch swarm_bringup sim.launch.py run_dir:=/runs/current robots:=4
 
-The processes and their arguments come from swarm_pso_node/tools/bringup.py, the one
+The processes and their arguments come from swarm_bringup/bringup.py, the one
 process description that run_swarm.sh and the compose files use (resume:=auto and
 use_sim_time:=true for every learner). ``ros2 launch`` restarts nothing: its respawn also
 restarts a learner that finished (exit 0); use compose for restart policies.
@@ -12,7 +12,7 @@ from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch_ros.actions import Node
 
-from swarm_pso_node.tools import bringup
+from swarm_bringup import bringup
 
 
 def _nodes(context, *args, **kwargs):

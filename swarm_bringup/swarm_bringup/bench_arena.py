@@ -1,6 +1,6 @@
 """Benchmark of the PyBullet arena alone (no ROS): real-time factor vs number of robots.
 
-    python -m sim_bridge.bench_arena [--quick] [--json FILE] [--robots 1,4,10]
+    python -m swarm_bringup.bench_arena [--quick] [--json FILE] [--robots 1,4,10]
                                      [--ir-backend analytic|bullet]
 
 Robots run a Braitenberg avoider with a little random steering so that they hit walls

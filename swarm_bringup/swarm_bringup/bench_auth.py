@@ -1,6 +1,6 @@
 """Benchmark row ``auth``: the cost of authentication per message (swarm_pso_node/auth.py).
 
-    python -m sim_bridge.bench_auth [--quick] [--json FILE] [--robots 4] [--particles 6]
+    python -m swarm_bringup.bench_auth [--quick] [--json FILE] [--robots 4] [--particles 6]
 
 Per message kind, microseconds of CPU per message in this process, what the learner and
 the bridge do on their hot paths:
@@ -36,8 +36,8 @@ from rclpy.serialization import serialize_message
 from swarm_msgs.msg import Candidate, PersonalBests
 
 from swarm_pso_node import auth
-from swarm_pso_node.cdr import TwistStampedTemplate, parse_pbest_header, sign_pbest
-from swarm_pso_node.tools.free_domain import REGISTRY, claim
+from swarm_pso_node.ros.cdr import TwistStampedTemplate, parse_pbest_header, sign_pbest
+from swarm_bringup.free_domain import REGISTRY, claim
 
 
 def _per_call_us(fn: Callable[[int], Any], n: int, repeats: int) -> float:
@@ -112,7 +112,7 @@ def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool
     from rclpy.context import Context
     from rclpy.signals import SignalHandlerOptions
 
-    from .bridge_node import SimBridge
+    from sim_bridge.bridge_node import SimBridge
     with tempfile.TemporaryDirectory() as tmp:
         path = auth.write_keys_file(Path(tmp) / 'keys.txt', keys)
         ctx = Context()

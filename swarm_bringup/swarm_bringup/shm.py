@@ -7,8 +7,8 @@ which of these files each of its processes uses (``snapshot``); at the end the l
 removes the recorded files that no live process maps or holds open any more (``clean``),
 so files of other swarms on the machine are never touched.
 
-    python -m swarm_pso_node.tools.shm snapshot FILE PID [PID ...]   # append what PIDs use
-    python -m swarm_pso_node.tools.shm clean FILE                    # remove orphans, print count
+    python -m swarm_bringup.shm snapshot FILE PID [PID ...]   # append what PIDs use
+    python -m swarm_bringup.shm clean FILE                    # remove orphans, print count
 """
 from __future__ import annotations
 

@@ -1,0 +1,31 @@
+"""The layer of every part of the project's packages (docs/architecture.md section 3);
+read by tests/unit/test_layering.py and test_import_boundary.py."""
+
+CORE, GLUE, NODES, TOOLS = range(4)
+# Longest matching prefix wins.
+LAYERS = {
+    'swarm_pso_node': CORE,
+    'swarm_pso_node.learning': CORE,
+    'swarm_pso_node.auth': CORE,
+    'swarm_pso_node.profiles': CORE,
+    'swarm_pso_node.ros': GLUE,
+    'swarm_pso_node.learner_node': NODES,
+    'sim_bridge': CORE,
+    'sim_bridge.arena': CORE,
+    'sim_bridge.batch': CORE,
+    'sim_bridge.inprocess': CORE,
+    'sim_bridge.bridge_node': NODES,
+    'sim_bridge.responder': NODES,
+    'sim_bridge.analyse': CORE,                # the PyBullet final test (and its CLI)
+    'sim_bridge.crosscheck': TOOLS,
+    'sim_bridge.liars': TOOLS,
+    'hw_bridge': CORE,
+    'hw_bridge.protocol': CORE,
+    'hw_bridge.robots_file': CORE,
+    'hw_bridge.hw_bridge_node': NODES,
+    'hw_bridge.pose_adapter_node': NODES,
+    'hw_bridge.calibrate': TOOLS,
+    'hw_bridge.fake_robot': TOOLS,
+    'swarm_bringup': TOOLS,
+}
+NAMES = ['core', 'glue', 'nodes', 'tools']

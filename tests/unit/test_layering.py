@@ -1,0 +1,165 @@
+"""Package and module layering (docs/architecture.md section 3).
+
+Four layers, each importing only from the layers below it (and from its own package):
+
+  0 core   ROS-free library: learning, auth, robot profiles, arena physics, batch engine,
+           in-process engine, final test, serial protocol codecs, the robots-file reader
+  1 glue   ROS glue every node shares: swarm_pso_node.ros (CDR, QoS, wait loop, node
+           start-up, message conversion, parameter descriptors)
+  2 nodes  learner, sim bridge, hardware bridge, pose adapter
+  3 tools  swarm_bringup (launcher, process description, sweeps, reports, benches,
+           ros2-style CLI) and the offline tools kept beside their engine
+
+Every module must be placed in a layer (a new module fails until it is), the package graph
+that the imports imply must be acyclic and declared in each package.xml, and a learner or
+a hardware bridge must import with PyBullet and the other packages absent.
+"""
+from __future__ import annotations
+
+import ast
+import json
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+import helpers
+from layers import CORE, LAYERS, NAMES
+from test_import_boundary import imported_names
+
+ROOT = helpers.REPO_ROOT
+PACKAGES = {'swarm_pso_node': ROOT / 'swarm_pso_node', 'sim_bridge': ROOT / 'sim_bridge',
+            'hw_bridge': ROOT / 'hw_bridge', 'swarm_bringup': ROOT / 'swarm_bringup'}
+
+
+def modules() -> dict[str, Path]:
+    found = {}
+    for package, folder in PACKAGES.items():
+        for path in sorted((folder / package).rglob('*.py')):
+            parts = list(path.relative_to(folder).with_suffix('').parts)
+            if parts[-1] == '__init__':
+                parts.pop()
+            found['.'.join(parts)] = path
+    return found
+
+
+def layer_of(module: str) -> int | None:
+    parts = module.split('.')
+    for n in range(len(parts), 0, -1):
+        if '.'.join(parts[:n]) in LAYERS:
+            return LAYERS['.'.join(parts[:n])]
+    return None
+
+
+def own_imports() -> dict[str, list[tuple[int, str]]]:
+    """Every module's imports of the project's own packages: {module: [(line, target)]}."""
+    result = {}
+    for module, path in modules().items():
+        tree = ast.parse(path.read_text(), filename=str(path))
+        names = imported_names(tree, module, path.name == '__init__.py')
+        result[module] = [(line, name) for line, name in names
+                          if name.split('.')[0] in PACKAGES]
+    return result
+
+
+def upward_imports(imports: dict[str, list[tuple[int, str]]]) -> list[str]:
+    bad = []
+    for module, targets in imports.items():
+        own = layer_of(module)
+        for line, target in targets:
+            theirs = layer_of(target)
+            same_package = target.split('.')[0] == module.split('.')[0]
+            # Core parts may share code across packages (the arena uses the robot model);
+            # above the core a layer only builds on lower layers or on its own package.
+            if theirs > own or (theirs == own and own != CORE and not same_package):
+                bad.append(f'{module}:{line} ({NAMES[own]}) imports {target} ({NAMES[theirs]})')
+    return bad
+
+
+def package_graph(imports: dict[str, list[tuple[int, str]]]) -> dict[str, set[str]]:
+    graph: dict[str, set[str]] = {p: set() for p in PACKAGES}
+    for module, targets in imports.items():
+        for _, target in targets:
+            if target.split('.')[0] != module.split('.')[0]:
+                graph[module.split('.')[0]].add(target.split('.')[0])
+    return graph
+
+
+def cycle(graph: dict[str, set[str]]) -> list[str] | None:
+    """One dependency cycle of ``graph``, or None."""
+    state: dict[str, int] = {}
+
+    def visit(node: str, path: list[str]) -> list[str] | None:
+        state[node] = 1
+        for nxt in sorted(graph[node]):
+            if state.get(nxt) == 1:
+                return path + [node, nxt]
+            if nxt not in state and (found := visit(nxt, path + [node])):
+                return found
+        state[node] = 2
+        return None
+
+    for node in sorted(graph):
+        if node not in state and (found := visit(node, [])):
+            return found
+    return None
+
+
+def test_every_module_has_a_layer() -> None:
+    unplaced = [m for m in modules() if layer_of(m) is None]
+    assert len(modules()) > 50
+    assert not unplaced, f'modules with no layer (add them to LAYERS): {unplaced}'
+
+
+def test_no_module_imports_upward() -> None:
+    bad = upward_imports(own_imports())
+    assert not bad, 'imports against the layering:\n' + '\n'.join(bad)
+
+
+def test_package_graph_is_acyclic_and_declared() -> None:
+    graph = package_graph(own_imports())
+    assert cycle(graph) is None, f'package cycle: {" -> ".join(cycle(graph))}'
+    for package, needs in graph.items():
+        manifest = (PACKAGES[package] / 'package.xml').read_text()
+        declared = set(re.findall(r'<exec_depend>(\w+)</exec_depend>', manifest))
+        assert needs <= declared, f'{package} imports {sorted(needs - declared)} undeclared'
+    assert graph['swarm_pso_node'] == set()           # the bottom: a learner host needs no other
+
+
+def test_the_checks_catch_an_upward_import_and_a_cycle() -> None:
+    # Guards the test itself with a made-up import graph.
+    imports = {'swarm_pso_node.learning.x': [(3, 'swarm_pso_node.ros.qos')],
+               'sim_bridge.arena.y': [(1, 'swarm_bringup.run')],
+               'swarm_bringup.z': [(1, 'sim_bridge.batch')]}
+    assert len(upward_imports(imports)) == 2
+    assert cycle(package_graph(imports)) == ['sim_bridge', 'swarm_bringup', 'sim_bridge']
+    assert cycle({'a': {'b'}, 'b': set()}) is None
+
+
+# A fresh interpreter where PyBullet, the bridges' packages and the tools cannot be found.
+_BLOCKED_PROBE = r'''
+import importlib, importlib.abc, sys
+class Block(importlib.abc.MetaPathFinder):
+    def find_spec(self, name, path=None, target=None):
+        if name.split('.')[0] in BLOCKED:
+            raise ModuleNotFoundError(f'blocked for this test: {name}')
+        return None
+sys.meta_path.insert(0, Block())
+importlib.import_module(MODULE)
+print('imported')
+'''
+
+
+@pytest.mark.parametrize('module, blocked', [
+    ('swarm_pso_node.learner_node', ['pybullet', 'sim_bridge', 'hw_bridge', 'swarm_bringup',
+                                     'matplotlib', 'scipy', 'serial']),
+    ('hw_bridge.hw_bridge_node', ['pybullet', 'sim_bridge', 'swarm_bringup', 'matplotlib',
+                                  'scipy']),
+])
+def test_a_robot_host_needs_no_simulator(module: str, blocked: list[str]) -> None:
+    code = f'MODULE = {module!r}\nBLOCKED = {set(blocked)!r}\n' + _BLOCKED_PROBE
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0 and 'imported' in proc.stdout, proc.stderr[-2000:]
