@@ -48,14 +48,8 @@ def _profile_dict(profile) -> dict[str, Any]:
 def prepare(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if args.resume:
-        src = Path(args.resume)
-        if not (src / 'experiment.yaml').is_file():
-            raise ValueError(f'--resume {src}: no experiment.yaml there (not a run folder)')
-        exp = yaml.safe_load((src / 'experiment.yaml').read_text())
-        for k in ('dimension', 'particles'):
-            exp.pop(k, None)
+        exp = experiment.read_run(args.resume)
         overrides = list(args.set or [])
-        exp = experiment.validate(exp)
         for o in overrides:
             experiment.apply_override(exp, o)
         exp = experiment.validate(exp)
@@ -71,14 +65,7 @@ def prepare(args: argparse.Namespace) -> int:
         exp = experiment.validate(exp)
     if args.engine != 'batch':
         experiment.require_no_transfer(exp, f'--engine {args.engine}')
-    profile = load_profile(exp['arena']['profile'])
-    n_sensors = len(profile.ir_bearings)
-    cfg = experiment.learner_config(exp, 0, n_sensors)
-    cfg.validate()
-    exp['dimension'] = cfg.dimension
-    exp['particles'] = cfg.optimiser.particles_total
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / 'experiment.yaml', yaml.safe_dump(exp, sort_keys=False))
+    cfg = experiment.write_run(exp, out)
     params = out / 'params'
     learner = {k: exp[k] for k in ('robots', 'seed')}
     learner['arena'] = {k: exp['arena'][k] for k in ('profile', 'control_period', 'scatter_s')}
@@ -188,7 +175,7 @@ def monitor(args: argparse.Namespace) -> int:
     """Print one line per completed iteration until every learner process has ended."""
     from swarm_pso_node.learning.results import iteration_table
     out = Path(args.dir)
-    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
+    exp = experiment.read_run(out)
     n, iterations = exp['robots'], exp['learning']['iterations']
     pids = [int(p) for p in args.pids.split(',')] if args.pids else []
     watch = [int(p) for p in args.watch.split(',')] if args.watch else []
@@ -234,7 +221,7 @@ def _bridge_summary(out: Path) -> dict[str, Any] | None:
 def collect_cmd(args: argparse.Namespace) -> int:
     out = Path(args.dir)
     failed = []
-    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
+    exp = experiment.read_run(out)
     if args.exit_codes and Path(args.exit_codes).is_file():
         for line in Path(args.exit_codes).read_text().splitlines():
             robot, code = line.split()
@@ -306,12 +293,6 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     print(f'results in {out}/ (summary.json, fitness.png, diversity.png, best_controller.yaml, robot_<k>.jsonl)')
 
 
-def _prepared(out: Path) -> dict[str, Any]:
-    """The validated experiment of a prepared run folder."""
-    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
-    for k in ('dimension', 'particles'):
-        exp.pop(k, None)
-    return experiment.validate(exp)
 
 
 def _progress_printer(exp: dict[str, Any], start: float) -> Callable[[dict], None]:
@@ -332,7 +313,7 @@ def _progress_printer(exp: dict[str, Any], start: float) -> Callable[[dict], Non
 def inprocess(args: argparse.Namespace) -> int:
     from sim_bridge.inprocess import run_in_process
     out = Path(args.dir)
-    exp = _prepared(out)
+    exp = experiment.read_run(out)
     start = time.monotonic()
     try:
         run_in_process(exp, out, _progress_printer(exp, start), resume=args.resume)
@@ -348,7 +329,7 @@ def batch(args: argparse.Namespace) -> int:
     """Run a prepared experiment with the batch engine (final test in PyBullet)."""
     from sim_bridge.batch import check_supported, run_batch
     out = Path(args.dir)
-    exp = _prepared(out)
+    exp = experiment.read_run(out)
     check_supported(exp)
     start = time.monotonic()
     printer = _progress_printer(exp, start)

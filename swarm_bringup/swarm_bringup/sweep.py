@@ -269,9 +269,8 @@ def _run_single(engine: str, item: tuple[str, dict, dict, int], root: Path) -> d
     tmp = _tmp_dir(root, key)
     start = time.monotonic()
     if engine == 'inprocess':
-        from sim_bridge.batch.runner import write_experiment
         from sim_bridge.inprocess import run_in_process
-        write_experiment(exp, tmp)
+        experiment.write_run(exp, tmp)
         run_in_process(exp, tmp)
     else:                                      # ros: the real processes, via the launcher
         config = tmp / 'config.yaml'

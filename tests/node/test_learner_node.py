@@ -320,7 +320,9 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     node, thread, out = learner
     keys = auth.load_keys_file(out / 'keys.txt')
     bridge = FakeBridge(rclpy_context)
-    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1)
+    # Both directions matched (the learner's publisher too: what it signs is read below).
+    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1
+                             and bridge.node.count_publishers('/swarm/pbest') > 1, 30)
     cmd = bridge.step(0)
     stamp = struct.pack('<iI', cmd.header.stamp.sec, cmd.header.stamp.nanosec)
     assert auth.command_ok(keys['robot_0'], cmd.header.frame_id, stamp, cmd.twist.linear.x,
@@ -360,9 +362,10 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
         return [m for m in bridge.pbests if m.seq >= started_ns
                 and bytes(serialize_message(m)) in own]
     k = 4
-    while len(signed()) < 2 and k < 400:
+    while len(signed()) < 2 and k < 400 and not node.done:
         bridge.step(k)
         k += 1
+    bridge.spin_until(lambda: len(signed()) >= 2, 10)     # late deliveries under load
     sent = signed()
     assert len(sent) >= 2, 'the learner shared nothing signed'
     v = auth.Verifier(keys)

@@ -1,4 +1,5 @@
 """Experiment files: defaults, validation, overrides, and the shipped configs."""
+import re
 from pathlib import Path
 
 import pytest
@@ -107,3 +108,48 @@ def test_the_configuration_reference_is_generated_from_the_schema() -> None:
     for section, params in experiment.PARAMETERS.items():
         for name in params:
             assert f"`{section + '.' if section else ''}{name}`" in text
+
+
+def _outside(p: experiment.Param) -> list:
+    """Values just outside a schema entry's range (or not among its choices)."""
+    step = 1 if isinstance(p.default, int) and not isinstance(p.default, bool) else 1e-6
+    out = []
+    if p.low is not None:
+        out.append(p.low - step)
+    if p.high is not None:
+        out.append(p.high + step)
+    if p.choices is not None:
+        out.append('no-such-choice')
+    return out
+
+
+def _config_cases():
+    from sim_bridge.arena import ArenaConfig
+    from swarm_pso_node.learning.learner import LearnerConfig
+    exp = experiment.defaults()
+    learner = experiment.learner_config(exp, 0, 9)
+    yield 'learner', learner, 'learning', LearnerConfig.SCHEMA_KEYS
+    yield 'optimiser', learner.optimiser, 'optimiser', {'n_robots': 'robots'}
+    yield 'arena', ArenaConfig(), 'arena', {'n_robots': 'robots', 'seed': 'seed'}
+
+
+@pytest.mark.parametrize('label', ['learner', 'optimiser', 'arena'])
+def test_config_dataclasses_apply_the_schemas_one_rule(label: str) -> None:
+    """Each experiment key has one range: the dataclasses built from an experiment reject a
+    value just outside the schema's range, naming the key (they cannot be looser or
+    stricter in their own copy, because they have none)."""
+    import dataclasses
+    _, obj, section, renamed = next(c for c in _config_cases() if c[0] == label)
+    obj.validate()
+    keys = {f.name: f'{section}.{f.name}' for f in dataclasses.fields(obj)
+            if f.name in experiment.PARAMETERS[section] and f.name != 'profile'}
+    keys.update(renamed)
+    checked = 0
+    for name, key in keys.items():
+        sec, _, k = key.rpartition('.')
+        for bad in _outside(experiment.PARAMETERS[sec][k]):
+            broken = dataclasses.replace(obj, **{name: bad})
+            with pytest.raises(ValueError, match=re.escape(f'({key})')):
+                broken.validate()
+            checked += 1
+    assert checked >= 5

@@ -7,12 +7,13 @@ from numbers import Integral, Real
 
 import numpy as np
 
+from swarm_pso_node.learning.experiment import PARAMETERS, check_config
 from swarm_pso_node.learning.robot_profile import RobotProfile
 
 __all__ = ['ArenaConfig', 'Readings', 'HETEROGENEITY_MODES', 'IR_BACKENDS',
-           'MIN_SUBSTEP_DT', 'MAX_SUBSTEP_DT', 'MAX_ROBOTS']
+           'MIN_SUBSTEP_DT', 'MAX_SUBSTEP_DT']
 
-HETEROGENEITY_MODES = ('none', 'offset', 'scale')
+HETEROGENEITY_MODES = PARAMETERS['arena']['heterogeneity'].choices
 # 'analytic': exact 2-D ray/wall and ray/disc intersections in numpy (fast, default);
 # 'bullet': one pybullet rayTestBatch of all rays (the reference implementation).
 IR_BACKENDS = ('analytic', 'bullet')
@@ -21,8 +22,6 @@ IR_BACKENDS = ('analytic', 'bullet')
 # body velocity lags the arc noticeably (0.1 rad per substep for a spinning Khepera).
 MIN_SUBSTEP_DT = 1.0 / 1000.0
 MAX_SUBSTEP_DT = 1.0 / 60.0
-MAX_ROBOTS = 500
-MIN_SIDE, MAX_SIDE = 0.4, 20.0
 
 
 @dataclass
@@ -72,13 +71,11 @@ class ArenaConfig:
             if not lo <= value <= hi:
                 raise ValueError(f'ArenaConfig.{name} must be in [{lo}, {hi}], got {value!r}')
 
-        integer('n_robots', 1, MAX_ROBOTS)
+        # The experiment keys among the fields: the schema's one rule for each.
+        check_config(self, 'arena', {'n_robots': 'robots', 'seed': 'seed'}, skip=('profile',))
         if not isinstance(self.profile, (str, RobotProfile)) or self.profile == '':
             raise ValueError('ArenaConfig.profile must be a profile name, a YAML path or a '
                              f'RobotProfile, got {self.profile!r}')
-        number('side', MIN_SIDE, MAX_SIDE)
-        number('control_period', 0.0, 10.0, lo_open=True)
-        integer('substeps', 1, 10000)
         dt = self.substep_dt
         if not MIN_SUBSTEP_DT - 1e-12 <= dt <= MAX_SUBSTEP_DT + 1e-12:
             raise ValueError(
@@ -87,17 +84,10 @@ class ArenaConfig:
                 f'[{MIN_SUBSTEP_DT * 1000:.3f}, {MAX_SUBSTEP_DT * 1000:.3f}] ms; choose substeps '
                 f'in [{math.ceil(self.control_period / MAX_SUBSTEP_DT - 1e-9)}, '
                 f'{math.floor(self.control_period / MIN_SUBSTEP_DT + 1e-9)}]')
-        number('sensor_noise', 0.0, 1.0, allow_none=True)
-        number('wheel_slip', 0.0, 1.0, allow_none=True)
-        if self.heterogeneity not in HETEROGENEITY_MODES:
-            raise ValueError(f'ArenaConfig.heterogeneity must be one of {HETEROGENEITY_MODES}, '
-                             f'got {self.heterogeneity!r}')
-        number('heterogeneity_sigma', 0.0, 10.0)
         number('rab_range', 0.0, 1000.0, lo_open=True)
         number('rab_range_noise', 0.0, 10.0)
         number('rab_bearing_noise', 0.0, 10.0)
         integer('scatter_every', 0, 2**31 - 1)
-        integer('seed', 0, 2**63 - 1)
         if self.ir_backend not in IR_BACKENDS:
             raise ValueError(f'ArenaConfig.ir_backend must be one of {IR_BACKENDS}, '
                              f'got {self.ir_backend!r}')

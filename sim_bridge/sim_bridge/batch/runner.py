@@ -424,7 +424,7 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     writers: dict[tuple[int, int], RecordWriter] = {}
     for i, (exp, out) in enumerate(zip(exps, out_dirs)):
         if out is not None:
-            write_experiment(exp, Path(out))
+            experiment.write_run(exp, out)
             for k in range(exp['robots']):
                 writers[i, k] = RecordWriter(Path(out) / f'robot_{k}.jsonl')
 
@@ -561,10 +561,3 @@ def reference_final_test(exp: dict[str, Any], weights: list[float]) -> list[floa
     return [float(s) for s in samples]
 
 
-def write_experiment(exp: dict[str, Any], out: Path) -> None:
-    """experiment.yaml of a run folder, with the derived sizes `collect` reports."""
-    profile = load_profile(exp['arena']['profile'])
-    cfg = experiment.learner_config(exp, 0, profile.n_sensors)
-    doc = dict(exp, dimension=cfg.dimension, particles=cfg.optimiser.particles_total)
-    out.mkdir(parents=True, exist_ok=True)
-    atomic_write_text(out / 'experiment.yaml', yaml.safe_dump(doc, sort_keys=False))

@@ -9,6 +9,7 @@ experiment files against it, so both reject the same bad values.
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -22,7 +23,10 @@ from .evaluation import TASKS, steps_for
 from .faults import LIES
 from .learner import LearnerConfig
 from .optimisers import ALGORITHMS
-from .optimisers.base import BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig
+from .optimisers.base import (BA_ATTRACTIONS, NEIGHBOURHOODS, VELOCITY_FORMS, OptimiserConfig,
+                              pair_rule_broken)
+from .results import atomic_write_text
+from .robot_profile import load_profile
 
 
 @dataclass(frozen=True)
@@ -224,6 +228,19 @@ PARAMETERS: dict[str, dict[str, Param]] = {
 }
 
 
+def check_config(obj: Any, section: str, renamed: dict[str, str] | None = None,
+                 skip: tuple[str, ...] = ()) -> None:
+    """Check the fields of a config dataclass that are experiment keys by the schema's one
+    rule for each (type, range, choices): every field named like a key of ``section``, plus
+    ``renamed`` {field: 'section.key' or top-level 'key'}. The dataclasses then only check
+    what no single key can: rules between fields and values derived from several keys."""
+    keys = {f.name: f'{section}.{f.name}' for f in dataclasses.fields(obj)
+            if f.name in PARAMETERS[section] and f.name not in skip}
+    for name, key in {**keys, **(renamed or {})}.items():
+        sec, _, k = key.rpartition('.')
+        PARAMETERS[sec][k].check(f'{type(obj).__name__}.{name} ({key})', getattr(obj, name))
+
+
 def defaults() -> dict[str, Any]:
     exp: dict[str, Any] = {}
     for section, params in PARAMETERS.items():
@@ -272,13 +289,9 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
             out[key] = str(value)
         else:
             raise ValueError(f'{key}: unknown key')
-    o = out['optimiser']
-    if o['init_low'] >= o['init_high']:
-        raise ValueError('optimiser.init_low must be < optimiser.init_high')
-    if o['ba_fmin'] > o['ba_fmax']:
-        raise ValueError('optimiser.ba_fmin must be <= optimiser.ba_fmax')
-    if o['ocba_budget'] < o['ocba_n0']:
-        raise ValueError('optimiser.ocba_budget must be >= optimiser.ocba_n0')
+    broken = pair_rule_broken(out['optimiser'])
+    if broken:
+        raise ValueError(broken)
     learn = out['learning']
     if (learn['task'] == 'aggregation') != (out['controller']['kind'] == 'aggregation'):
         raise ValueError('learning.task aggregation and controller.kind aggregation go together '
@@ -299,8 +312,9 @@ def validate(exp: dict[str, Any]) -> dict[str, Any]:
     bad = [k for k in out['faults']['liars'] if k >= out['robots']]
     if bad:
         raise ValueError(f"faults.liars: no robot {bad[0]} among {out['robots']} robots")
-    if learn['barrier_timeout_s'] < learn['exchange_s']:
-        raise ValueError('learning.barrier_timeout_s must be >= learning.exchange_s')
+    broken = LearnerConfig.pair_rule_broken(learn, out['arena']['control_period'])
+    if broken:
+        raise ValueError(broken)
     return out
 
 
@@ -321,6 +335,37 @@ def load(path: str | Path | None = None, overrides: list[str] | None = None) -> 
     for assignment in overrides or []:
         apply_override(exp, assignment)
     return validate(exp)
+
+
+RUN_FILE = 'experiment.yaml'        # a run folder's experiment: resolved keys + derived sizes
+DERIVED = ('dimension', 'particles')
+
+
+def write_run(exp: dict[str, Any], folder: str | Path) -> LearnerConfig:
+    """Write ``folder/experiment.yaml``: the resolved experiment plus the sizes derived
+    from it (controller dimension, particles in total), which reports show. Returns robot
+    0's LearnerConfig, the one owner of those derived values."""
+    cfg = learner_config(exp, 0, load_profile(exp['arena']['profile']).n_sensors)
+    cfg.validate()
+    doc = dict(exp, dimension=cfg.dimension, particles=cfg.optimiser.particles_total)
+    Path(folder).mkdir(parents=True, exist_ok=True)
+    atomic_write_text(Path(folder) / RUN_FILE, yaml.safe_dump(doc, sort_keys=False))
+    return cfg
+
+
+def read_run(folder: str | Path) -> dict[str, Any]:
+    """The validated experiment of a run folder (``write_run``); ValueError in one line
+    when the folder has none or it does not parse."""
+    path = Path(folder) / RUN_FILE
+    if not path.is_file():
+        raise ValueError(f'{folder}: no {RUN_FILE} there (not a run folder)')
+    try:
+        exp = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'{path}: cannot read: {exc}') from None
+    if not isinstance(exp, dict):
+        raise ValueError(f'{path}: expected a mapping at the top level')
+    return validate({k: v for k, v in exp.items() if k not in DERIVED})
 
 
 def learner_config(exp: dict[str, Any], robot_index: int, n_sensors: int,

@@ -43,8 +43,8 @@ import numpy as np
 
 from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
-from .evaluation import TASKS, EvaluationCycle, steps_for
-from .faults import LIES, lie
+from .evaluation import EvaluationCycle, steps_for
+from .faults import lie
 from .fitness import FITNESS_RANGE
 from .neighbourhood import robot_neighbours
 from .optimisers import make_agent
@@ -87,32 +87,37 @@ class LearnerConfig:
     lie: str = 'poison'
     optimiser: OptimiserConfig = field(default_factory=OptimiserConfig)
 
+    # Fields that are experiment keys under another name (the others match by name).
+    SCHEMA_KEYS = {'n_robots': 'robots', 'control_period': 'arena.control_period',
+                   'seed': 'seed', 'controller': 'controller.kind', 'liars': 'faults.liars',
+                   'lie': 'faults.lie'}
+
+    @staticmethod
+    def pair_rule_broken(learn: dict[str, Any], control_period: float) -> str | None:
+        """The first broken rule between learning keys and the control period, or None: the
+        one owner of these rules for experiment.validate and LearnerConfig.validate."""
+        for span in ('eval_s', 'final_eval_s', 'exchange_s'):
+            if learn[span] < control_period:
+                return f'learning.{span} must be at least one control period ({control_period} s)'
+        if learn['barrier_timeout_s'] < learn['exchange_s']:
+            return 'learning.barrier_timeout_s must be >= learning.exchange_s'
+        return None
+
     def validate(self) -> None:
+        from .experiment import check_config     # (experiment imports this module)
+        check_config(self, 'learning', self.SCHEMA_KEYS)
+
         def need(cond: bool, text: str) -> None:
             if not cond:
                 raise ValueError(f'learner config: {text}')
         need(0 <= self.robot_index < self.n_robots,
              f'robot_index {self.robot_index} not in [0, {self.n_robots})')
         need(self.n_sensors >= 1, 'n_sensors must be >= 1')
-        need(self.control_period > 0, 'control_period must be > 0')
-        need(self.iterations >= 1, 'iterations must be >= 1')
-        need(self.eval_s >= self.control_period, 'eval_s must be at least one control period')
-        need(self.randomise_s >= 0, 'randomise_s must be >= 0')
-        need(self.sync in ('barrier', 'async'), f"sync must be 'barrier' or 'async', got {self.sync!r}")
-        need(self.exchange_s >= self.control_period, 'exchange_s must be >= one control period')
-        need(self.barrier_timeout_s >= self.exchange_s, 'barrier_timeout_s must be >= exchange_s')
-        need(self.final_runs >= 0, 'final_runs must be >= 0')
-        need(self.final_eval_s >= self.control_period, 'final_eval_s too short')
-        need(self.pool_size >= 0 and self.pool_runs >= 0, 'pool_size and pool_runs must be >= 0')
+        broken = self.pair_rule_broken(asdict(self), self.control_period)
+        need(broken is None, str(broken))
         need(self.scatter_steps >= 0, 'scatter_steps must be >= 0')
         need(0.0 <= self.max_wheel_change <= 2.0, 'max_wheel_change must be in [0, 2]')
-        need(self.neighbourhood_k >= 1, 'neighbourhood_k must be >= 1')
-        need(self.neighbourhood_radius > 0, 'neighbourhood_radius must be > 0')
-        need(all(0 <= k < self.n_robots for k in self.liars), 'liars must be robot indices')
-        need(self.lie in LIES, f'lie must be one of {LIES}, got {self.lie!r}')
-        need(self.task in TASKS, f'task must be one of {TASKS}, got {self.task!r}')
-        need(self.fitness_sensing in ('measured', 'original'),
-             f"fitness_sensing must be 'measured' or 'original', got {self.fitness_sensing!r}")
+        need(all(k < self.n_robots for k in self.liars), 'liars must be robot indices')
         if self.deploy:
             need(self.deploy_weights is not None and len(self.deploy_weights) == self.dimension,
                  f'deploy mode needs {self.dimension} weights')

@@ -241,7 +241,8 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
             extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write summary.json, fitness.png and best_controller.yaml from the records."""
     out = Path(out_dir)
-    exp = yaml.safe_load((out / 'experiment.yaml').read_text())
+    from .experiment import read_run       # (experiment imports this module)
+    exp = read_run(out)
     n = int(exp['robots'])
     records = {f'robot_{k}': read_records(out / f'robot_{k}.jsonl') for k in range(n)}
     rows = iteration_table(records)

@@ -36,6 +36,18 @@ VELOCITY_FORMS = ('standard', 'pugh')
 BA_ATTRACTIONS = ('toward', 'printed')
 
 
+def pair_rule_broken(o: dict[str, Any]) -> str | None:
+    """The first broken rule between optimiser keys, or None: the one owner of these rules
+    for experiment.validate (YAML and --set) and OptimiserConfig.validate."""
+    if o['init_low'] >= o['init_high']:
+        return 'optimiser.init_low must be < optimiser.init_high'
+    if o['ba_fmin'] > o['ba_fmax']:
+        return 'optimiser.ba_fmin must be <= optimiser.ba_fmax'
+    if o['ocba_budget'] < o['ocba_n0']:
+        return 'optimiser.ocba_budget must be >= optimiser.ocba_n0'
+    return None
+
+
 @dataclass
 class OptimiserConfig:
     """Algorithm parameters (names follow Di Mario Table I/II and the lecture)."""
@@ -102,37 +114,21 @@ class OptimiserConfig:
 
     def validate(self) -> None:
         """Raise ValueError with a readable message for any out-of-range field."""
+        from ..experiment import check_config     # (experiment imports this module)
+        check_config(self, 'optimiser', {'n_robots': 'robots'})
+
         def need(cond: bool, text: str) -> None:
             if not cond:
                 raise ValueError(f'optimiser config: {text}')
         need(self.dim >= 1, f'dim must be >= 1, got {self.dim}')
-        need(self.n_robots >= 1, f'n_robots must be >= 1, got {self.n_robots}')
-        need(self.population >= 0, f'population must be >= 0, got {self.population}')
-        need(self.vmax > 0, f'vmax must be > 0, got {self.vmax}')
-        need(self.init_low < self.init_high, 'init_low must be < init_high')
-        need(self.neighbourhood in NEIGHBOURHOODS,
-             f'neighbourhood must be one of {NEIGHBOURHOODS}, got {self.neighbourhood!r}')
-        need(self.reevaluations >= 0, 'reevaluations must be >= 0')
-        need(self.rep_k >= 1, 'rep_k must be >= 1')
-        need(self.ocba_n0 >= 2, 'ocba_n0 must be >= 2 (a variance needs two samples)')
-        need(self.ocba_delta >= 1, 'ocba_delta must be >= 1')
-        need(self.ocba_budget >= self.ocba_n0, 'ocba_budget must be >= ocba_n0')
-        for name in ('ga_crossover', 'ga_mutation', 'ba_alpha', 'ba_gamma', 'ba_pulse_rate'):
-            v = getattr(self, name)
-            need(0.0 <= v <= 1.0, f'{name} must be in [0, 1], got {v}')
+        broken = pair_rule_broken(asdict(self))
+        need(broken is None, str(broken))
         need((self.bounds_low is None) == (self.bounds_high is None),
              'bounds_low and bounds_high must both be set or both be None')
         if self.bounds_low is not None:
             need(math.isfinite(self.bounds_low) and math.isfinite(self.bounds_high)
                  and self.bounds_low < self.bounds_high, 'bounds_low must be < bounds_high (finite)')
-        need(self.ba_fmin <= self.ba_fmax, 'ba_fmin must be <= ba_fmax')
-        need(self.ba_loudness >= 0, 'ba_loudness must be >= 0')
-        need(self.ga_mutation_range >= 0, 'ga_mutation_range must be >= 0')
-        need(self.ba_attraction in BA_ATTRACTIONS,
-             f'ba_attraction must be one of {BA_ATTRACTIONS}, got {self.ba_attraction!r}')
-        need(self.velocity_form in VELOCITY_FORMS,
-             f'velocity_form must be one of {VELOCITY_FORMS}, got {self.velocity_form!r}')
-        need(self.gwo_a0 >= 0, 'gwo_a0 must be >= 0')
+        # 0 in the schema means learning.iterations, resolved by experiment.learner_config.
         need(self.gwo_iterations >= 1, 'gwo_iterations must be >= 1')
         need(self.shared_seed is None or self.shared_seed >= 0, 'shared_seed must be None or >= 0')
         for f in fields(self):
