@@ -338,16 +338,22 @@ def load(path: str | Path | None = None, overrides: list[str] | None = None) -> 
 
 
 RUN_FILE = 'experiment.yaml'        # a run folder's experiment: resolved keys + derived sizes
-DERIVED = ('dimension', 'particles')
+DERIVED = ('dimension', 'particles')     # the keys of derived_sizes, not read back
+
+
+def derived_sizes(exp: dict[str, Any]) -> tuple[LearnerConfig, dict[str, int]]:
+    """Robot 0's LearnerConfig, the one owner of the sizes derived from an experiment, and
+    those sizes as reports show them (controller dimension, particles in total)."""
+    cfg = learner_config(exp, 0, load_profile(exp['arena']['profile']).n_sensors)
+    cfg.validate()
+    return cfg, {'dimension': cfg.dimension, 'particles': cfg.optimiser.particles_total}
 
 
 def write_run(exp: dict[str, Any], folder: str | Path) -> LearnerConfig:
-    """Write ``folder/experiment.yaml``: the resolved experiment plus the sizes derived
-    from it (controller dimension, particles in total), which reports show. Returns robot
-    0's LearnerConfig, the one owner of those derived values."""
-    cfg = learner_config(exp, 0, load_profile(exp['arena']['profile']).n_sensors)
-    cfg.validate()
-    doc = dict(exp, dimension=cfg.dimension, particles=cfg.optimiser.particles_total)
+    """Write ``folder/experiment.yaml``: the resolved experiment plus its derived sizes.
+    Returns robot 0's LearnerConfig."""
+    cfg, sizes = derived_sizes(exp)
+    doc = dict(exp, **sizes)
     Path(folder).mkdir(parents=True, exist_ok=True)
     atomic_write_text(Path(folder) / RUN_FILE, yaml.safe_dump(doc, sort_keys=False))
     return cfg

@@ -241,8 +241,9 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
             extra: dict[str, Any] | None = None) -> dict[str, Any]:
     """Write summary.json, fitness.png and best_controller.yaml from the records."""
     out = Path(out_dir)
-    from .experiment import read_run       # (experiment imports this module)
+    from .experiment import derived_sizes, read_run    # (experiment imports this module)
     exp = read_run(out)
+    sizes = derived_sizes(exp)[1]
     n = int(exp['robots'])
     records = {f'robot_{k}': read_records(out / f'robot_{k}.jsonl') for k in range(n)}
     rows = iteration_table(records)
@@ -263,8 +264,8 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'robots': n,
         'algorithm': exp['optimiser']['algorithm'],
         'seed': exp['seed'],
-        'dimension': exp.get('dimension'),
-        'particles': exp.get('particles'),
+        'dimension': sizes['dimension'],
+        'particles': sizes['particles'],
         'iterations_completed': (max(r['iteration'] for r in rows) + 1) if rows else 0,
         'evaluations': sum(max([r.get('evaluations', 0) for r in recs
                                 if r.get('type') == 'iteration'], default=0)
