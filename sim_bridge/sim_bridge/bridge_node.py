@@ -15,21 +15,25 @@ name                       type                           meaning
 ``/bridge/pause``          std_srvs/SetBool               true pauses, false resumes
 =========================  =============================  =================================
 
-Lockstep (default): publish the readings of step s, wait until every *live* robot has
+Parameters: the experiment keys of ``bridge_params.EXPERIMENT_KEYS`` under their own
+dotted names (``arena.side``, ``bridge.step_timeout``, ...; meaning and range from the
+schema) and the bridge's own (``bridge_params.OWN``).
+
+Lockstep (default, ``bridge.mode``; scheduling in ``lockstep.py``): publish the readings of step s, wait until every *live* robot has
 answered with a cmd_vel stamped t_s, apply the commands, step the physics, publish
 step s + 1. Rules (the "why" is in the code):
 
 * Time is exact: t_s = s * control_period in integer nanoseconds, so stamps echoed by
   learners compare bit for bit.
-* A live robot that has not answered within ``step_timeout`` wall seconds is **stopped**
+* A live robot that has not answered within ``bridge.step_timeout`` wall seconds is **stopped**
   for that step (wheels 0: a silent controller must not keep driving) and gets a miss;
-  after ``max_misses`` consecutive misses it is *stale* and no longer waited for. Any
+  after ``bridge.max_misses`` consecutive misses it is *stale* and no longer waited for. Any
   answer (even one for an older step) makes it live again.
 * Readings are re-sent to robots that have not answered after a fraction of the timeout
   (a late subscriber or a lost sample would otherwise cost a whole timeout).
 * Start-up: step 0 is published (and re-sent) until every robot answered or
-  ``startup_timeout`` passed; robots missing then start stale.
-* With no live robot at all the bridge still steps, one step per ``step_timeout``, so a
+  ``bridge.startup_timeout`` passed; robots missing then start stale.
+* With no live robot at all the bridge still steps, one step per step timeout, so a
   swarm that died does not burn the CPU while it waits for someone to come back.
 * A robot whose learner has left is not waited for at all (no misses, no start-up
   timeout): either its ``cmd_vel`` publisher, seen before, is gone from the ROS graph, or
@@ -41,17 +45,17 @@ step s + 1. Rules (the "why" is in the code):
   published as the next step.
 * ``/bridge/pause``: no stepping and no /clock while paused; answers are still taken.
 
-Free run (``mode: free_run``): steps at ``real_time_factor`` x real time (0: as fast as
+Free run (``bridge.mode: free_run``): steps at ``bridge.real_time_factor`` x real time (0: as fast as
 possible) with each robot's latest command, whatever its stamp; a command older than
-``step_timeout`` wall seconds is replaced by a stop (watchdog), and a robot silent for
-``max_misses * step_timeout`` is reported stale.
+the step timeout (wall seconds) is replaced by a stop (watchdog), and a robot silent for
+``max_misses`` step timeouts is reported stale.
 
 Performance (docs/architecture.md section 10): no executor. The hot path is a ``WaitLoop`` over the cmd_vel
 subscriptions only; the services (reset, pause and the parameter services) have a wait
 set of their own, polled every ``SERVICE_POLL_S`` wall seconds. By default
 (``raw_transport``) the bridge publishes pre-serialised CDR bytes patched in place each
 step (one numpy scatter for all robots) and reads stamp and twist of cmd_vel straight
-from the received bytes (measured here: +25-30 % RTF at 4-10 robots over message
+from the received bytes (codecs: ``swarm_pso_node/ros/cdr.py``) (measured here: +25-30 % RTF at 4-10 robots over message
 objects). Parameters are read once: runtime changes are rejected.
 
 Commands are accepted only from the robot's own learner (``auth``, default on): with the
@@ -65,241 +69,67 @@ At exit (``max_steps`` / ``max_sim_time`` reached, SIGINT or SIGTERM) one JSON l
 """
 from __future__ import annotations
 
-import array
 import json
-import math
 import re
-import struct
 import sys
 import time
-from dataclasses import dataclass
 from functools import partial
-from typing import Any, Callable, Optional, Sequence
+from typing import Any, Callable, Optional
 
 import numpy as np
-from swarm_pso_node.ros.cdr import CDR_LE, parse_twist_stamped
-from swarm_pso_node.ros.node_main import run_node
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import ParameterDescriptor, SetParametersResult
 from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterValueException,
                               ParameterException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool, Trigger
 from swarm_msgs.msg import BridgeStatus, Proximity, RangeBearing, RobotPose2D, TrackedPoses
 
 from swarm_pso_node import auth
-from swarm_pso_node.learning import experiment
-from swarm_pso_node.ros.params import descriptor_fields, float_range, integer_range
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
+from swarm_pso_node.ros import cdr
+from swarm_pso_node.ros.node_main import run_node
+from swarm_pso_node.ros.params import descriptor_fields, float_range, integer_range
 from swarm_pso_node.ros.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from swarm_pso_node.ros.waitloop import WaitLoop
 
-from sim_bridge.arena import Arena, ArenaConfig, Readings
+from sim_bridge.arena import Arena, Readings
+from sim_bridge.bridge_params import EXPERIMENT_KEYS, OWN, BridgeConfig, schema
+from sim_bridge.lockstep import ExitsFile, FreeRun, Lockstep
 
 NODE_NAME = 'sim_bridge'
-MODES = ('lockstep', 'free_run')
-HETEROGENEITY = ('none', 'offset', 'scale')
 STATUS_PERIOD_S = 0.5          # ~2 Hz wall
-RESEND_FRACTION = 0.2          # re-send readings after this fraction of step_timeout
-STARTUP_RESEND_S = 0.25        # re-send step 0 this often while robots are starting
 SERVICE_POLL_S = 0.02          # services are served at least this often (wall)
 DEPARTURE_POLL_S = 0.25        # look for learners that have left this often (wall)
 _NAME_RE = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
+_TYPES = {bool: Parameter.Type.BOOL, int: Parameter.Type.INTEGER,
+          float: Parameter.Type.DOUBLE, str: Parameter.Type.STRING}
+_TYPE_TEXT = {Parameter.Type.BOOL: 'bool', Parameter.Type.INTEGER: 'integer',
+              Parameter.Type.DOUBLE: 'double (e.g. 2.0, not 2)', Parameter.Type.STRING: 'string',
+              Parameter.Type.STRING_ARRAY: 'string array'}
 
 
 class ConfigError(ValueError):
     """An invalid parameter or parameter combination (exit code 2)."""
 
 
-# --------------------------------------------------------------------------- config
-@dataclass(frozen=True)
-class BridgeConfig:
-    """The bridge parameters, read once at start (see ``_PARAMETERS`` for meanings)."""
-
-    robots: int
-    robot_names: tuple[str, ...]
-    profile: str
-    arena_side: float
-    control_period: float
-    substeps: int
-    sensor_noise: Optional[float]      # None: profile default
-    wheel_slip: Optional[float]        # None: profile default
-    heterogeneity: str
-    heterogeneity_sigma: float
-    seed: int
-    mode: str
-    real_time_factor: float
-    step_timeout: float
-    max_misses: int
-    startup_timeout: float
-    max_steps: int
-    max_sim_time: float
-    publish_rab: bool
-    raw_transport: bool
-    start_paused: bool = False
-    scatter_every: int = 0
-    exits_file: str = ''
-    auth: bool = True
-    keys_file: str = ''
-
-    @property
-    def period_ns(self) -> int:
-        return int(round(self.control_period * 1e9))
-
-    def arena_config(self) -> ArenaConfig:
-        return ArenaConfig(n_robots=self.robots, profile=self.profile, side=self.arena_side,
-                           control_period=self.control_period, substeps=self.substeps,
-                           sensor_noise=self.sensor_noise, wheel_slip=self.wheel_slip,
-                           heterogeneity=self.heterogeneity,
-                           heterogeneity_sigma=self.heterogeneity_sigma, seed=self.seed,
-                           scatter_every=self.scatter_every)
-
-
-def _schema(section: str, name: str, default: Any = None) -> tuple[Any, str, dict[str, Any]]:
-    """A bridge parameter that is an experiment key: its meaning and range come from the
-    one schema (``learning.experiment.PARAMETERS``); only the bridge's default may differ."""
-    p = experiment.PARAMETERS[section][name]
-    fields = descriptor_fields(p)
-    return (p.default if default is None else default), fields.pop('description'), fields
-
-
-# name -> (default, description, range or constraint text, descriptor extras).
-# A default of a Parameter.Type means "optional, no default".
-_PARAMETERS: dict[str, tuple[Any, str, dict[str, Any]]] = {
-    'robots': _schema('', 'robots'),                   # (ignored if robot_names is set)
-    'robot_names': (Parameter.Type.STRING_ARRAY,
-                    'explicit robot names (namespaces); overrides robots', {}),
-    'profile': _schema('arena', 'profile'),
-    'arena_side': _schema('arena', 'side'),
-    'control_period': _schema('arena', 'control_period'),
-    'substeps': _schema('arena', 'substeps'),
-    'sensor_noise': (-1.0, 'IR noise std (< 0: profile default)', float_range(-1.0, 1.0)),
-    'wheel_slip': (-1.0, 'relative wheel slip std (< 0: profile default)', float_range(-1.0, 1.0)),
-    'heterogeneity': _schema('arena', 'heterogeneity'),
-    'heterogeneity_sigma': _schema('arena', 'heterogeneity_sigma'),
-    'seed': _schema('', 'seed', default=0),
-    'mode': _schema('bridge', 'mode'),
-    'real_time_factor': _schema('bridge', 'real_time_factor'),
-    'step_timeout': _schema('bridge', 'step_timeout'),
-    'max_misses': _schema('bridge', 'max_misses'),
-    'startup_timeout': _schema('bridge', 'startup_timeout'),
-    'max_steps': (0, 'exit 0 after this many steps (0: unlimited)', integer_range(0, 2**62)),
-    'max_sim_time': (0.0, 'exit 0 at this simulated time in s (0: unlimited)',
-                     float_range(0.0, 1e9)),
-    'publish_rab': (False, 'publish /robot_<k>/range_bearing every step', {}),
-    'scatter_every': (0, 're-place all robots at random every this many steps (0: never)',
-                      integer_range(0, 2**31 - 1)),
-    'start_paused': _schema('bridge', 'start_paused'),
-    'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
-                            'objects)', {}),
-    'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "
-                       "(written by the launcher); those robots are not waited for ('': none)",
-                   {}),
-    'auth': (True, 'accept only cmd_vel tagged with the robot\'s key from keys_file '
-                   '(false: unauthenticated, only when asked for)', {}),
-    'keys_file': ('', 'per-robot keys (swarm_pso_node/auth.py format, mode 0600)', {}),
-}
-
-
-# --------------------------------------------------------------------- raw (CDR) codecs
-def _find(data: bytes, needle: bytes, what: str) -> int:
-    at = data.find(needle)
-    if at < 0 or data.find(needle, at + 1) >= 0:
-        raise RuntimeError(f'cannot locate {what} in the serialised template')
-    return at
-
-
-class _RawProximity:
-    """All robots' Proximity messages as one pre-serialised buffer, patched in place.
-
-    The layout of each message is fixed (names and sensor count never change), so the
-    byte offsets of stamp, step, values and true_values are found once by serialising a
-    template with sentinel values; a step is then a few vectorised numpy writes.
-    """
-
-    def __init__(self, names: Sequence[str], frames: Sequence[str], n_sensors: int) -> None:
-        s = n_sensors
-        parts: list[bytes] = []
-        stamp_at, step_at, values_at, true_at = [], [], [], []
-        base = 0
-        for name, frame in zip(names, frames):
-            msg = Proximity()
-            msg.header.frame_id = frame
-            msg.header.stamp.sec = 0x1A2B3C4D
-            msg.header.stamp.nanosec = 0x5E6F7081
-            msg.robot = name
-            msg.step = 0x0123456789ABCDEF
-            msg.values = array.array('d', (1.0e300 + i * 1e286 for i in range(s)))
-            msg.true_values = array.array('d', (-1.0e300 - i * 1e286 for i in range(s)))
-            data = bytes(serialize_message(msg))
-            if data[:4] != CDR_LE:
-                raise RuntimeError('serialised Proximity is not little-endian CDR')
-            stamp_at.append(base + _find(data, struct.pack('<iI', 0x1A2B3C4D, 0x5E6F7081),
-                                         'stamp'))
-            step_at.append(base + _find(data, struct.pack('<Q', 0x0123456789ABCDEF), 'step'))
-            values_at.append(base + _find(data, struct.pack('<d', 1.0e300), 'values'))
-            true_at.append(base + _find(data, struct.pack('<d', -1.0e300), 'true_values'))
-            parts.append(data)
-            base += len(data)
-        self.buf = bytearray(b''.join(parts))
-        self._u8 = np.frombuffer(self.buf, dtype=np.uint8)
-        bounds = np.cumsum([0] + [len(p) for p in parts])
-        self.slices = [(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
-        self._mv = memoryview(self.buf)
-        self._stamp_idx = np.asarray(stamp_at)[:, None] + np.arange(8)
-        self._step_idx = np.asarray(step_at)[:, None] + np.arange(8)
-        self._values_idx = np.asarray(values_at)[:, None] + np.arange(8 * s)
-        self._true_idx = np.asarray(true_at)[:, None] + np.arange(8 * s)
-        self.n = len(parts)
-        self.s = s
-
-    def fill(self, stamp: bytes, step: int, values: np.ndarray, true: np.ndarray) -> None:
-        """Patch all messages: stamp (8 bytes, sec+nanosec LE), step, (N, S) arrays."""
-        u8 = self._u8
-        u8[self._stamp_idx] = np.frombuffer(stamp, dtype=np.uint8)
-        u8[self._step_idx] = np.frombuffer(struct.pack('<Q', step), dtype=np.uint8)
-        u8[self._values_idx] = np.ascontiguousarray(values, dtype='<f8').view(
-            np.uint8).reshape(self.n, 8 * self.s)
-        u8[self._true_idx] = np.ascontiguousarray(true, dtype='<f8').view(
-            np.uint8).reshape(self.n, 8 * self.s)
-
-    def message(self, k: int) -> bytes:
-        a, b = self.slices[k]
-        return bytes(self._mv[a:b])
-
-
-class _RawPoses:
-    """The TrackedPoses message as a pre-serialised buffer (fixed names, N poses)."""
-
-    def __init__(self, names: Sequence[str], frame: str) -> None:
-        msg = TrackedPoses()
-        msg.header.frame_id = frame
-        msg.header.stamp.sec = 0x1A2B3C4D
-        msg.header.stamp.nanosec = 0x5E6F7081
-        sentinels = [1.0e300 + k * 1e290 for k in range(len(names))]
-        msg.poses = [RobotPose2D(name=n, x=v, y=0.0, theta=0.0)
-                     for n, v in zip(names, sentinels)]
-        data = bytes(serialize_message(msg))
-        if data[:4] != CDR_LE:
-            raise RuntimeError('serialised TrackedPoses is not little-endian CDR')
-        self._stamp_at = _find(data, struct.pack('<iI', 0x1A2B3C4D, 0x5E6F7081), 'stamp')
-        pose_at = [_find(data, struct.pack('<d', v), 'pose') for v in sentinels]
-        self.buf = bytearray(data)
-        self._u8 = np.frombuffer(self.buf, dtype=np.uint8)
-        self._pose_idx = np.asarray(pose_at)[:, None] + np.arange(24)   # x, y, theta
-
-    def fill(self, stamp: bytes, poses: np.ndarray) -> bytes:
-        """Serialised message for an (N, 3) pose array."""
-        self._u8[self._stamp_at:self._stamp_at + 8] = np.frombuffer(stamp, dtype=np.uint8)
-        self._u8[self._pose_idx] = np.ascontiguousarray(poses, dtype='<f8').view(
-            np.uint8).reshape(-1, 24)
-        return bytes(self.buf)
-
-
-_STAMP = struct.Struct('<iI')
+def declarations() -> dict[str, tuple[Any, dict[str, Any]]]:
+    """name -> (default value, or a Parameter.Type for "declared without a value";
+    ParameterDescriptor fields). Experiment keys from the schema, then the bridge's own."""
+    out: dict[str, tuple[Any, dict[str, Any]]] = {}
+    for key in EXPERIMENT_KEYS:
+        p = schema(key)
+        # Unset in the schema (null: e.g. the profile's sensor noise): typed, no value.
+        out[key] = (p.default if p.default is not None else Parameter.Type.DOUBLE,
+                    descriptor_fields(p))
+    for name, (default, text, rng) in OWN.items():
+        fields: dict[str, Any] = {'description': text}
+        if rng is not None:
+            fields.update(integer_range(*rng) if isinstance(default, int) else float_range(*rng))
+        out[name] = (Parameter.Type.STRING_ARRAY if default is None else default, fields)
+    return out
 
 
 # --------------------------------------------------------------------------- the node
@@ -335,6 +165,10 @@ class SimBridge(Node):
             if missing:
                 raise ConfigError(f'keys file {cfg.keys_file}: no key for {", ".join(missing[:3])}')
             self._keys = [keys[n] for n in self.names]
+        if cfg.raw_transport:
+            # A codec that disagrees with rclpy runs on rclpy's serialisation (one warning).
+            cdr.check(self.get_logger().warning,
+                      ('proximity', 'twist_stamped', 'tracked_poses', 'clock'))
 
         # -------- publishers, subscriptions, services (the loop takes everything)
         self.loop = WaitLoop(self)
@@ -365,8 +199,8 @@ class SimBridge(Node):
 
         # -------- pre-built outgoing messages (filled, never reallocated, per step)
         if cfg.raw_transport:
-            self._raw_prox = _RawProximity(self.names, self.frames, self.n_sensors)
-            self._raw_poses = _RawPoses(self.names, 'arena')
+            self._raw_prox = cdr.ProximityTemplate(self.names, self.frames, self.n_sensors)
+            self._raw_poses = cdr.TrackedPosesTemplate(self.names, 'arena')
         else:
             self._prox_msgs = []
             for name, frame in zip(self.names, self.frames):
@@ -382,40 +216,38 @@ class SimBridge(Node):
         self._status_msg.header.frame_id = 'arena'
         self._status_msg.mode = cfg.mode
 
-        # -------- stepping state
+        # -------- stepping state (who is waited for: the scheduler, lockstep.py)
+        now = time.monotonic()
+        log = self._log
+        if cfg.mode == 'free_run':
+            period_wall = (cfg.control_period / cfg.real_time_factor
+                           if cfg.real_time_factor else 0.0)
+            self.sched: Lockstep | FreeRun = FreeRun(
+                self.names, cfg.step_timeout, cfg.max_misses, cfg.startup_timeout,
+                period_wall, now, log)
+        else:
+            self.sched = Lockstep(self.names, cfg.step_timeout, cfg.max_misses,
+                                  cfg.startup_timeout, now, log)
         self.step = 0
-        self._stamp = _STAMP.pack(0, 0)            # stamp of the current step, CDR bytes
-        self._live = [True] * self.n
-        self._answered = [False] * self.n
-        self._misses = [0] * self.n
-        self._pending = self.n                     # live robots that have not answered
+        self._stamp = cdr.stamp_bytes(0, 0)       # stamp of the current step, CDR bytes
         self._wheels = np.zeros((self.n, 2))
-        self._last_cmd_wall = [-math.inf] * self.n  # free run watchdog
         self._max_speed = float(self.profile.max_speed)
         self._wheel_base = float(self.profile.wheel_base)
-        self.timeouts = 0
         self.invalid_commands = 0
         self.unauthenticated_commands = 0
-        self.departed = 0
         self._seen_pub = [False] * self.n          # a cmd_vel publisher was seen once
-        self._exits_read = 0                       # bytes of exits_file already handled
-        self._next_departure = 0.0
+        self._exits = ExitsFile(cfg.exits_file)
         self.paused = cfg.start_paused
         self._status_dirty = True
-        self._deadline = 0.0
-        self._next_step = 0.0
-        self._resend_at = 0.0
-        self._resend_every = 0.0
-        self._startup = True
         self._readings: Optional[Readings] = None
         self._stopped = False
         # Timing (wall s) for the exit summary: where a step's time goes.
-        self._t_start = time.monotonic()
+        self._t_start = now
         self._run_start_wall: Optional[float] = None
         self._run_start_step = 0
         self._run_start_cpu = 0.0
         self._paused_wall = 0.0
-        self._paused_since: Optional[float] = time.monotonic() if cfg.start_paused else None
+        self._paused_since: Optional[float] = now if cfg.start_paused else None
         self._t_arena = 0.0
         self._t_publish = 0.0
         self._steps_timed = 0
@@ -429,45 +261,50 @@ class SimBridge(Node):
             f'{cfg.substeps} substeps, step_timeout {cfg.step_timeout} s, seed {cfg.seed}'
             f'{"" if cfg.raw_transport else ", message objects"}')
 
+    def _log(self, level: str, text: str) -> None:
+        logger = self.get_logger()
+        (logger.warning if level == 'warning' else logger.info)(text)
+
     # ----------------------------------------------------------------- parameters
     def _read_parameters(self) -> BridgeConfig:
         values: dict[str, Any] = {}
-        for name, (default, description, extras) in _PARAMETERS.items():
-            desc = ParameterDescriptor(description=description, read_only=True, **extras)
+        decls = declarations()
+        for name, (default, fields) in decls.items():
+            desc = ParameterDescriptor(read_only=True, **fields)
             try:
                 param = self.declare_parameter(name, default, desc)
             except InvalidParameterTypeException:
-                expected = ('string array' if isinstance(default, Parameter.Type) else
-                            {bool: 'bool', int: 'integer', float: 'double (e.g. 2.0, not 2)',
-                             str: 'string'}[type(default)])
+                expected = _TYPE_TEXT[default if isinstance(default, Parameter.Type)
+                                      else _TYPES[type(default)]]
                 value = self._parameter_overrides[name].value
                 raise ConfigError(f'parameter {name!r} = {value!r}: expected a '
                                   f'{expected}') from None
             except InvalidParameterValueException:
-                rng = extras.get('integer_range') or extras.get('floating_point_range')
+                rng = fields.get('integer_range') or fields.get('floating_point_range')
                 value = self._parameter_overrides[name].value
                 raise ConfigError(f'parameter {name!r} = {value!r} is out of range '
                                   f'[{rng[0].from_value}, {rng[0].to_value}]') from None
             except ParameterException as exc:
                 raise ConfigError(f'parameter {name!r}: {exc}') from None
             values[name] = param.value
-        unknown = sorted(set(self._parameter_overrides) - set(_PARAMETERS) - {'use_sim_time'}
+        unknown = sorted(set(self._parameter_overrides) - set(decls) - {'use_sim_time'}
                          - {n for n in self._parameter_overrides if n.startswith('qos_overrides.')})
         if unknown:
             raise ConfigError(f'unknown parameter(s) {", ".join(unknown)}; known: '
-                              f'{", ".join(_PARAMETERS)}')
+                              f'{", ".join(decls)}')
         # The bridge owns the clock: it must never wait on /clock itself (a shared
         # params file may set use_sim_time for every node).
         if self.get_parameter('use_sim_time').value:
             self.get_logger().warning('use_sim_time ignored: the bridge publishes /clock')
             self.set_parameters([Parameter('use_sim_time', Parameter.Type.BOOL, False)])
-
-        for name, choices in (('mode', MODES), ('heterogeneity', HETEROGENEITY)):
-            if values[name] not in choices:
-                raise ConfigError(f'parameter {name!r} = {values[name]!r} must be one of '
-                                  f'{", ".join(choices)}')
-        if not values['profile']:
-            raise ConfigError("parameter 'profile' must not be empty")
+        # One rule set for the experiment keys: the schema's (choices, null, type).
+        for key in EXPERIMENT_KEYS:
+            try:
+                values[key] = schema(key).check(key, values[key])
+            except ValueError as exc:
+                raise ConfigError(f'parameter {exc}') from None
+        if not values['arena.profile']:
+            raise ConfigError("parameter 'arena.profile' must not be empty")
         names = tuple(values['robot_names'] or ())
         if names:
             bad = [n for n in names if not _NAME_RE.match(n)]
@@ -483,21 +320,7 @@ class SimBridge(Node):
                                   f'({len(names)} names) disagree')
         else:
             names = tuple(f'robot_{k}' for k in range(values['robots']))
-        return BridgeConfig(
-            robots=len(names), robot_names=names, profile=values['profile'],
-            arena_side=values['arena_side'], control_period=values['control_period'],
-            substeps=values['substeps'],
-            sensor_noise=None if values['sensor_noise'] < 0 else values['sensor_noise'],
-            wheel_slip=None if values['wheel_slip'] < 0 else values['wheel_slip'],
-            heterogeneity=values['heterogeneity'],
-            heterogeneity_sigma=values['heterogeneity_sigma'], seed=values['seed'],
-            mode=values['mode'], real_time_factor=values['real_time_factor'],
-            step_timeout=values['step_timeout'], max_misses=values['max_misses'],
-            startup_timeout=values['startup_timeout'], max_steps=values['max_steps'],
-            max_sim_time=values['max_sim_time'], publish_rab=values['publish_rab'],
-            raw_transport=values['raw_transport'], start_paused=values['start_paused'],
-            scatter_every=values['scatter_every'],
-            exits_file=values['exits_file'], auth=values['auth'], keys_file=values['keys_file'])
+        return BridgeConfig.from_values(values, names)
 
     def _reject_changes(self, params: list[Parameter]) -> SetParametersResult:
         # Read once at start: a runtime change would silently not apply.
@@ -507,15 +330,14 @@ class SimBridge(Node):
     # ------------------------------------------------------------------ commands
     def _on_cmd_raw(self, k: int, data: bytes) -> None:
         try:
-            stamp, linear, angular, frame = parse_twist_stamped(data)
-        except (ValueError, struct.error, TypeError, RuntimeError):
+            stamp, linear, angular, frame = cdr.parse_twist_stamped(data)
+        except cdr.CdrError:
             self.invalid_commands += 1
             return
         self._on_cmd(k, stamp, linear, angular, frame)
 
     def _on_cmd_msg(self, k: int, msg: TwistStamped) -> None:
-        st = msg.header.stamp
-        self._on_cmd(k, _STAMP.pack(st.sec, st.nanosec), msg.twist.linear.x,
+        self._on_cmd(k, cdr.stamp_of(msg.header.stamp), msg.twist.linear.x,
                      msg.twist.angular.z, msg.header.frame_id)
 
     def _on_cmd(self, k: int, stamp: bytes, linear: float, angular: float,
@@ -527,27 +349,7 @@ class SimBridge(Node):
                                                           linear, angular):
             self.unauthenticated_commands += 1
             return
-        if self.cfg.mode == 'free_run':
-            self._wheels[k] = twist_to_wheels(linear, angular, self._max_speed,
-                                              self._wheel_base)
-            self._last_cmd_wall[k] = time.monotonic()
-            if not self._live[k]:
-                self._live[k] = True
-                self._status_dirty = True
-            return
-        if not self._live[k]:
-            # Any answer shows the robot is back: wait for it again from now on.
-            self._live[k] = True
-            self._misses[k] = 0
-            self._status_dirty = True
-            if not self._startup:
-                self.get_logger().info(f'{self.names[k]} answers again: live')
-            if not self._answered[k]:
-                self._pending += 1
-        if stamp == self._stamp and not self._answered[k]:
-            self._answered[k] = True
-            self._pending -= 1
-            self._misses[k] = 0
+        if self.sched.command(k, stamp == self._stamp, time.monotonic()):
             self._wheels[k] = twist_to_wheels(linear, angular, self._max_speed,
                                               self._wheel_base)
 
@@ -556,7 +358,7 @@ class SimBridge(Node):
         self._readings = self.arena.reset()   # no seed: the streams go on, new poses
         self.step += 1
         self._publish_readings(self._readings)
-        self._begin_wait(time.monotonic())
+        self.sched.begin(time.monotonic())
         self._status_dirty = True
         response.success = True
         response.message = f'arena reset: new poses at step {self.step} (t = {self.sim_time:.3f} s)'
@@ -571,10 +373,7 @@ class SimBridge(Node):
             if self._paused_since is not None:
                 self._paused_wall += now - self._paused_since
             self._paused_since = None
-            # A fresh timeout: nobody is penalised for the pause.
-            self._deadline = now + self.cfg.step_timeout
-            self._resend_at = now
-            self._next_step = now
+            self.sched.resume(now)
         self.paused = bool(request.data)
         self._status_dirty = True
         response.success = True
@@ -591,7 +390,7 @@ class SimBridge(Node):
     def _publish_readings(self, readings: Readings) -> None:
         ns = self.step * self.cfg.period_ns
         sec, nsec = divmod(ns, 1_000_000_000)
-        self._stamp = _STAMP.pack(sec, nsec)
+        self._stamp = cdr.stamp_bytes(sec, nsec)
         # Poses, clock and range and bearing first: a learner answering the proximity
         # reading then already has the poses (neighbourhoods), the time and the other
         # robots' range and bearing (aggregation; it waits for that one by stamp anyway).
@@ -599,7 +398,7 @@ class SimBridge(Node):
             self._publish_rab(sec, nsec)
         if self.cfg.raw_transport:
             self.poses_pub.publish(self._raw_poses.fill(self._stamp, readings.poses))
-            self.clock_pub.publish(CDR_LE + self._stamp)
+            self.clock_pub.publish(cdr.encode_clock(self._stamp))
             raw = self._raw_prox
             raw.fill(self._stamp, self.step, readings.proximity, readings.true_proximity)
             for k, pub in enumerate(self.prox_pubs):
@@ -633,22 +432,30 @@ class SimBridge(Node):
             self._rab_msgs.append(msg)
             self.rab_pubs[k].publish(msg)
 
-    def _resend_pending(self) -> None:
-        """Re-send the current readings to live robots that have not answered."""
-        for k in range(self.n):
-            if self._live[k] and not self._answered[k]:
-                if k < len(self._rab_msgs):
-                    self.rab_pubs[k].publish(self._rab_msgs[k])
-                if self.cfg.raw_transport:
-                    self.prox_pubs[k].publish(self._raw_prox.message(k))
-                else:
-                    self.prox_pubs[k].publish(self._prox_msgs[k])
+    def _resend(self, ks: list[int]) -> None:
+        """Re-send the current readings to these robots (late subscriber, lost sample)."""
+        for k in ks:
+            if k < len(self._rab_msgs):
+                self.rab_pubs[k].publish(self._rab_msgs[k])
+            if self.cfg.raw_transport:
+                self.prox_pubs[k].publish(self._raw_prox.message(k))
+            else:
+                self.prox_pubs[k].publish(self._prox_msgs[k])
+
+    # The scheduler's view, kept for the status message, tests and tools.
+    @property
+    def timeouts(self) -> int:
+        return self.sched.timeouts
+
+    @property
+    def departed(self) -> int:
+        return self.sched.departed
 
     def live_names(self) -> list[str]:
-        return [n for n, live in zip(self.names, self._live) if live]
+        return self.sched.live_names()
 
     def stale_names(self) -> list[str]:
-        return [n for n, live in zip(self.names, self._live) if not live]
+        return self.sched.stale_names()
 
     def rtf(self, now: Optional[float] = None) -> float:
         if self._run_start_wall is None:
@@ -675,10 +482,12 @@ class SimBridge(Node):
         m.departed = self.departed
         self.status_pub.publish(m)
         self._status_dirty = False
+        self.sched.changed = False
 
     # ---------------------------------------------------------------- departures
     def _departures(self) -> list[int]:
-        """Robots whose learner has left since the last look (see the module docstring)."""
+        """Robots whose learner has left since the last look (see the module docstring):
+        a cmd_vel publisher seen before is gone from the graph, or exits_file lists it."""
         gone = []
         for k, name in enumerate(self.names):
             if self.count_publishers(f'/{name}/cmd_vel') > 0:
@@ -686,48 +495,10 @@ class SimBridge(Node):
             elif self._seen_pub[k]:
                 self._seen_pub[k] = False
                 gone.append(k)
-        path = self.cfg.exits_file
-        if path:
-            try:
-                with open(path, 'rb') as f:
-                    f.seek(self._exits_read)
-                    chunk = f.read()
-            except OSError:
-                chunk = b''
-            # Whole lines only: the launcher may be half-way through writing one.
-            cut = chunk.rfind(b'\n') + 1
-            self._exits_read += cut
-            for line in chunk[:cut].decode(errors='replace').splitlines():
-                name = line.split()[0] if line.split() else ''
-                if name in self.names and self.names.index(name) not in gone:
-                    gone.append(self.names.index(name))
+        gone += [self.names.index(n) for n in self._exits.new_names() if n in self.names]
         return gone
 
-    def _retire(self, now: float) -> None:
-        """Stop waiting for robots whose learner has left."""
-        self._next_departure = now + DEPARTURE_POLL_S
-        gone = [k for k in self._departures() if self._live[k]]
-        for k in gone:
-            self._live[k] = False
-            self._misses[k] = 0
-            self.departed += 1
-            self._status_dirty = True
-            if not self._answered[k]:
-                self._pending -= 1
-        if gone:
-            self.get_logger().info(f'{[self.names[k] for k in gone]}: learner left, no longer '
-                                   'waited for')
-
     # ------------------------------------------------------------------ stepping
-    def _begin_wait(self, now: float) -> None:
-        """Start waiting for the answers to the readings just published."""
-        self._answered = [False] * self.n
-        self._pending = sum(self._live)
-        self._wheels.fill(0.0)      # whoever does not answer in time is stopped
-        self._deadline = now + self.cfg.step_timeout
-        self._resend_every = max(RESEND_FRACTION * self.cfg.step_timeout, 0.001)
-        self._resend_at = now + self._resend_every
-
     def _advance(self) -> None:
         """Apply the commands, step the physics, publish the next readings."""
         t0 = time.perf_counter()
@@ -748,155 +519,56 @@ class SimBridge(Node):
             return True
         return bool(cfg.max_sim_time) and self.step * cfg.period_ns >= cfg.max_sim_time * 1e9 - 1
 
-    def _on_timeout(self) -> None:
-        """The step deadline passed: count misses, turn silent robots stale."""
-        went_stale = []
-        for k in range(self.n):
-            if self._live[k] and not self._answered[k]:
-                if self._startup:
-                    went_stale.append(k)     # never answered: not waited for from now on
-                    continue
-                self.timeouts += 1
-                self._misses[k] += 1
-                if self._misses[k] >= self.cfg.max_misses:
-                    went_stale.append(k)
-        for k in went_stale:
-            self._live[k] = False
-            self._status_dirty = True
-        if went_stale:
-            names = [self.names[k] for k in went_stale]
-            if self._startup:
-                self.get_logger().warning(
-                    f'start-up: no answer within {self.cfg.startup_timeout} s from {names}; '
-                    'starting without them (they join when they answer)')
-            else:
-                self.get_logger().warning(
-                    f'{names} missed {self.cfg.max_misses} step(s) in a row: stale, '
-                    'no longer waited for')
-
     def _end_startup(self, now: float) -> None:
-        self._startup = False
         self._run_start_wall = now
         self._run_start_cpu = time.process_time()
         self._run_start_step = self.step
         self._status_dirty = True
-        live = sum(self._live)
-        self.get_logger().info(f'start: {live}/{self.n} robot(s) live, stepping')
+        self.get_logger().info(f'start: {len(self.live_names())}/{self.n} robot(s) live, '
+                               'stepping')
 
     def run(self) -> int:
-        """Step until a limit is reached (returns 0); SIGINT/SIGTERM raise KeyboardInterrupt."""
-        if self.cfg.mode == 'free_run':
-            return self._run_free()
-        return self._run_lockstep()
+        """Step until a limit is reached (returns 0); SIGINT/SIGTERM raise KeyboardInterrupt.
 
-    def _run_lockstep(self) -> int:
-        cfg = self.cfg
+        One loop for both modes: the scheduler says when a step is due and whom to
+        re-send to; services, departures and the status are polled between steps.
+        """
+        sched = self.sched
         loop = self.loop
         monotonic = time.monotonic
         now = monotonic()
-        self._begin_wait(now)
-        self._deadline = now + cfg.startup_timeout
-        self._resend_every = STARTUP_RESEND_S
-        next_status = now
-        next_service = now
+        next_status = next_service = next_departure = now
         while True:
             now = monotonic()
             if not self.paused:
-                answered = self._pending <= 0 and (sum(self._live) > 0 or now >= self._deadline)
-                if answered or now >= self._deadline:
-                    if not answered:
-                        self._on_timeout()
-                    if self._startup:
+                if sched.due(now):
+                    report = sched.close_step(now)
+                    self._wheels[report.stopped] = 0.0   # whoever did not answer stops
+                    if report.started:
                         self._end_startup(now)
                     if self._limit_reached():
                         return 0
                     self._advance()
-                    self._begin_wait(monotonic())
+                    sched.begin(monotonic())
                     continue
-                if now >= self._resend_at:
-                    self._resend_pending()
-                    self._resend_at = now + self._resend_every
+                ks = sched.resend(now)
+                if ks:
+                    self._resend(ks)
             if now >= next_service:
                 self.srv_loop.spin_once(0.0)
                 next_service = now + SERVICE_POLL_S
                 continue        # a service may have reset or paused: re-check first
-            if now >= self._next_departure:
-                self._retire(now)
+            if now >= next_departure:
+                sched.retire(self._departures())
+                next_departure = now + DEPARTURE_POLL_S
                 continue        # robots may have been retired: re-check the step first
-            if self._status_dirty or now >= next_status:
+            if self._status_dirty or sched.changed or now >= next_status:
                 self._publish_status(now)
                 next_status = now + STATUS_PERIOD_S
-            wake = min(next_status, next_service, self._next_departure)
+            wake = min(next_status, next_service, next_departure)
             if not self.paused:
-                wake = min(wake, self._resend_at, self._deadline)
+                wake = min(wake, sched.wake(now))
             loop.spin_once(max(wake - now, 0.0))
-
-    def _run_free(self) -> int:
-        cfg = self.cfg
-        loop = self.loop
-        monotonic = time.monotonic
-        period_wall = cfg.control_period / cfg.real_time_factor if cfg.real_time_factor else 0.0
-        stop_after = cfg.step_timeout
-        stale_after = cfg.step_timeout * cfg.max_misses
-        now = monotonic()
-        # Free run does not wait for anyone, but gives the robots up to startup_timeout
-        # for their first command so the first seconds are not lost to discovery.
-        startup_end = now + cfg.startup_timeout
-        resend_at = now
-        while True:
-            now = monotonic()
-            if all(c > -math.inf for c in self._last_cmd_wall) or now >= startup_end:
-                break
-            if now >= resend_at:
-                self._resend_pending_all()
-                resend_at = now + STARTUP_RESEND_S
-            self.srv_loop.spin_once(0.0)
-            loop.spin_once(max(min(resend_at, startup_end, now + SERVICE_POLL_S) - now, 0.0))
-        now = monotonic()
-        self._live = [c > -math.inf for c in self._last_cmd_wall]
-        self._end_startup(now)
-        self._next_step = now
-        next_status = now
-        next_service = now
-        while True:
-            now = monotonic()
-            if not self.paused and now >= self._next_step:
-                for k in range(self.n):
-                    age = now - self._last_cmd_wall[k]
-                    if age > stop_after:
-                        if self._wheels[k, 0] or self._wheels[k, 1]:
-                            self.timeouts += 1
-                        self._wheels[k] = 0.0        # watchdog: a silent robot stops
-                    if self._live[k] and age > stale_after:
-                        self._live[k] = False
-                        self._status_dirty = True
-                        self.get_logger().warning(f'{self.names[k]} silent for '
-                                                  f'{stale_after:.2f} s: stale')
-                if self._limit_reached():
-                    return 0
-                self._advance()
-                # Do not try to catch up more than one second of lag in a burst.
-                self._next_step = max(self._next_step + period_wall, now - 1.0)
-            if now >= next_service:
-                self.srv_loop.spin_once(0.0)
-                next_service = now + SERVICE_POLL_S
-            if self._status_dirty or now >= next_status:
-                self._publish_status(now)
-                next_status = now + STATUS_PERIOD_S
-            wake = min(next_status, next_service)
-            if not self.paused:
-                wake = min(wake, self._next_step)
-            loop.spin_once(max(wake - monotonic(), 0.0))
-
-    def _resend_pending_all(self) -> None:
-        for k in range(self.n):
-            if self._last_cmd_wall[k] == -math.inf:
-                if k < len(self._rab_msgs):
-                    self.rab_pubs[k].publish(self._rab_msgs[k])
-                if self.cfg.raw_transport:
-                    self.prox_pubs[k].publish(self._raw_prox.message(k))
-                else:
-                    self.prox_pubs[k].publish(self._prox_msgs[k])
 
     # ------------------------------------------------------------------ shutdown
     def summary(self) -> dict[str, Any]:
@@ -910,7 +582,7 @@ class SimBridge(Node):
         publish_ms = self._t_publish / timed * 1e3
         return {
             'event': 'bridge_summary', 'mode': self.cfg.mode, 'robots': self.n,
-            'live': sum(self._live), 'steps': steps, 'step': self.step,
+            'live': len(self.live_names()), 'steps': steps, 'step': self.step,
             'sim_time': self.sim_time, 'wall_time': wall, 'rtf': self.rtf(now),
             'ms_per_step': per_step,
             # CPU of the bridge process per step: on a shared 2-core machine the wall

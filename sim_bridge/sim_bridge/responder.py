@@ -17,7 +17,6 @@ robot's tag like a learner's, so an authenticating bridge accepts them.
 """
 from __future__ import annotations
 
-import struct
 import sys
 import time
 from typing import Optional
@@ -31,30 +30,13 @@ from rclpy.node import Node
 from swarm_msgs.msg import Proximity
 
 from swarm_pso_node import auth
-from swarm_pso_node.ros.cdr import TwistStampedTemplate
+from swarm_pso_node.ros import cdr
 from swarm_pso_node.learning.drive import wheels_to_twist
 from swarm_pso_node.learning.robot_profile import load_profile
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS
 from swarm_pso_node.ros.waitloop import WaitLoop
 
 BEHAVIOURS = ('braitenberg', 'constant', 'stop')
-_CDR_LE = b'\x00\x01\x00\x00'
-_U32 = struct.Struct('<I')
-
-
-def proximity_values(data: bytes) -> np.ndarray:
-    """The ``values`` array of a serialised (little-endian CDR) Proximity message."""
-    off = 12                                         # encapsulation + stamp
-    for _ in range(2):                               # header.frame_id, robot
-        (n,) = _U32.unpack_from(data, off)
-        off += 4 + n
-        off += (-off) & 3
-    off += (-(off - 4)) & 7                          # uint64 step, 8-aligned in the body
-    off += 8
-    (count,) = _U32.unpack_from(data, off)
-    off += 4
-    off += (-(off - 4)) & 7
-    return np.frombuffer(data, dtype='<f8', count=count, offset=off)
 
 
 class Responder(Node):
@@ -104,8 +86,10 @@ class Responder(Node):
                                        raw=self.raw)
         self.loop.add(sub, self._on_raw if self.raw else self._on_msg)
         if self.raw:
-            self._template = TwistStampedTemplate(self.frame, self.key)
+            self._template = cdr.TwistStampedTemplate(self.frame, self.key)
+            cdr.check(self.get_logger().warning, ('proximity', 'twist_stamped'))
         self.answered = 0
+        self.rejected = 0                # malformed readings (counted, not answered)
         self._cpu0: Optional[float] = None
         self._thread0 = 0.0
 
@@ -128,15 +112,14 @@ class Responder(Node):
         if self._cpu0 is None:
             self._cpu0 = time.process_time()
             self._thread0 = time.thread_time()
-            self._thread0 = time.thread_time()
-        if data[:4] != _CDR_LE or len(data) < 24:
+        try:
+            stamp, _step, values, _true = cdr.parse_proximity(data)
+        except cdr.CdrError:
+            self.rejected += 1
             return
-        if self.behaviour == 'braitenberg':
-            v, w = self._twist(proximity_values(data))
-        else:
-            v, w = self._twist(self._side[:0])
+        v, w = self._twist(values if self.behaviour == 'braitenberg' else self._side[:0])
         # The stamp is echoed bit for bit.
-        self.pub.publish(self._template.set(data[4:12], v, w))
+        self.pub.publish(self._template.set(stamp, v, w))
         self.answered += 1
 
     def _on_msg(self, msg: Proximity) -> None:
@@ -148,8 +131,7 @@ class Responder(Node):
         self.cmd.twist.linear.x = v
         self.cmd.twist.angular.z = w
         if self.key is not None:
-            st = msg.header.stamp
-            tag = auth.command_tag(self.key, struct.pack('<iI', st.sec, st.nanosec), v, w)
+            tag = auth.command_tag(self.key, cdr.stamp_of(msg.header.stamp), v, w)
             self.cmd.header.frame_id = f'{self.frame}{auth.CMD_TAG_SEP}{tag}'
         self.pub.publish(self.cmd)
         self.answered += 1
@@ -161,7 +143,8 @@ class Responder(Node):
             cpu = (time.process_time() - self._cpu0) / n * 1e6
             main = (time.thread_time() - self._thread0) / n * 1e6
             # print, not the logger: at shutdown the context (and /rosout) is gone.
-            print(f'{self.get_namespace().strip("/")}: answered {self.answered} readings, '
+            print(f'{self.get_namespace().strip("/")}: answered {self.answered} readings '
+                  f'({self.rejected} malformed ones rejected), '
                   f'{cpu:.0f} us CPU each ({main:.0f} us in the Python thread, the rest in '
                   'DDS)', file=sys.stderr, flush=True)
 

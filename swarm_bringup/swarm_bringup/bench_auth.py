@@ -117,7 +117,7 @@ def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool
         path = auth.write_keys_file(Path(tmp) / 'keys.txt', keys)
         ctx = Context()
         args = ['--ros-args', '-p', 'robots:=4', '-p', f'auth:={str(with_auth).lower()}',
-                '-p', f'keys_file:={path}', '-p', 'start_paused:=true']
+                '-p', f'keys_file:={path}', '-p', 'bridge.start_paused:=true']
         # A domain of its own and no discovery beyond this host: nobody else is talked to.
         os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
         domain = claim(os.getpid(), random.Random())

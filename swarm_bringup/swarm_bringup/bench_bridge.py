@@ -128,8 +128,8 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
         files += [err, out]
         bridge = subprocess.Popen(
             _bridge_argv() + ['--ros-args', '-p', f'robots:={robots}',
-                              '-p', f'arena_side:={side}', '-p', f'max_sim_time:={sim_s}',
-                              '-p', f'startup_timeout:={startup_timeout}',
+                              '-p', f'arena.side:={side}', '-p', f'max_sim_time:={sim_s}',
+                              '-p', f'bridge.startup_timeout:={startup_timeout}',
                               '-p', f'raw_transport:={str(raw).lower()}',
                               '-p', f'auth:={str(auth).lower()}', *keys_args],
             env=env, stdout=out, stderr=err, stdin=subprocess.DEVNULL)

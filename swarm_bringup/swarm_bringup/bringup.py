@@ -75,7 +75,7 @@ def sim_bridge(run_dir: str, exits_file: Optional[str] = None,
     if exits_file:
         params.append(('exits_file', exits_file))
     if start_paused:
-        params.append(('start_paused', 'true'))
+        params.append(('bridge.start_paused', 'true'))
     return Process('bridge', 'bridge', 'sim_bridge', 'bridge', '',
                    (f'{run_dir}/params/bridge.yaml',), tuple(params), BRIDGE_RESTART)
 

@@ -36,6 +36,8 @@ from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.results import CheckpointError, atomic_write_text, collect, read_records
 from swarm_pso_node.learning.robot_profile import load_profile
 
+from sim_bridge import bridge_params
+
 EXIT_OK, EXIT_ROBOTS_FAILED, EXIT_CONFIG, EXIT_INCOMPLETE, EXIT_OUTPUT = 0, 1, 2, 3, 4
 
 
@@ -91,19 +93,9 @@ def prepare(args: argparse.Namespace) -> int:
     learner['auth'] = exp['auth']
     learner['keys_file'] = keys_file
     _write_params(params / 'learner.yaml', '/**', _flatten(learner))
-    a, b = exp['arena'], exp['bridge']
-    bridge = {'robots': exp['robots'], 'seed': exp['seed'], 'profile': a['profile'],
-              'arena_side': a['side'], 'control_period': a['control_period'],
-              'substeps': a['substeps'],
-              'sensor_noise': -1.0 if a['sensor_noise'] is None else a['sensor_noise'],
-              'wheel_slip': -1.0 if a['wheel_slip'] is None else a['wheel_slip'],
-              'heterogeneity': a['heterogeneity'], 'heterogeneity_sigma': a['heterogeneity_sigma'],
-              'mode': b['mode'], 'real_time_factor': b['real_time_factor'],
-              'step_timeout': b['step_timeout'], 'max_misses': b['max_misses'],
-              'startup_timeout': b['startup_timeout'], 'start_paused': b['start_paused'],
-              'publish_rab': exp['learning']['task'] == 'aggregation',
-              'scatter_every': experiment.scatter_steps(exp),
-              'auth': exp['auth'], 'keys_file': keys_file}
+    # The bridge takes its experiment keys under their own names (unset ones left out).
+    bridge = bridge_params.params_from_experiment(
+        exp, publish_rab=exp['learning']['task'] == 'aggregation', keys_file=keys_file)
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if args.resume and Path(args.resume).resolve() != out.resolve():
         _copy_run_state(Path(args.resume), out, exp['robots'])

@@ -32,7 +32,6 @@ from __future__ import annotations
 
 import math
 import re
-import struct
 import sys
 import time
 from collections import deque
@@ -49,8 +48,9 @@ from swarm_msgs.msg import (BridgeStatus, LearnerStatus, PersonalBests, Proximit
                              TrackedPoses)
 
 from . import auth
-from .ros.cdr import (TwistStampedTemplate, parse_pbest_header, parse_proximity, sign_pbest,
-                  stamp_seconds)
+from .ros import cdr
+from .ros.cdr import (CdrError, TwistStampedTemplate, parse_pbest_header, parse_proximity,
+                      sign_pbest, stamp_of, stamp_seconds)
 from .ros.convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
 from .learning.controller import controller_dimension
@@ -195,6 +195,8 @@ class Learner(Node):
             # message every step keeps the lockstep hot path short.
             self.loop.add(self.create_subscription(TrackedPoses, '/tracking/poses', noop,
                                                    TRACKING_QOS), self._on_poses)
+        # A codec that disagrees with rclpy runs on rclpy's serialisation (one warning).
+        cdr.check(self.get_logger().warning, ('proximity', 'twist_stamped', 'pbest_header'))
         self.cmd_template = TwistStampedTemplate(f'{self.robot}/base_link', key)
         self.cmd = self.cmd_template.set(b'\x00' * 8, 0.0, 0.0)
         self.last_stamp = None
@@ -326,7 +328,7 @@ class Learner(Node):
         self.last_input_wall = time.monotonic()
         try:
             stamp, step, values, true = parse_proximity(data)
-        except (ValueError, struct.error):
+        except CdrError:
             values = true = None
         if (values is None or values.shape != (self.n_sensors,) or not np.all(np.isfinite(values))
                 or (true.size and (true.shape != values.shape or not np.all(np.isfinite(true))))):
@@ -402,7 +404,7 @@ class Learner(Node):
                 or not np.all(np.isfinite(bearings))):
             self.readings_rejected += 1
             return
-        stamp = struct.pack('<iI', msg.header.stamp.sec, msg.header.stamp.nanosec)
+        stamp = stamp_of(msg.header.stamp)
         self.rab[stamp] = (ranges, bearings)
         while len(self.rab) > 8:
             del self.rab[next(iter(self.rab))]
@@ -413,7 +415,7 @@ class Learner(Node):
         """Sort one raw /swarm/pbest message by its header; the newest per sender waits."""
         try:
             robot, idx, epoch, iteration, rnd, final, seq, tag_at = parse_pbest_header(data)
-        except (ValueError, struct.error, UnicodeError):
+        except CdrError:
             self.learner.rejected += 1
             return
         counts = self._step_counts

@@ -190,7 +190,7 @@ def test_topics_types_and_lockstep(start, observer: Observer, raw: bool) -> None
     flag = f'raw_transport:={str(raw).lower()}'
     robots = [responder(k, flag) for k in range(4)]
     # The message-object path also publishes range and bearing.
-    proc = bridge('robots:=4', 'startup_timeout:=60.0', 'step_timeout:=2.0', flag,
+    proc = bridge('robots:=4', 'bridge.startup_timeout:=60.0', 'bridge.step_timeout:=2.0', flag,
                   f'publish_rab:={str(not raw).lower()}')
     proc.wait_for_output(r'start: 4/4 robot\(s\) live', timeout=90)
 
@@ -244,7 +244,7 @@ def test_topics_types_and_lockstep(start, observer: Observer, raw: bool) -> None
 def test_dead_robot_never_stalls_the_swarm(start, observer: Observer) -> None:
     bridge, responder = start
     robots = [responder(k) for k in range(4)]
-    proc = bridge('robots:=4', 'startup_timeout:=60.0', 'step_timeout:=0.3', 'max_misses:=2')
+    proc = bridge('robots:=4', 'bridge.startup_timeout:=60.0', 'bridge.step_timeout:=0.3', 'bridge.max_misses:=2')
     proc.wait_for_output(r'start: 4/4 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
 
@@ -276,8 +276,8 @@ def test_learners_that_left_are_not_waited_for(start, observer: Observer,
     exits = tmp_path / 'exit_codes.txt'
     exits.write_text('robot_2 2\n')
     # Timeouts so long that waiting for a missing robot would blow the test's deadlines.
-    proc = bridge('robots:=3', 'startup_timeout:=900.0', 'step_timeout:=60.0',
-                  'max_misses:=100', f'exits_file:={exits}')
+    proc = bridge('robots:=3', 'bridge.startup_timeout:=900.0', 'bridge.step_timeout:=60.0',
+                  'bridge.max_misses:=100', f'exits_file:={exits}')
     proc.wait_for_output(r'start: 2/3 robot\(s\) live', timeout=120)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 60)
     # A learner that ends cleanly leaves the graph: not waited for from then on.
@@ -304,7 +304,7 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
     bridge, responder = start
     responder(0, f'keys_file:={keys_file}')
     responder(1)                                      # unsigned: never accepted
-    proc = bridge('robots:=2', 'startup_timeout:=5.0', 'step_timeout:=0.3', 'max_misses:=2',
+    proc = bridge('robots:=2', 'bridge.startup_timeout:=5.0', 'bridge.step_timeout:=0.3', 'bridge.max_misses:=2',
                   'auth:=true', f'keys_file:={keys_file}')
     proc.wait_for_output(r'start: 1/2 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
@@ -337,7 +337,7 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
 def test_late_robot_joins_after_startup_timeout(start, observer: Observer) -> None:
     bridge, responder = start
     responder(0)
-    proc = bridge('robots:=2', 'startup_timeout:=3.0', 'step_timeout:=0.3')
+    proc = bridge('robots:=2', 'bridge.startup_timeout:=3.0', 'bridge.step_timeout:=0.3')
     proc.wait_for_output(r'start: 1/2 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: observer.status and
                                list(observer.latest_status().stale_robots) == ['robot_1'], 30)
@@ -352,7 +352,7 @@ def test_pause_and_reset(start, observer: Observer) -> None:
     bridge, responder = start
     for k in range(4):
         responder(k)
-    proc = bridge('robots:=4', 'startup_timeout:=60.0', 'step_timeout:=2.0')
+    proc = bridge('robots:=4', 'bridge.startup_timeout:=60.0', 'bridge.step_timeout:=2.0')
     proc.wait_for_output(r'start: 4/4 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
 
@@ -390,8 +390,8 @@ def test_free_run_and_max_steps(start, observer: Observer) -> None:
     responder(0)
     # The run lasts ~1 s of wall time: start paused and let it go only once the observer
     # has discovered the bridge (on a loaded machine discovery alone can take longer).
-    proc = bridge('robots:=1', 'mode:=free_run', 'real_time_factor:=20.0', 'max_steps:=150',
-                  'startup_timeout:=60.0', 'start_paused:=true')
+    proc = bridge('robots:=1', 'bridge.mode:=free_run', 'bridge.real_time_factor:=20.0', 'max_steps:=150',
+                  'bridge.startup_timeout:=60.0', 'bridge.start_paused:=true')
     assert observer.spin_until(lambda: observer.status and observer.node.count_publishers(
         '/robot_0/proximity') >= 1, 90)
     assert observer.call(observer.pause, SetBool.Request(data=False)).success
@@ -405,7 +405,7 @@ def test_free_run_and_max_steps(start, observer: Observer) -> None:
 @pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
 def test_signal_exits_zero(start, sig: int) -> None:
     bridge, _ = start
-    proc = bridge('robots:=2', 'startup_timeout:=0.5', 'step_timeout:=0.05')
+    proc = bridge('robots:=2', 'bridge.startup_timeout:=0.5', 'bridge.step_timeout:=0.05')
     proc.wait_for_output(r'start: 0/2', timeout=90)
     time.sleep(0.5)
     proc.send_signal(sig)
@@ -415,14 +415,14 @@ def test_signal_exits_zero(start, sig: int) -> None:
 
 
 @pytest.mark.parametrize('params, needle', [
-    (('arena_side:=100.0',), 'arena_side'),
-    (('mode:=foo',), 'mode'),
-    (('heterogeneity:=weird',), 'heterogeneity'),
+    (('arena.side:=100.0',), 'arena.side'),
+    (('bridge.mode:=foo',), 'bridge.mode'),
+    (('arena.heterogeneity:=weird',), 'arena.heterogeneity'),
     (('robots:=0',), 'robots'),
-    (('arena_side:=2',), 'arena_side'),           # an integer for a double parameter
-    (('arena_sid:=2.0',), 'arena_sid'),           # a typo is not silently ignored
-    (('control_period:=0.128', 'substeps:=1'), 'substep'),   # cross-field (ArenaConfig)
-    (('profile:=/nonexistent/profile.yaml',), 'profile'),
+    (('arena.side:=2',), 'arena.side'),           # an integer for a double parameter
+    (('arena.sid:=2.0',), 'arena.sid'),           # a typo is not silently ignored
+    (('arena.control_period:=0.128', 'arena.substeps:=1'), 'substep'),   # cross-field (ArenaConfig)
+    (('arena.profile:=/nonexistent/profile.yaml',), 'arena.profile'),
     (('robot_names:=[a,a]',), 'robot_names'),
 ])
 def test_invalid_parameters_exit_2(start, params: tuple[str, ...], needle: str) -> None:
@@ -435,8 +435,8 @@ def test_invalid_parameters_exit_2(start, params: tuple[str, ...], needle: str) 
 
 
 @pytest.mark.parametrize('text', [
-    'sim_bridge:\n  ros__parameters:\n    arena_side: [1.0, oops\n',     # not YAML
-    'sim_bridge:\n  ros__parameters:\n    arena_side: 55.0\n',           # out of range
+    'sim_bridge:\n  ros__parameters:\n    arena:\n      side: [1.0, oops\n',     # not YAML
+    'sim_bridge:\n  ros__parameters:\n    arena:\n      side: 55.0\n',           # out of range
 ])
 def test_invalid_params_file_exits_2(start, tmp_path: Path, text: str) -> None:
     bridge, _ = start
@@ -448,19 +448,25 @@ def test_invalid_params_file_exits_2(start, tmp_path: Path, text: str) -> None:
     assert 'Traceback' not in out and 'invalid' in out, out
 
 
-def test_experiment_keys_take_their_meaning_and_range_from_the_schema() -> None:
-    """One owner: the bridge's parameters that are experiment keys have the schema's range."""
-    from sim_bridge import bridge_node
+def test_experiment_keys_take_their_name_meaning_and_range_from_the_schema() -> None:
+    """One owner: the bridge's parameters that are experiment keys are declared under the
+    key's own name with the schema's default, range and description; an unset (null) key
+    is declared by type, without a value."""
+    from rclpy.parameter import Parameter
+
+    from sim_bridge import bridge_node, bridge_params
     from swarm_pso_node.learning import experiment
-    same = {'robots': ('', 'robots'), 'seed': ('', 'seed'), 'arena_side': ('arena', 'side'),
-            'control_period': ('arena', 'control_period'), 'substeps': ('arena', 'substeps'),
-            'heterogeneity_sigma': ('arena', 'heterogeneity_sigma'),
-            'real_time_factor': ('bridge', 'real_time_factor'),
-            'step_timeout': ('bridge', 'step_timeout'), 'max_misses': ('bridge', 'max_misses'),
-            'startup_timeout': ('bridge', 'startup_timeout')}
-    for name, (section, key) in same.items():
-        _default, text, extras = bridge_node._PARAMETERS[name]
-        p = experiment.PARAMETERS[section][key]
-        rng = (extras.get('integer_range') or extras.get('floating_point_range'))[0]
-        assert (rng.from_value, rng.to_value) == (p.low, p.high), name
-        assert text.startswith(p.description), name
+    decls = bridge_node.declarations()
+    for key in bridge_params.EXPERIMENT_KEYS:
+        section, _, name = key.rpartition('.')
+        p = experiment.PARAMETERS[section][name]
+        default, fields = decls[key]
+        assert fields['description'].startswith(p.description), key
+        if p.default is None:
+            assert default is Parameter.Type.DOUBLE, key
+        else:
+            assert default == p.default and type(default) is type(p.default), key
+        if p.low is not None and not isinstance(p.default, bool):
+            rng = (fields.get('integer_range') or fields.get('floating_point_range'))[0]
+            assert (rng.from_value, rng.to_value) == (p.low, p.high), key
+    assert not set(bridge_params.OWN) & set(bridge_params.EXPERIMENT_KEYS)

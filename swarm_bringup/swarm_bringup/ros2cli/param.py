@@ -194,7 +194,7 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
 
     p = sub.add_parser('get', help='get a parameter', description='Print a parameter.')
     p.add_argument('node_name', help='node name, e.g. /bridge')
-    p.add_argument('parameter_name', help='parameter name, e.g. step_timeout')
+    p.add_argument('parameter_name', help='parameter name, e.g. bridge.step_timeout')
     p.add_argument('--hide-type', action='store_true', help='print the value only')
     timeout(p)
     p.set_defaults(func=cmd_get)

@@ -26,8 +26,10 @@ def descriptor_fields(p: Param) -> dict[str, Any]:
     the choices) and its integer or floating-point range."""
     fields: dict[str, Any] = {'description': p.description + (
         f' (one of {", ".join(p.choices)})' if p.choices else '')}
-    if p.low is not None and isinstance(p.default, int) and not isinstance(p.default, bool):
+    # A null default (an optional key) is a float, as Param.check reads it.
+    kind = float if p.default is None else type(p.default)
+    if p.low is not None and kind is int:
         fields.update(integer_range(p.low, p.high))
-    elif p.low is not None and isinstance(p.default, float):
+    elif p.low is not None and kind is float:
         fields.update(float_range(p.low, p.high))
     return fields

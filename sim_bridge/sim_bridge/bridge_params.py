@@ -1,0 +1,130 @@
+"""The sim bridge's parameters, ROS-free: which experiment keys it takes, its own ones,
+and the params file the launcher writes for it.
+
+Parameters that are experiment keys carry the key's own dotted name (``arena.side``,
+``bridge.step_timeout``) and take default, meaning and range from the one schema
+(``learning.experiment.PARAMETERS``). A key the experiment leaves unset (null, e.g.
+``arena.sensor_noise``: the profile's default) is left out of the params file and
+declared without a value. The node (``bridge_node``) turns these into ROS declarations.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from swarm_pso_node.learning import experiment
+
+# The experiment keys the bridge is configured by.
+EXPERIMENT_KEYS: tuple[str, ...] = (
+    'robots', 'seed', 'auth',
+    'arena.profile', 'arena.side', 'arena.control_period', 'arena.substeps',
+    'arena.sensor_noise', 'arena.wheel_slip', 'arena.heterogeneity',
+    'arena.heterogeneity_sigma', 'arena.scatter_s',
+    'bridge.mode', 'bridge.real_time_factor', 'bridge.step_timeout', 'bridge.max_misses',
+    'bridge.startup_timeout', 'bridge.start_paused',
+)
+
+# The bridge's own parameters: name -> (default, description, (low, high) or None).
+# A default of None: a string array without a default (robot_names).
+OWN: dict[str, tuple[Any, str, Optional[tuple[float, float]]]] = {
+    'robot_names': (None, 'explicit robot names (namespaces); overrides robots', None),
+    'max_steps': (0, 'exit 0 after this many steps (0: unlimited)', (0, 2**62)),
+    'max_sim_time': (0.0, 'exit 0 at this simulated time in s (0: unlimited)', (0.0, 1e9)),
+    'publish_rab': (False, 'publish /robot_<k>/range_bearing every step (the launcher sets '
+                           'it for learning.task aggregation)', None),
+    'raw_transport': (True, 'hot path on pre-serialised bytes (faster; false: message '
+                            'objects)', None),
+    'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "
+                       "(written by the launcher); those robots are not waited for ('': none)",
+                   None),
+    'keys_file': ('', 'per-robot keys (swarm_pso_node/auth.py format, mode 0600)', None),
+}
+
+
+def schema(key: str) -> experiment.Param:
+    section, _, name = key.rpartition('.')
+    return experiment.PARAMETERS[section][name]
+
+
+def experiment_value(exp: dict[str, Any], key: str) -> Any:
+    section, _, name = key.rpartition('.')
+    return exp[section][name] if section else exp[name]
+
+
+def params_from_experiment(exp: dict[str, Any], **own: Any) -> dict[str, Any]:
+    """The bridge's params file entries (dotted names) for a validated experiment, plus
+    its own parameters given by keyword. Unset (null) keys are left out."""
+    unknown = set(own) - set(OWN)
+    if unknown:
+        raise KeyError(f'not a sim bridge parameter: {", ".join(sorted(unknown))}')
+    out = {k: experiment_value(exp, k) for k in EXPERIMENT_KEYS}
+    out = {k: v for k, v in out.items() if v is not None}
+    out.update(own)
+    return out
+
+
+@dataclass(frozen=True)
+class BridgeConfig:
+    """The bridge parameters, read once at start (meanings: the schema and ``OWN``)."""
+
+    robots: int
+    robot_names: tuple[str, ...]
+    profile: str
+    arena_side: float
+    control_period: float
+    substeps: int
+    sensor_noise: Optional[float]      # None: profile default
+    wheel_slip: Optional[float]        # None: profile default
+    heterogeneity: str
+    heterogeneity_sigma: float
+    seed: int
+    mode: str
+    real_time_factor: float
+    step_timeout: float
+    max_misses: int
+    startup_timeout: float
+    max_steps: int
+    max_sim_time: float
+    publish_rab: bool
+    raw_transport: bool
+    start_paused: bool = False
+    scatter_s: float = 0.0
+    exits_file: str = ''
+    auth: bool = True
+    keys_file: str = ''
+
+    @property
+    def period_ns(self) -> int:
+        return int(round(self.control_period * 1e9))
+
+    @property
+    def scatter_every(self) -> int:
+        """``arena.scatter_s`` in control steps, as the learners count it."""
+        return experiment.scatter_steps({'arena': {'scatter_s': self.scatter_s,
+                                                   'control_period': self.control_period}})
+
+    @classmethod
+    def from_values(cls, v: dict[str, Any], names: tuple[str, ...]) -> 'BridgeConfig':
+        """From {parameter name: value} (experiment keys already checked by the schema)."""
+        return cls(
+            robots=len(names), robot_names=names, profile=v['arena.profile'],
+            arena_side=v['arena.side'], control_period=v['arena.control_period'],
+            substeps=v['arena.substeps'], sensor_noise=v['arena.sensor_noise'],
+            wheel_slip=v['arena.wheel_slip'], heterogeneity=v['arena.heterogeneity'],
+            heterogeneity_sigma=v['arena.heterogeneity_sigma'], seed=v['seed'],
+            mode=v['bridge.mode'], real_time_factor=v['bridge.real_time_factor'],
+            step_timeout=v['bridge.step_timeout'], max_misses=v['bridge.max_misses'],
+            startup_timeout=v['bridge.startup_timeout'], max_steps=v['max_steps'],
+            max_sim_time=v['max_sim_time'], publish_rab=v['publish_rab'],
+            raw_transport=v['raw_transport'], start_paused=v['bridge.start_paused'],
+            scatter_s=v['arena.scatter_s'], exits_file=v['exits_file'], auth=v['auth'],
+            keys_file=v['keys_file'])
+
+    def arena_config(self) -> Any:
+        from sim_bridge.arena import ArenaConfig
+        return ArenaConfig(n_robots=self.robots, profile=self.profile, side=self.arena_side,
+                           control_period=self.control_period, substeps=self.substeps,
+                           sensor_noise=self.sensor_noise, wheel_slip=self.wheel_slip,
+                           heterogeneity=self.heterogeneity,
+                           heterogeneity_sigma=self.heterogeneity_sigma, seed=self.seed,
+                           scatter_every=self.scatter_every)

@@ -1,0 +1,291 @@
+"""The sim bridge's step scheduling, ROS-free (docs/architecture.md section 5).
+
+``SimBridge`` owns the arena and the topics; these classes decide *when* it steps and
+whose command counts. Time is passed in as ``now`` (wall seconds, monotonic), so tests
+drive them with a fake clock; logging goes through an injected ``log(level, text)``.
+
+Both schedulers have the same small interface, used by the bridge's one run loop:
+
+* ``due(now)``: the current step may be closed (the bridge then steps);
+* ``close_step(now) -> StepReport``: misses, stale robots, the end of start-up, and which
+  robots' wheels must be stopped for the next physics step;
+* ``begin(now)``: the readings of a new step were just published;
+* ``command(k, current, now) -> bool``: a valid command of robot k arrived (``current``:
+  stamped for the current step); True if it is to be applied;
+* ``resend(now) -> list[int]``: robots whose readings should be published again;
+* ``wake(now)``: the next time something is due (the loop sleeps until then);
+* ``retire(ks)``: robots whose learner has left; ``resume(now)``: after a pause.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable, Sequence
+
+RESEND_FRACTION = 0.2          # re-send readings after this fraction of step_timeout
+STARTUP_RESEND_S = 0.25        # re-send step 0 this often while robots are starting
+
+Log = Callable[[str, str], None]     # (level 'info' | 'warning', text)
+
+
+def _no_log(_level: str, _text: str) -> None:
+    pass
+
+
+@dataclass
+class StepReport:
+    """What closing a step found (the bridge logs nothing itself: the scheduler did)."""
+
+    stopped: list[int] = field(default_factory=list)   # wheels to 0 for the next step
+    started: bool = False                              # start-up ended with this step
+
+
+class _Scheduler:
+    def __init__(self, names: Sequence[str], step_timeout: float, max_misses: int,
+                 startup_timeout: float, log: Log = _no_log) -> None:
+        self.names = list(names)
+        self.n = len(self.names)
+        self.step_timeout = step_timeout
+        self.max_misses = max_misses
+        self.startup_timeout = startup_timeout
+        self.log = log
+        self.live = [True] * self.n
+        self.startup = True
+        self.timeouts = 0
+        self.departed = 0
+        self.changed = True            # live/stale set or counters changed: publish status
+
+    def live_names(self) -> list[str]:
+        return [n for n, live in zip(self.names, self.live) if live]
+
+    def stale_names(self) -> list[str]:
+        return [n for n, live in zip(self.names, self.live) if not live]
+
+    def retire(self, gone: Sequence[int]) -> list[int]:
+        """Stop waiting for robots whose learner has left; returns those newly retired."""
+        out = []
+        for k in dict.fromkeys(gone):
+            if 0 <= k < self.n and self.live[k]:
+                self._drop(k)
+                self.departed += 1
+                out.append(k)
+        if out:
+            self.changed = True
+            self.log('info', f'{[self.names[k] for k in out]}: learner left, no longer '
+                             'waited for')
+        return out
+
+    def _drop(self, k: int) -> None:
+        self.live[k] = False
+
+
+class Lockstep(_Scheduler):
+    """Publish step s, wait for every live robot's answer stamped for s, then step.
+
+    A live robot silent for ``step_timeout`` is stopped for that step and gets a miss;
+    after ``max_misses`` misses in a row it is stale (not waited for) until any answer
+    of it arrives. Readings are re-sent to live robots that have not answered after
+    ``RESEND_FRACTION`` of the timeout. Start-up: step 0 is re-sent every
+    ``STARTUP_RESEND_S`` until every robot answered or ``startup_timeout`` passed;
+    robots silent by then start stale. With no live robot the bridge still steps, once
+    per ``step_timeout``.
+    """
+
+    def __init__(self, names: Sequence[str], step_timeout: float, max_misses: int,
+                 startup_timeout: float, now: float, log: Log = _no_log) -> None:
+        super().__init__(names, step_timeout, max_misses, startup_timeout, log)
+        self.answered = [False] * self.n
+        self.misses = [0] * self.n
+        self.begin(now)
+        self.deadline = now + startup_timeout
+        self._resend_every = STARTUP_RESEND_S
+        self.resend_at = now + STARTUP_RESEND_S
+
+    def begin(self, now: float) -> None:
+        self.answered = [False] * self.n
+        self.pending = sum(self.live)          # live robots that have not answered
+        self.deadline = now + self.step_timeout
+        self._resend_every = max(RESEND_FRACTION * self.step_timeout, 0.001)
+        self.resend_at = now + self._resend_every
+
+    def command(self, k: int, current: bool, now: float) -> bool:
+        if not self.live[k]:
+            # Any answer shows the robot is back: wait for it again from now on.
+            self.live[k] = True
+            self.misses[k] = 0
+            self.changed = True
+            if not self.startup:
+                self.log('info', f'{self.names[k]} answers again: live')
+            if not self.answered[k]:
+                self.pending += 1
+        if current and not self.answered[k]:
+            self.answered[k] = True
+            self.pending -= 1
+            self.misses[k] = 0
+            return True
+        return False                            # an old stamp or a second answer
+
+    def due(self, now: float) -> bool:
+        if now >= self.deadline:
+            return True
+        return self.pending <= 0 and any(self.live)
+
+    def close_step(self, now: float) -> StepReport:
+        report = StepReport(stopped=[k for k in range(self.n) if not self.answered[k]])
+        if self.pending > 0 or not any(self.live):
+            self._on_timeout()
+        if self.startup:
+            self.startup = False
+            self.changed = True
+            report.started = True
+        return report
+
+    def _on_timeout(self) -> None:
+        went_stale = []
+        for k in range(self.n):
+            if self.live[k] and not self.answered[k]:
+                if self.startup:
+                    went_stale.append(k)     # never answered: not waited for from now on
+                    continue
+                self.timeouts += 1
+                self.misses[k] += 1
+                self.changed = True
+                if self.misses[k] >= self.max_misses:
+                    went_stale.append(k)
+        for k in went_stale:
+            self.live[k] = False
+        if went_stale:
+            names = [self.names[k] for k in went_stale]
+            if self.startup:
+                self.log('warning', f'start-up: no answer within {self.startup_timeout} s '
+                                    f'from {names}; starting without them (they join when '
+                                    'they answer)')
+            else:
+                self.log('warning', f'{names} missed {self.max_misses} step(s) in a row: '
+                                    'stale, no longer waited for')
+
+    def resend(self, now: float) -> list[int]:
+        if now < self.resend_at:
+            return []
+        self.resend_at = now + self._resend_every
+        return [k for k in range(self.n) if self.live[k] and not self.answered[k]]
+
+    def wake(self, now: float) -> float:
+        return min(self.resend_at, self.deadline)
+
+    def resume(self, now: float) -> None:
+        # A fresh timeout: nobody is penalised for the pause.
+        self.deadline = now + self.step_timeout
+        self.resend_at = now
+
+    def _drop(self, k: int) -> None:
+        self.live[k] = False
+        self.misses[k] = 0
+        if not self.answered[k]:
+            self.pending -= 1
+
+
+class FreeRun(_Scheduler):
+    """Step every ``period_wall`` seconds (0: as fast as possible) with each robot's
+    latest command, whatever its stamp.
+
+    Start-up gives the robots up to ``startup_timeout`` for their first command (step 0
+    re-sent to the silent ones) so the first seconds are not lost to discovery. A command
+    older than ``step_timeout`` is replaced by a stop (watchdog, counted once per
+    silence in ``timeouts``); a robot silent for ``max_misses * step_timeout`` is stale.
+    """
+
+    def __init__(self, names: Sequence[str], step_timeout: float, max_misses: int,
+                 startup_timeout: float, period_wall: float, now: float,
+                 log: Log = _no_log) -> None:
+        super().__init__(names, step_timeout, max_misses, startup_timeout, log)
+        self.period_wall = period_wall
+        self.last_cmd = [-math.inf] * self.n
+        self._stopped = [True] * self.n         # wheels stopped by the watchdog (or never set)
+        self._startup_end = now + startup_timeout
+        self.resend_at = now
+        self.next_step = now
+
+    def command(self, k: int, current: bool, now: float) -> bool:
+        self.last_cmd[k] = now
+        self._stopped[k] = False
+        if not self.live[k]:
+            self.live[k] = True
+            self.changed = True
+        return True
+
+    def due(self, now: float) -> bool:
+        if self.startup:
+            return all(c > -math.inf for c in self.last_cmd) or now >= self._startup_end
+        return now >= self.next_step
+
+    def close_step(self, now: float) -> StepReport:
+        report = StepReport()
+        if self.startup:
+            self.startup = False
+            self.live = [c > -math.inf for c in self.last_cmd]
+            self.changed = True
+            report.started = True
+            self.next_step = now
+        stale_after = self.step_timeout * self.max_misses
+        for k in range(self.n):
+            age = now - self.last_cmd[k]
+            if age > self.step_timeout:
+                if not self._stopped[k]:
+                    self._stopped[k] = True
+                    self.timeouts += 1
+                    self.changed = True
+                report.stopped.append(k)          # watchdog: a silent robot stops
+            if self.live[k] and age > stale_after:
+                self.live[k] = False
+                self.changed = True
+                self.log('warning', f'{self.names[k]} silent for {stale_after:.2f} s: stale')
+        return report
+
+    def begin(self, now: float) -> None:
+        if self.startup:
+            return
+        # Do not try to catch up more than one second of lag in a burst.
+        self.next_step = max(self.next_step + self.period_wall, now - 1.0)
+
+    def resend(self, now: float) -> list[int]:
+        if not self.startup or now < self.resend_at:
+            return []
+        self.resend_at = now + STARTUP_RESEND_S
+        return [k for k in range(self.n) if self.last_cmd[k] == -math.inf]
+
+    def wake(self, now: float) -> float:
+        if self.startup:
+            return min(self.resend_at, self._startup_end)
+        return self.next_step
+
+    def resume(self, now: float) -> None:
+        self.next_step = now
+
+
+class ExitsFile:
+    """The launcher's ``exit_codes.txt``: one ``robot_<k> <code>`` line per learner that
+    ended. ``new_names()`` returns the names of lines added since the last call."""
+
+    def __init__(self, path: str) -> None:
+        self.path = path
+        self._read = 0             # bytes already handled
+
+    def new_names(self) -> list[str]:
+        if not self.path:
+            return []
+        try:
+            with open(self.path, 'rb') as f:
+                f.seek(self._read)
+                chunk = f.read(1 << 20)        # a bounded read: the file is a few lines
+        except OSError:
+            return []
+        # Whole lines only: the launcher may be half-way through writing one.
+        cut = chunk.rfind(b'\n') + 1
+        self._read += cut
+        names = []
+        for line in chunk[:cut].decode(errors='replace').splitlines():
+            parts = line.split()
+            if parts:
+                names.append(parts[0])
+        return names
