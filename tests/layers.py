@@ -14,6 +14,8 @@ LAYERS = {
     'sim_bridge.arena': CORE,
     'sim_bridge.batch': CORE,
     'sim_bridge.inprocess': CORE,
+    'sim_bridge.lockstep': CORE,               # the bridge's step scheduling
+    'sim_bridge.bridge_params': CORE,          # the bridge's parameters and params file
     'sim_bridge.bridge_node': NODES,
     'sim_bridge.responder': NODES,
     'sim_bridge.analyse': CORE,                # the PyBullet final test (and its CLI)

@@ -143,46 +143,6 @@ def summary_of(proc: helpers.RosProcess) -> dict[str, Any]:
     return json.loads(lines[-1][lines[-1].index('{'):])
 
 
-# ------------------------------------------------------------------ raw codec (no DDS)
-def test_raw_codecs_match_the_generic_serialiser() -> None:
-    from geometry_msgs.msg import TwistStamped
-    from rclpy.serialization import deserialize_message, serialize_message
-    from swarm_msgs.msg import Proximity, TrackedPoses
-
-    from sim_bridge.bridge_node import _RawPoses, _RawProximity, parse_twist_stamped
-    from sim_bridge.responder import proximity_values
-
-    names = ['robot_0', 'robot_10', 'r']
-    raw = _RawProximity(names, [f'{n}/base_link' for n in names], 9)
-    rng = np.random.default_rng(0)
-    values, true = rng.random((3, 9)), rng.random((3, 9))
-    stamp = struct.pack('<iI', 12, 345_000_000)
-    raw.fill(stamp, 97, values, true)
-    for k, name in enumerate(names):
-        msg = deserialize_message(raw.message(k), Proximity)
-        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 345_000_000)
-        assert msg.header.frame_id == f'{name}/base_link' and msg.robot == name
-        assert msg.step == 97
-        np.testing.assert_array_equal(msg.values, values[k])
-        np.testing.assert_array_equal(msg.true_values, true[k])
-        np.testing.assert_array_equal(proximity_values(raw.message(k)), values[k])
-
-    poses = rng.random((3, 3))
-    msg = deserialize_message(_RawPoses(names, 'arena').fill(stamp, poses), TrackedPoses)
-    assert [p.name for p in msg.poses] == names and msg.header.frame_id == 'arena'
-    np.testing.assert_array_equal([[p.x, p.y, p.theta] for p in msg.poses], poses)
-
-    for frame in ('', 'a', 'robot_3/base_link', 'abcdefgh'):
-        cmd = TwistStamped()
-        cmd.header.frame_id = frame
-        cmd.header.stamp.sec, cmd.header.stamp.nanosec = 7, 128_000_000
-        cmd.twist.linear.x, cmd.twist.angular.z = 0.125, -1.5
-        got = parse_twist_stamped(bytes(serialize_message(cmd)))
-        assert got == (struct.pack('<iI', 7, 128_000_000), 0.125, -1.5, frame.encode())
-    with pytest.raises((ValueError, struct.error)):
-        parse_twist_stamped(bytes(serialize_message(TwistStamped()))[:20])
-
-
 # --------------------------------------------------------------------- lockstep
 @pytest.mark.parametrize('raw', [True, False], ids=['raw_bytes', 'message_objects'])
 def test_topics_types_and_lockstep(start, observer: Observer, raw: bool) -> None:

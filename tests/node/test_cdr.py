@@ -125,3 +125,201 @@ def test_signed_pbest_has_seq_and_tag_where_rclpy_puts_them():
         changed = bytearray(signed)
         changed[-8] ^= 1                                  # a bit of the last candidate's m2
         assert auth.Verifier(keys).check('robot_2', seq, bytes(changed), tag_at) == 'bad tag'
+
+
+# ------------------------------------------------------------- encoders of the bridge
+def test_bridge_templates_match_rclpy():
+    from swarm_msgs.msg import TrackedPoses
+
+    from swarm_pso_node.ros import cdr
+    names = ['robot_0', 'robot_10', 'r']
+    raw = cdr.ProximityTemplate(names, [f'{n}/base_link' for n in names], 9)
+    rng = np.random.default_rng(0)
+    values, true = rng.random((3, 9)), rng.random((3, 9))
+    stamp = cdr.stamp_bytes(12, 345_000_000)
+    raw.fill(stamp, 97, values, true)
+    for k, name in enumerate(names):
+        msg = deserialize_message(raw.message(k), Proximity)
+        assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (12, 345_000_000)
+        assert msg.header.frame_id == f'{name}/base_link' and msg.robot == name
+        assert msg.step == 97
+        np.testing.assert_array_equal(msg.values, values[k])
+        np.testing.assert_array_equal(msg.true_values, true[k])
+        np.testing.assert_array_equal(parse_proximity(raw.message(k))[2], values[k])
+    poses = rng.random((3, 3))
+    msg = deserialize_message(cdr.TrackedPosesTemplate(names, 'arena').fill(stamp, poses),
+                              TrackedPoses)
+    assert [p.name for p in msg.poses] == names and msg.header.frame_id == 'arena'
+    np.testing.assert_array_equal([[p.x, p.y, p.theta] for p in msg.poses], poses)
+    from rosgraph_msgs.msg import Clock
+    clock = deserialize_message(cdr.encode_clock(stamp), Clock)
+    assert (clock.clock.sec, clock.clock.nanosec) == (12, 345_000_000)
+
+
+def test_stamps_have_one_layout():
+    from builtin_interfaces.msg import Time
+
+    from swarm_pso_node.ros import cdr
+    t = Time(sec=5, nanosec=7)
+    assert cdr.stamp_of(t) == cdr.stamp_bytes(5, 7) == cdr.stamp_from_ns(5_000_000_007)
+    msg = TwistStamped()
+    msg.header.stamp = t
+    assert bytes(serialize_message(msg))[4:12] == cdr.stamp_of(t)
+
+
+# ---------------------------------------------------------------------- bounds checks
+def _samples() -> dict:
+    from swarm_msgs.msg import Candidate, PersonalBests
+
+    from swarm_pso_node.ros import cdr
+    prox = Proximity(robot='robot_1', step=5)
+    prox.header.frame_id = 'robot_1/base_link'
+    prox.values = array.array('d', [0.5] * 9)
+    prox.true_values = array.array('d', [0.25] * 9)
+    twist = TwistStamped()
+    twist.header.frame_id = 'robot_1/base_link#' + 'ab' * 16
+    pb = PersonalBests(robot='robot_1', robot_index=1)
+    pb.candidates = [Candidate(position=[0.5] * 24)]
+    return {cdr.parse_proximity: bytes(serialize_message(prox)),
+            cdr.parse_twist_stamped: bytes(serialize_message(twist)),
+            cdr.parse_pbest_header: bytes(serialize_message(pb))}
+
+
+def test_every_truncation_is_a_clear_rejection():
+    """Each prefix of a valid message is rejected with CdrError (or, where the prefix still
+    holds every field the codec reads, parsed) -- never another exception."""
+    from swarm_pso_node.ros.cdr import CdrError
+    for parse, data in _samples().items():
+        parse(data)
+        for n in range(len(data)):
+            try:
+                parse(data[:n])
+            except CdrError:
+                pass
+
+
+def test_lying_lengths_are_rejected_without_allocating():
+    from swarm_pso_node.ros.cdr import CdrError
+    samples = _samples()
+    for parse, data in samples.items():
+        # Every 4-byte word in turn claims a huge length (string or sequence count).
+        for at in range(4, len(data) - 4, 4):
+            bad = bytearray(data)
+            bad[at:at + 4] = struct.pack('<I', 0xFFFFFFF0)
+            try:
+                out = parse(bytes(bad))
+            except CdrError:
+                continue
+            # Parsed: the word was not a length; the result is bounded by the buffer.
+            for part in out:
+                if isinstance(part, np.ndarray):
+                    assert part.nbytes <= len(bad)
+    # An unterminated string is not taken for one.
+    from swarm_pso_node.ros.cdr import parse_proximity
+    bad = bytearray(samples[parse_proximity])
+    bad[12 + 4 + 17] = ord('x')                 # the frame_id's NUL
+    with pytest.raises(CdrError):
+        parse_proximity(bytes(bad))
+
+
+# ------------------------------------------------------------ start-up check, fallback
+def test_a_codec_that_disagrees_with_rclpy_falls_back_with_one_warning(monkeypatch):
+    """verify() catches a broken codec (here: a parser that reads the wrong step) and
+    switches it to rclpy's generic path, which still gives the right answer."""
+    from swarm_pso_node.ros import cdr
+    real = cdr._U64
+    monkeypatch.setattr(cdr, 'FAST', dict(cdr.FAST))
+    monkeypatch.setattr(cdr, 'MISMATCHES', dict(cdr.MISMATCHES))
+
+    class _Short(struct.Struct):                    # a codec bug: reads 32 of the 64 bits
+        def unpack_from(self, buf, offset=0):
+            (v,) = real.unpack_from(buf, offset)
+            return (v & 0xFFFF_FFFF,)
+    monkeypatch.setattr(cdr, '_U64', _Short('<Q'))
+    bad = cdr.verify(['proximity', 'twist_stamped'])
+    assert set(bad) == {'proximity'} and not cdr.FAST['proximity'] and cdr.FAST['twist_stamped']
+    warnings = []
+    assert not cdr.check(warnings.append, ('proximity', 'twist_stamped'))
+    assert len(warnings) == 1 and 'proximity' in warnings[0] and 'generic' in warnings[0]
+    msg = Proximity(robot='robot_0', step=2**60 + 1)
+    msg.values = array.array('d', [0.5, 0.25])
+    stamp, step, values, true = cdr.parse_proximity(bytes(serialize_message(msg)))
+    assert step == 2**60 + 1 and values.tolist() == [0.5, 0.25] and true.size == 0
+    # Templates built now serialise through rclpy.
+    tpl = cdr.ProximityTemplate(['robot_0'], ['robot_0/base_link'], 2)
+    assert not tpl.fast
+    tpl.fill(cdr.stamp_bytes(1, 2), 2**60 + 1, np.array([[0.5, 0.25]]), np.array([[0.0, 1.0]]))
+    back = deserialize_message(tpl.message(0), Proximity)
+    assert back.step == 2**60 + 1 and list(back.true_values) == [0.0, 1.0]
+    with pytest.raises(cdr.CdrError):
+        cdr.parse_proximity(b'\x00\x01\x00\x00' + b'\xff' * 3)   # generic path: rejected too
+
+
+def test_generic_fallback_of_every_encoder_matches_the_fast_one(monkeypatch):
+    from swarm_pso_node import auth
+    from swarm_pso_node.ros import cdr
+    key = auth.generate_keys(1)['robot_0']
+    stamp = cdr.stamp_bytes(3, 256_000_000)
+    poses = np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]])
+    fast = (cdr.TwistStampedTemplate('robot_0/base_link', key).set(stamp, 0.5, -1.0),
+            cdr.TrackedPosesTemplate(['a', 'bb'], 'arena').fill(stamp, poses),
+            cdr.encode_clock(stamp))
+    monkeypatch.setattr(cdr, 'FAST', {name: False for name in cdr.FAST})
+    slow = (cdr.TwistStampedTemplate('robot_0/base_link', key).set(stamp, 0.5, -1.0),
+            cdr.TrackedPosesTemplate(['a', 'bb'], 'arena').fill(stamp, poses),
+            cdr.encode_clock(stamp))
+    from rosgraph_msgs.msg import Clock
+    from swarm_msgs.msg import TrackedPoses
+    for f, s, t in zip(fast, slow, (TwistStamped, TrackedPoses, Clock)):
+        assert deserialize_message(f, t) == deserialize_message(s, t)
+    assert cdr.parse_twist_stamped(slow[0])[3].startswith(b'robot_0/base_link#')
+
+
+# --------------------------------------------------------- codecs tied to the .msg files
+def _msg_fields(type_name: str) -> list[tuple[str, str]]:
+    """(type, name) of each field of an interface's .msg file, in order (no constants)."""
+    from swarm_bringup.ros2cli.bag import msg_file
+    out = []
+    for line in msg_file(type_name).read_text().splitlines():
+        line = line.split('#', 1)[0].strip()
+        if not line or '=' in line.split()[-1] or '=' in line:
+            continue
+        typ, name = line.split()[:2]
+        out.append((typ, name))
+    return out
+
+
+def test_every_codec_walks_the_fields_of_its_msg_file_in_order():
+    """A change to a .msg file (ours or a standard one a codec relies on) fails here: the
+    codec's declared layout must be the file's fields, in order (a prefix for codecs that
+    read only the head of a message), down to every nested type."""
+    from swarm_pso_node.ros import cdr
+    for type_name, layout in cdr.LAYOUTS.items():
+        fields = _msg_fields(type_name)
+        if type_name in cdr.PREFIX_ONLY:
+            fields = fields[:len(layout)]
+        assert tuple(fields) == layout, type_name
+    # Every nested message type a layout names has a layout of its own.
+    for type_name, layout in cdr.LAYOUTS.items():
+        pkg = type_name.split('/')[0]
+        for typ, _name in layout:
+            base = typ.split('[')[0]
+            if base[0].isupper() or '/' in base:
+                full = base.replace('/', '/msg/') if '/' in base else f'{pkg}/msg/{base}'
+                assert full in cdr.LAYOUTS, (type_name, typ)
+    for codec, types in cdr.CODECS.items():
+        assert all(t in cdr.LAYOUTS for t in types), codec
+
+
+def test_layouts_agree_with_the_generated_message_classes():
+    """The rosidl-generated classes (what rclpy serialises) have the same field order."""
+    import importlib
+
+    from swarm_pso_node.ros import cdr
+    for type_name, layout in cdr.LAYOUTS.items():
+        pkg, _, name = type_name.split('/')
+        cls = getattr(importlib.import_module(f'{pkg}.msg'), name)
+        names = list(cls.get_fields_and_field_types())
+        if type_name in cdr.PREFIX_ONLY:
+            names = names[:len(layout)]
+        assert names == [n for _, n in layout], type_name
