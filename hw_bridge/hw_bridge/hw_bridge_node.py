@@ -33,14 +33,20 @@ link (port vanished, I/O error) is logged once, nothing is published while it is
 and the port is reopened with exponential backoff up to ``reconnect_max_s``. Malformed,
 short or garbled answers are rejected (never published) and counted. Invalid
 parameters print one line and exit with status 2.
+
+Serial I/O runs in a worker thread (``protocol/link.py``: ``RobotLink`` holds the connect,
+backoff, watchdog and tick logic, ``LinkWorker`` owns the port): a transaction can block
+for seconds (answer deadlines, drains), and the executor must stay free for the parameter
+services and shutdown. The ROS side only hands the latest command to the worker and
+publishes the latest reading, once per ``control_period``. At shutdown the worker stops
+the motors; if the port hangs, the node exits after ``SHUTDOWN_WAIT_S`` anyway and says
+that the stop was not confirmed.
 """
 from __future__ import annotations
 
 import json
-import math
-import struct
 import sys
-import time
+from typing import Any, Callable
 from dataclasses import dataclass
 
 import rclpy
@@ -55,10 +61,14 @@ from swarm_msgs.msg import Proximity
 from swarm_pso_node import auth
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
+from swarm_pso_node.ros.cdr import stamp_of
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 
-from .protocol import (BACKENDS, AnswerTimeout, Backend, CalibrationError, IrCalibration,
-                       LinkError, ProtocolError, SerialLink, load_calibration, make_backend)
+from .protocol import (BACKENDS, Backend, CalibrationError, IrCalibration, SerialLink,
+                       load_calibration, make_backend)
+from .protocol.link import LinkConfigError, LinkWorker, RobotLink
+
+SHUTDOWN_WAIT_S = 2.0     # longest wait for the worker's motor stop at exit
 
 
 class ConfigError(ValueError):
@@ -99,16 +109,18 @@ def _string(description: str, constraints: str = '') -> ParameterDescriptor:
 class HardwareBridge(Node):
     """Serial driver of one robot speaking the proximity / cmd_vel contract."""
 
-    def __init__(self, **kwargs) -> None:
+    def __init__(self, *, transport: Callable[[str, int], Any] = SerialLink,
+                 **kwargs: Any) -> None:
         super().__init__('hw_bridge', **kwargs)
+        self.worker: LinkWorker | None = None
         try:
-            self._setup()
+            self._setup(transport)
         except BaseException:
             # A half-built node still owns rcl handles: release them before reporting.
             self.destroy_node()
             raise
 
-    def _setup(self) -> None:
+    def _setup(self, transport: Callable[[str, int], Any]) -> None:
         self.cfg = self._read_config()
         self.profile: RobotProfile = self._load_profile(self.cfg.profile)
         self.backend: Backend = self._make_backend()
@@ -117,11 +129,7 @@ class HardwareBridge(Node):
             # A measured speed conversion from the calibration file wins.
             self.backend = self._make_backend(self.calibration.units_per_mps)
         self._check_consistency()
-        self.link = SerialLink(self.cfg.port, self.cfg.baud)
-
-        self.counters = dict(published=0, malformed=0, timeouts=0, discarded_lines=0,
-                             link_drops=0, reconnects=0, watchdog_stops=0, rejected_cmds=0,
-                             unauthenticated_cmds=0)
+        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0)
         self.key: bytes | None = None
         if self.cfg.auth:
             if not self.cfg.keys_file:
@@ -137,23 +145,21 @@ class HardwareBridge(Node):
                                   f'{self.cfg.robot_name}')
             self.key = keys[self.cfg.robot_name]
         self.step = 0
-        self.last_error = ''
-        self._wanted: tuple[int, int] = (0, 0)
-        self._last_cmd_time: float | None = None
-        self._watchdog_active = True
-        self._sent: tuple[int, int] | None = None    # last acknowledged wheel units
-        self._ever_up = False
-        self._down_logged = False
-        self._backoff = 0.0
-        self._next_retry = 0.0
         self._last_log = 0.0
-        self._logged_counters: dict[str, int] = dict(self.counters)
+        self._logged_counters: dict[str, int] = {}
+        self.link = RobotLink(transport(self.cfg.port, self.cfg.baud), self.backend,
+                              watchdog_s=self.cfg.watchdog_s,
+                              answer_timeout_s=self.cfg.answer_timeout_s,
+                              reconnect_max_s=self.cfg.reconnect_max_s, port=self.cfg.port,
+                              log=self._log)
+        self.worker = LinkWorker(self.link, self.cfg.control_period)
 
         self.pub = self.create_publisher(Proximity, 'proximity', SENSOR_QOS)
         self.status_pub = self.create_publisher(String, 'hw_status', STATUS_QOS)
         self.create_subscription(TwistStamped, 'cmd_vel', self._on_cmd, COMMAND_QOS)
         self.create_timer(self.cfg.control_period, self._tick)
         self.create_timer(1.0, self._publish_status)
+        self.worker.start()
         self.get_logger().info(
             f'{self.cfg.robot_name}: {self.backend.name} on {self.cfg.port} @ {self.cfg.baud} '
             f'baud, period {self.cfg.control_period} s, watchdog {self.cfg.watchdog_s} s, '
@@ -234,6 +240,15 @@ class HardwareBridge(Node):
             firmware=self._firmware_text(p['firmware']), max_units=int(p['max_units']),
             robot_name=name, auth=bool(p['auth']), keys_file=str(p['keys_file']).strip())
 
+    def _log(self, level: str, text: str) -> None:
+        # One call site per severity: rclpy refuses two severities from one line.
+        if level == 'error':
+            self.get_logger().error(text)
+        elif level == 'warning':
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
+
     @staticmethod
     def _firmware_text(value: object) -> str:
         if isinstance(value, bool):
@@ -293,124 +308,27 @@ class HardwareBridge(Node):
             self.counters['rejected_cmds'] += 1
             return
         if self.key is not None:
-            st = msg.header.stamp
-            if not auth.command_ok(self.key, msg.header.frame_id,
-                                   struct.pack('<iI', st.sec, st.nanosec), linear, angular):
+            if not auth.command_ok(self.key, msg.header.frame_id, stamp_of(msg.header.stamp),
+                                   linear, angular):
                 self.counters['unauthenticated_cmds'] += 1
                 return
         left, right = twist_to_wheels(linear, angular, self.profile.max_speed,
                                       self.profile.wheel_base)
-        self._wanted = (self.backend.speed_units(left), self.backend.speed_units(right))
-        self._last_cmd_time = time.monotonic()
-        if self._watchdog_active:
-            self._watchdog_active = False
-            self.get_logger().info('commands arriving: motors follow cmd_vel')
+        self.worker.set_command((self.backend.speed_units(left),
+                                 self.backend.speed_units(right)))
 
-    def _wanted_units(self, now: float) -> tuple[int, int]:
-        if self._last_cmd_time is None:
-            return (0, 0)
-        if now - self._last_cmd_time > self.cfg.watchdog_s:
-            if not self._watchdog_active:
-                self._watchdog_active = True
-                self.counters['watchdog_stops'] += 1
-                self.get_logger().warning(
-                    f'watchdog: no cmd_vel for {self.cfg.watchdog_s} s, stopping the motors')
-            return (0, 0)
-        return self._wanted
-
-    # ----- serial I/O ----------------------------------------------------------------
-    def _set_units(self, units: tuple[int, int]) -> None:
-        line = self.link.transact(self.backend.encode_units(*units), self.backend.ack_prefix,
-                                  self.cfg.answer_timeout_s)
-        self.backend.parse_ack(line)
-        self._sent = units
-
-    def _try_stop(self) -> None:
-        """Best-effort stop after a protocol error; a dead link is handled by the caller."""
-        try:
-            self._set_units((0, 0))
-        except ProtocolError:
-            self._sent = None   # unknown state: send again next step
-
-    def _link_lost(self, exc: Exception) -> None:
-        self.link.close()
-        self._sent = None
-        self.counters['link_drops'] += 1
-        self.last_error = str(exc)
-        self._backoff = 0.0
-        self._next_retry = time.monotonic()
-        self._down_logged = True
-        self.get_logger().error(f'link lost ({exc}); reconnecting, nothing is published '
-                                'until the robot answers again')
-        self._publish_status()
-
-    def _try_connect(self, now: float) -> bool:
-        if now < self._next_retry:
-            return False
-        try:
-            self.link.open()
-        except LinkError as exc:
-            self.last_error = str(exc)
-            if not self._down_logged:
-                self._down_logged = True
-                self.get_logger().error(f'{exc}; retrying with backoff up to '
-                                        f'{self.cfg.reconnect_max_s} s')
-            self._backoff = min(self.cfg.reconnect_max_s, max(0.1, self._backoff * 2))
-            self._next_retry = now + self._backoff
-            return False
-        except ValueError as exc:   # bad URL that slipped through validation
-            raise ConfigError(f'port {self.cfg.port!r}: {exc}') from exc
-        if self._ever_up:
-            self.counters['reconnects'] += 1
-        self._ever_up = True
-        self._down_logged = False
-        self._backoff = 0.0
-        self._sent = None
-        self.get_logger().info(f'link up on {self.cfg.port}')
-        return True
-
+    # ----- the link (serial I/O in the worker thread) ---------------------------------
     def _tick(self) -> None:
-        now = time.monotonic()
-        if not self.link.is_open:
-            if not self._try_connect(now):
-                return
-            try:
-                # The robot may still run the speeds it had when the link dropped.
-                self._set_units((0, 0))
-            except LinkError as exc:
-                self._link_lost(exc)
-                return
-            except ProtocolError as exc:
-                self._protocol_error(exc)
-                return
+        """Publish the worker's latest reading; never touches the port."""
+        if self.worker.fatal is not None:
+            exc = self.worker.fatal
+            raise (ConfigError(str(exc)) if isinstance(exc, LinkConfigError) else exc)
+        reading = self.worker.take_reading()
+        if reading is not None:
+            self._publish_reading(*reading)
+        _, changed = self.worker.status()
+        if changed:
             self._publish_status()
-        try:
-            wanted = self._wanted_units(now)
-            if wanted != self._sent:
-                self._set_units(wanted)
-            t_send = time.time_ns()
-            line = self.link.transact(self.backend.encode_read_ir(), self.backend.ir_prefix,
-                                      self.cfg.answer_timeout_s)
-            t_recv = time.time_ns()
-            raw = self.backend.parse_ir(line)
-        except LinkError as exc:
-            self._link_lost(exc)
-            return
-        except ProtocolError as exc:
-            self._protocol_error(exc)
-            return
-        finally:
-            self.counters['discarded_lines'] = self.link.discarded_lines
-        self._publish_reading(raw, (t_send + t_recv) // 2)
-
-    def _protocol_error(self, exc: ProtocolError) -> None:
-        key = 'timeouts' if isinstance(exc, AnswerTimeout) else 'malformed'
-        self.counters[key] += 1
-        self.last_error = str(exc)
-        try:
-            self._try_stop()
-        except LinkError as link_exc:
-            self._link_lost(link_exc)
 
     def _publish_reading(self, raw: list[int], stamp_ns: int) -> None:
         msg = Proximity()
@@ -426,41 +344,42 @@ class HardwareBridge(Node):
 
     # ----- status --------------------------------------------------------------------
     def status(self) -> dict:
+        link, _ = self.worker.status()
         return {
             'robot': self.cfg.robot_name, 'backend': self.backend.name, 'port': self.cfg.port,
-            'link_up': self.link.is_open, 'step': self.step,
-            'wheels_units': list(self._sent) if self._sent is not None else None,
-            'watchdog_active': self._watchdog_active, 'counters': dict(self.counters),
-            'last_error': self.last_error,
+            'link_up': link['link_up'], 'step': self.step, 'wheels_units': link['wheels_units'],
+            'watchdog_active': link['watchdog_active'],
+            'counters': {**self.counters, **link['counters']},
+            'last_error': link['last_error'], 'busy_s': link['busy_s'],
         }
 
     def _publish_status(self) -> None:
-        self.status_pub.publish(String(data=json.dumps(self.status(), sort_keys=True)))
-        now = time.monotonic()
-        errors = {k: v for k, v in self.counters.items() if k not in ('published',)}
+        status = self.status()
+        self.status_pub.publish(String(data=json.dumps(status, sort_keys=True)))
+        now = self.get_clock().now().nanoseconds * 1e-9
+        counters = status['counters']
+        errors = {k: v for k, v in counters.items() if k != 'published'}
         if errors != {k: v for k, v in self._logged_counters.items() if k != 'published'} \
                 and now - self._last_log >= 10.0:
             self._last_log = now
-            self._logged_counters = dict(self.counters)
-            self.get_logger().info('counters: ' + json.dumps(self.counters, sort_keys=True))
+            self._logged_counters = dict(counters)
+            self.get_logger().info('counters: ' + json.dumps(counters, sort_keys=True))
 
-    def stop_motors(self) -> None:
-        """Stop the wheels and close the port (shutdown path; never raises)."""
-        if not self.link.is_open:
+    def shutdown(self) -> None:
+        """Stop the worker, which stops the motors (shutdown path; never raises, and
+        never waits more than SHUTDOWN_WAIT_S for a hanging port)."""
+        if self.worker is None:
             return
-        for _ in range(3):
-            try:
-                self._set_units((0, 0))
-                break
-            except (ProtocolError, LinkError):
-                if not self.link.is_open:
-                    break
-        self.link.close()
+        if not self.worker.stop(SHUTDOWN_WAIT_S):
+            # print, not the logger: at shutdown the context (and /rosout) may be gone.
+            print(f'hw_bridge: serial link busy at shutdown (port {self.cfg.port} hangs): '
+                  f'motors not confirmed stopped after {SHUTDOWN_WAIT_S} s', file=sys.stderr,
+                  flush=True)
 
 
 
 def main(args: list[str] | None = None) -> int:
-    return run_node('hw_bridge', HardwareBridge, rclpy.spin, cleanup=HardwareBridge.stop_motors,
+    return run_node('hw_bridge', HardwareBridge, rclpy.spin, cleanup=HardwareBridge.shutdown,
                     config_errors=(ConfigError,), args=args)
 
 

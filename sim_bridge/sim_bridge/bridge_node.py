@@ -262,8 +262,11 @@ class SimBridge(Node):
             f'{"" if cfg.raw_transport else ", message objects"}')
 
     def _log(self, level: str, text: str) -> None:
-        logger = self.get_logger()
-        (logger.warning if level == 'warning' else logger.info)(text)
+        # One call site per severity: rclpy refuses two severities from one line.
+        if level == 'warning':
+            self.get_logger().warning(text)
+        else:
+            self.get_logger().info(text)
 
     # ----------------------------------------------------------------- parameters
     def _read_parameters(self) -> BridgeConfig:

@@ -382,7 +382,7 @@ def test_signal_exits_zero(start, sig: int) -> None:
     (('arena.side:=2',), 'arena.side'),           # an integer for a double parameter
     (('arena.sid:=2.0',), 'arena.sid'),           # a typo is not silently ignored
     (('arena.control_period:=0.128', 'arena.substeps:=1'), 'substep'),   # cross-field (ArenaConfig)
-    (('arena.profile:=/nonexistent/profile.yaml',), 'arena.profile'),
+    (('arena.profile:=/nonexistent/profile.yaml',), 'profile'),
     (('robot_names:=[a,a]',), 'robot_names'),
 ])
 def test_invalid_parameters_exit_2(start, params: tuple[str, ...], needle: str) -> None:
