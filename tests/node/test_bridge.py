@@ -430,3 +430,20 @@ def test_experiment_keys_take_their_name_meaning_and_range_from_the_schema() -> 
             rng = (fields.get('integer_range') or fields.get('floating_point_range'))[0]
             assert (rng.from_value, rng.to_value) == (p.low, p.high), key
     assert not set(bridge_params.OWN) & set(bridge_params.EXPERIMENT_KEYS)
+
+
+def test_the_launchers_params_file_configures_the_bridge(start, tmp_path: Path) -> None:
+    """prepare()'s bridge.yaml (dotted experiment keys, unset ones left out) is what the
+    bridge declares: it starts with the experiment's values and its own seed."""
+    from swarm_bringup import run
+    out = tmp_path / 'run'
+    assert run.main(['prepare', '--out', str(out), '--config',
+                     str(helpers.REPO_ROOT / 'configs' / 'smoke.yaml'), '--engine', 'ros',
+                     '--set', 'arena.side=1.5', '--set', 'seed=7',
+                     '--set', 'arena.sensor_noise=0.02']) == 0
+    bridge, _ = start
+    proc = bridge('max_steps:=3', 'bridge.startup_timeout:=0.2', 'bridge.step_timeout:=0.05',
+                  params_file=out / 'params' / 'bridge.yaml')
+    assert proc.proc.wait(timeout=90) == 0, proc.output()
+    assert 'arena 1.5 m' in proc.output() and 'seed 7' in proc.output(), proc.output()
+    assert summary_of(proc)['step'] == 3

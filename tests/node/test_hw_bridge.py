@@ -255,6 +255,51 @@ def test_sigterm_stops_the_motors_and_exits_0(tmp_path, ros_env) -> None:
             context.try_shutdown()
 
 
+def test_services_and_sigint_answered_while_the_serial_link_hangs(tmp_path, ros_env) -> None:
+    """Serial I/O is off the executor thread: while every transaction waits out its 5 s
+    deadline (the robot answers nothing), a parameter service call is answered before the
+    bridge has even given up on the hung command, and SIGINT ends the process with 0
+    (saying that the motor stop could not be confirmed) instead of waiting for the port."""
+    from rcl_interfaces.srv import ListParameters
+    with FakeRobot('epuck', ir_values=IR, link_path=str(tmp_path / 'e2')) as fake:
+        proc = helpers.RosProcess(_bridge_argv(fake.port, '-p', 'auth:=false',
+                                               '-p', 'answer_timeout_s:=5.0'),
+                                  helpers.ros_subprocess_env(ros_env), tmp_path / 'b.log')
+        context = Context()
+        rclpy.init(context=context, domain_id=int(ros_env['ROS_DOMAIN_ID']),
+                   signal_handler_options=SignalHandlerOptions.NO)
+        node = Node('hw_hang_probe', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        readings: list = []
+        node.create_subscription(Proximity, f'{NS}/proximity', readings.append, SENSOR_QOS)
+        client = node.create_client(ListParameters, f'{NS}/hw_bridge/list_parameters')
+        try:
+            assert helpers.spin_until(executor, lambda: len(readings) >= 2, timeout=30.0), \
+                proc.output()
+            assert client.wait_for_service(timeout_sec=30.0)
+            dropped = fake.answers_dropped
+            fake.drop_prob = 1.0              # from now on the robot answers nothing
+            assert helpers.spin_until(executor, lambda: fake.answers_dropped > dropped,
+                                      timeout=30.0)
+            commands = len(fake.commands)     # the bridge now waits on this one for 5 s
+            future = client.call_async(ListParameters.Request())
+            assert helpers.spin_until(executor, future.done, timeout=30.0), proc.output()
+            assert 'port' in future.result().result.names
+            # Answered while the hung command was still pending (a timer blocked in the
+            # transaction would have served it only after the next command, a stop).
+            assert len(fake.commands) == commands, fake.commands[commands:]
+            proc.send_signal(signal.SIGINT)
+            assert proc.proc.wait(timeout=60) == 0, proc.output()
+            out = proc.output()
+            assert 'serial link busy at shutdown' in out and 'Traceback' not in out, out
+        finally:
+            proc.stop()
+            executor.shutdown()
+            node.destroy_node()
+            context.try_shutdown()
+
+
 @pytest.mark.parametrize('params, message', [
     (['-p', 'backend:=roomba'], 'backend'),
     (['-p', 'control_period:=-1.0'], 'control_period'),
