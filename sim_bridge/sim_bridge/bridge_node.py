@@ -45,8 +45,8 @@ step s + 1. Rules (the "why" is in the code):
   published as the next step.
 * ``/bridge/pause``: no stepping and no /clock while paused; answers are still taken.
 
-Free run (``bridge.mode: free_run``): steps at ``bridge.real_time_factor`` x real time (0: as fast as
-possible) with each robot's latest command, whatever its stamp; a command older than
+Free run (``bridge.mode: free_run``): steps at ``bridge.real_time_factor`` x real time
+(0: as fast as possible) with each robot's latest command, whatever its stamp; a command older than
 the step timeout (wall seconds) is replaced by a stop (watchdog), and a robot silent for
 ``max_misses`` step timeouts is reported stale.
 
@@ -55,8 +55,8 @@ subscriptions only; the services (reset, pause and the parameter services) have 
 set of their own, polled every ``SERVICE_POLL_S`` wall seconds. By default
 (``raw_transport``) the bridge publishes pre-serialised CDR bytes patched in place each
 step (one numpy scatter for all robots) and reads stamp and twist of cmd_vel straight
-from the received bytes (codecs: ``swarm_pso_node/ros/cdr.py``) (measured here: +25-30 % RTF at 4-10 robots over message
-objects). Parameters are read once: runtime changes are rejected.
+from the received bytes (codecs: ``swarm_pso_node/ros/cdr.py``; measured here: +25-30 %
+RTF at 4-10 robots over message objects). Parameters are read once: runtime changes are rejected.
 
 Commands are accepted only from the robot's own learner (``auth``, default on): with the
 run's ``keys_file`` a cmd_vel must carry in ``header.frame_id`` the tag of its stamp and

@@ -204,7 +204,8 @@ def test_topics_types_and_lockstep(start, observer: Observer, raw: bool) -> None
 def test_dead_robot_never_stalls_the_swarm(start, observer: Observer) -> None:
     bridge, responder = start
     robots = [responder(k) for k in range(4)]
-    proc = bridge('robots:=4', 'bridge.startup_timeout:=60.0', 'bridge.step_timeout:=0.3', 'bridge.max_misses:=2')
+    proc = bridge('robots:=4', 'bridge.startup_timeout:=60.0', 'bridge.step_timeout:=0.3',
+                  'bridge.max_misses:=2')
     proc.wait_for_output(r'start: 4/4 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
 
@@ -264,8 +265,8 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
     bridge, responder = start
     responder(0, f'keys_file:={keys_file}')
     responder(1)                                      # unsigned: never accepted
-    proc = bridge('robots:=2', 'bridge.startup_timeout:=5.0', 'bridge.step_timeout:=0.3', 'bridge.max_misses:=2',
-                  'auth:=true', f'keys_file:={keys_file}')
+    proc = bridge('robots:=2', 'bridge.startup_timeout:=5.0', 'bridge.step_timeout:=0.3',
+                  'bridge.max_misses:=2', 'auth:=true', f'keys_file:={keys_file}')
     proc.wait_for_output(r'start: 1/2 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
     forger = observer.node.create_publisher(TwistStamped, '/robot_0/cmd_vel', COMMAND_QOS)
@@ -350,8 +351,8 @@ def test_free_run_and_max_steps(start, observer: Observer) -> None:
     responder(0)
     # The run lasts ~1 s of wall time: start paused and let it go only once the observer
     # has discovered the bridge (on a loaded machine discovery alone can take longer).
-    proc = bridge('robots:=1', 'bridge.mode:=free_run', 'bridge.real_time_factor:=20.0', 'max_steps:=150',
-                  'bridge.startup_timeout:=60.0', 'bridge.start_paused:=true')
+    proc = bridge('robots:=1', 'bridge.mode:=free_run', 'bridge.real_time_factor:=20.0',
+                  'max_steps:=150', 'bridge.startup_timeout:=60.0', 'bridge.start_paused:=true')
     assert observer.spin_until(lambda: observer.status and observer.node.count_publishers(
         '/robot_0/proximity') >= 1, 90)
     assert observer.call(observer.pause, SetBool.Request(data=False)).success
@@ -381,7 +382,7 @@ def test_signal_exits_zero(start, sig: int) -> None:
     (('robots:=0',), 'robots'),
     (('arena.side:=2',), 'arena.side'),           # an integer for a double parameter
     (('arena.sid:=2.0',), 'arena.sid'),           # a typo is not silently ignored
-    (('arena.control_period:=0.128', 'arena.substeps:=1'), 'substep'),   # cross-field (ArenaConfig)
+    (('arena.control_period:=0.128', 'arena.substeps:=1'), 'substep'),   # cross-field
     (('arena.profile:=/nonexistent/profile.yaml',), 'profile'),
     (('robot_names:=[a,a]',), 'robot_names'),
 ])
