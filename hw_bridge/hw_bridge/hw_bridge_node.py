@@ -46,11 +46,10 @@ from __future__ import annotations
 
 import json
 import sys
-from typing import Any, Callable
 from dataclasses import dataclass
+from typing import Any, Callable
 
 import rclpy
-from swarm_pso_node.ros.node_main import run_node
 import serial
 from geometry_msgs.msg import TwistStamped
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
@@ -60,13 +59,19 @@ from std_msgs.msg import String
 from swarm_msgs.msg import Proximity
 from swarm_pso_node import auth
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
+from swarm_pso_node.learning.experiment import PARAMETERS
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
 from swarm_pso_node.ros.cdr import stamp_of
+from swarm_pso_node.ros.node_main import run_node
+from swarm_pso_node.ros.params import descriptor_fields
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 
 from .protocol import (BACKENDS, Backend, CalibrationError, IrCalibration, SerialLink,
                        load_calibration, make_backend)
 from .protocol.link import LinkConfigError, LinkWorker, RobotLink
+
+_SCHEMA_PERIOD = PARAMETERS['arena']['control_period']
+_SCHEMA_AUTH = PARAMETERS['']['auth']
 
 SHUTDOWN_WAIT_S = 2.0     # longest wait for the worker's motor stop at exit
 
@@ -175,9 +180,10 @@ class HardwareBridge(Node):
             type=ParameterType.PARAMETER_INTEGER, description='serial baud rate',
             integer_range=_ints(1200, 4_000_000), read_only=True))
         d('calibration', '', _string('IR calibration YAML (empty: linear default)'))
-        d('control_period', 0.128, ParameterDescriptor(
-            type=ParameterType.PARAMETER_DOUBLE, description='read/publish period, s',
-            floating_point_range=_floats(0.01, 2.0), read_only=True))
+        # The experiment's arena.control_period and auth: the schema's meaning and range.
+        d('control_period', _SCHEMA_PERIOD.default, ParameterDescriptor(
+            type=ParameterType.PARAMETER_DOUBLE, read_only=True,
+            **descriptor_fields(_SCHEMA_PERIOD)))
         d('watchdog_s', 0.5, ParameterDescriptor(
             type=ParameterType.PARAMETER_DOUBLE,
             description='stop the motors when no cmd_vel came for this long, s',
@@ -201,10 +207,9 @@ class HardwareBridge(Node):
                         'e-puck 1000, Khepera III 43000)',
             integer_range=_ints(0, 48000), read_only=True))
         d('robot_name', '', _string('robot name in messages (empty: from the namespace)'))
-        d('auth', True, ParameterDescriptor(
+        d('auth', _SCHEMA_AUTH.default, ParameterDescriptor(
             type=ParameterType.PARAMETER_BOOL, read_only=True,
-            description="accept only cmd_vel tagged with the robot's key from keys_file "
-                        '(false: unauthenticated, only when asked for)'))
+            **descriptor_fields(_SCHEMA_AUTH)))
         d('keys_file', '', _string('per-robot keys (swarm_pso_node/auth.py format, mode 0600)'))
 
         p = {name: self.get_parameter(name).value for name in (
