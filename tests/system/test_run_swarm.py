@@ -81,7 +81,20 @@ def _records(out: Path, robot: int) -> list[dict]:
     path = out / f'robot_{robot}.jsonl'
     if not path.exists():
         return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    text = path.read_text()
+    lines = text.split('\n')
+    # The last line is only complete once its newline is there: a test polling the file
+    # can read a record while the learner is still writing it.
+    return [json.loads(line) for line in lines[:-1] if line.strip()]
+
+
+def _gone(pid: int) -> bool:
+    """Dead (reaped, or a zombie): a SIGKILLed process acts on the signal only when its
+    current system call returns, so a record write in flight can land after kill()."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split(')')[-1].split()[0] == 'Z'
+    except FileNotFoundError:
+        return True
 
 
 def _wait_for(cond, timeout: float, what: str) -> None:
@@ -277,20 +290,55 @@ def test_a_killed_learner_does_not_stop_the_run(tmp_path, ros_env):
     assert summary['final_evaluation']['runs'] >= 2
 
 
-def test_a_restarted_learner_resumes_without_going_back(tmp_path, ros_env, ros_process):
+class _Pause:
+    """/bridge/pause from the test's own (private) rclpy context; the service is found
+    once, up front, so that pausing later takes one call, not a discovery."""
+
+    def __init__(self, context, timeout: float = 120.0) -> None:
+        import rclpy.executors
+        from rclpy.node import Node
+        from std_srvs.srv import SetBool
+        self._request = SetBool.Request
+        self.node = Node(f'test_pause_{os.getpid()}', context=context)
+        self.executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.client = self.node.create_client(SetBool, '/bridge/pause')
+        assert self.client.wait_for_service(timeout_sec=timeout), '/bridge/pause not served'
+
+    def __call__(self, paused: bool, timeout: float = 60.0) -> None:
+        future = self.client.call_async(self._request(data=paused))
+        deadline = time.monotonic() + timeout
+        while not future.done() and time.monotonic() < deadline:
+            self.executor.spin_once(timeout_sec=0.1)
+        assert future.done() and future.result().success, f'/bridge/pause {paused}: no answer'
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def test_a_restarted_learner_resumes_without_going_back(tmp_path, ros_env, ros_process,
+                                                        rclpy_context):
     out = tmp_path / 'run'
-    # Long enough that the swarm is still learning when the robot comes back.
     proc = _launch(out, ros_env, '--set', 'learning.iterations=40', '--set', 'learning.eval_s=5.0')
     pids = _learner_pids(out)
+    # The swarm is held while robot_2 is down and starts again: otherwise, on a loaded
+    # machine, the others could finish the run (and the launcher stop the bridge) before
+    # the restarted learner is up, and it would never record an iteration.
+    pause = _Pause(rclpy_context)
     _wait_for(lambda: len(_records(out, 2)) >= 1, 120, 'robot_2 to finish an iteration')
+    pause(True)
     os.kill(pids[2], signal.SIGKILL)
+    _wait_for(lambda: _gone(pids[2]), 60, 'the killed robot_2 to be gone')
     before = [r['iteration'] for r in _records(out, 2) if r['type'] == 'iteration']
     learner = ROOT / 'ros2_ws' / 'install' / 'swarm_pso_node' / 'lib' / 'swarm_pso_node' / 'learner'
     again = ros_process([str(learner), '--ros-args', '-r', '__ns:=/robot_2',
                          '--params-file', str(out / 'params' / 'learner.yaml'),
                          '-p', 'resume:=true'], name='robot_2_again')
-    again.wait_for_output(r'resumed from', timeout=60)
-    _wait_for(lambda: any(r.get('epoch') == 1 for r in _records(out, 2)), 120,
+    again.wait_for_output(r'resumed from', timeout=120)
+    pause(False)
+    pause.close()
+    _wait_for(lambda: any(r.get('epoch') == 1 for r in _records(out, 2)), 180,
               'the resumed robot_2 to finish an iteration')
     log = _finish(proc)
     # The launcher's own robot_2 was killed. The others do not wait for the restarted
@@ -302,10 +350,16 @@ def test_a_restarted_learner_resumes_without_going_back(tmp_path, ros_env, ros_p
     recs = [r for r in _records(out, 2) if r['type'] == 'iteration']
     its = [r['iteration'] for r in recs]
     assert its[:len(before)] == before
-    resumed = recs[len(before):]
-    assert resumed[0]['iteration'] == before[-1] + 1       # never goes backwards
-    assert all(r['epoch'] == 1 for r in resumed)
+    # Killed between its checkpoint and the record (the checkpoint holds the record: the
+    # learner writes it first), robot_2 writes that one record on resume, of epoch 0.
+    old = [r['iteration'] for r in recs if r['epoch'] == 0]
+    assert old in (before, before + [before[-1] + 1]), (before, old)
+    resumed = recs[len(old):]
+    assert resumed and all(r['epoch'] == 1 for r in resumed), recs
+    assert resumed[0]['iteration'] == old[-1] + 1          # never goes backwards
     assert its == sorted(its) and len(set(its)) == len(its)
+    mark = [r for r in _records(out, 2) if r['type'] == 'resume']
+    assert [r['iteration'] for r in mark] == [resumed[0]['iteration']]
 
 
 def test_in_process_run_resumes_in_place(tmp_path):
