@@ -10,7 +10,9 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import random
 import re
+import shlex
 import signal
 import subprocess
 import sys
@@ -21,7 +23,13 @@ from typing import Any, Callable
 ROOT = Path(__file__).resolve().parents[1]
 RUN = ROOT / 'scripts' / 'run_swarm.sh'
 SMOKE = ROOT / 'configs' / 'smoke.yaml'
+INSTALL = ROOT / 'ros2_ws' / 'install'
 ROBOTS = 3
+# The tools this script runs as modules (one place to change if they move).
+FLOOD_MODULE = 'swarm_pso_node.tools.flood'
+RUN_MODULE = 'swarm_pso_node.tools.run'
+BRINGUP_MODULE = 'swarm_pso_node.tools.bringup'
+DOMAIN_MODULE = 'swarm_pso_node.tools.free_domain'
 
 
 class Run:
@@ -109,19 +117,37 @@ def stale_seen(out: Path) -> bool:
 
 
 class Ctx:
-    def __init__(self, base: Path, env: dict[str, str], iterations: int) -> None:
+    def __init__(self, base: Path, env: dict[str, str], iterations: int,
+                 rng: random.Random | None = None) -> None:
         self.base = base
         self.env = env
         self.iterations = iterations
+        self.rng = rng or random.Random(0)
+        self.hw_iterations = 6              # wall-clock time on (fake) robots: keep it short
+        self.ns_iterations = 10             # a lossy link makes every step slower
+        self.ns_timeout = 900.0
         self.runs: list[Run] = []
+        self.procs: list[subprocess.Popen] = []     # started here, each in its own session
+        self.cleanups: list[Callable[[], None]] = []
 
-    def launch(self, name: str, *extra: str, resume: Path | None = None) -> Run:
+    def start(self, argv: list[str], log: Path, env: dict[str, str] | None = None,
+              **kw: Any) -> subprocess.Popen:
+        f = open(log, 'a')
+        proc = subprocess.Popen(argv, env=env or self.env, stdout=f, stderr=subprocess.STDOUT,
+                                start_new_session=True, **kw)
+        f.close()                                   # the child holds its own copy
+        self.procs.append(proc)
+        return proc
+
+    def launch(self, name: str, *extra: str, resume: Path | None = None,
+               iterations: int | None = None) -> Run:
         out = self.base / name
         args = ['--config', str(SMOKE)]
         if resume is not None:
             args += ['--resume', str(resume)]
         else:
-            args += ['--out', str(out), '--set', f'learning.iterations={self.iterations}']
+            args += ['--out', str(out), '--set',
+                     f'learning.iterations={iterations or self.iterations}']
         if self.env.get('ROS_DOMAIN_ID'):
             args += ['--domain-id', self.env['ROS_DOMAIN_ID']]
         log = self.base / f'{name}{"_resume" if resume else ""}.out'
@@ -132,6 +158,52 @@ class Ctx:
     def close(self) -> None:
         for r in self.runs:
             r.kill()
+        for proc in reversed(self.procs):
+            stop(proc)
+        for fn in reversed(self.cleanups):
+            try:
+                fn()
+            except Exception as exc:        # noqa: BLE001  (clean up the rest regardless)
+                print(f'[chaos] cleanup failed: {exc}', file=sys.stderr)
+
+
+def stop(proc: subprocess.Popen, timeout: float = 10) -> int | None:
+    """SIGTERM its session, then SIGKILL; by PID (the session leader's group)."""
+    for sig in (signal.SIGTERM, signal.SIGKILL):
+        if proc.poll() is not None:
+            break
+        try:
+            os.killpg(proc.pid, sig)
+            proc.wait(timeout=timeout)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            continue
+    try:
+        os.killpg(proc.pid, signal.SIGKILL)       # anything it left in its session
+    except (ProcessLookupError, PermissionError):
+        pass
+    return proc.poll()
+
+
+def gone(pid: int) -> bool:
+    """Dead (reaped or a zombie). A SIGKILLed process acts on it when its current system
+    call returns, so its last write can land after kill(): read its files after this."""
+    try:
+        return Path(f'/proc/{pid}/stat').read_text().split(')')[-1].split()[0] == 'Z'
+    except (FileNotFoundError, IndexError):
+        return True
+
+
+def kill_point(ctx: Ctx, limit: int) -> tuple[int, float]:
+    """A random moment of the run: after robot_0's n-th record (0: as soon as the processes
+    are up, i.e. during start-up and discovery), plus up to 0.3 s (within an iteration)."""
+    return ctx.rng.randint(0, max(0, limit)), round(ctx.rng.uniform(0.0, 0.3), 3)
+
+
+def wait_point(run: Run, point: tuple[int, float], timeout: float = 240) -> bool:
+    n, delay = point
+    ok = wait_for(lambda: len(iterations(run.out, 0)) >= n, timeout)
+    time.sleep(delay)
+    return ok
 
 
 def _result(name: str, outcome: str, ok: bool, lost_its: Any, lost: Any, dup: Any,
@@ -152,11 +224,21 @@ def sc_baseline(ctx: Ctx) -> dict[str, Any]:
 
 
 def sc_bridge_kill(ctx: Ctx) -> dict[str, Any]:
-    run = ctx.launch('bridge_kill')
+    return _bridge_kill(ctx, 'bridge_kill', (3, 0.0))
+
+
+def sc_kill_sim_bridge(ctx: Ctx) -> dict[str, Any]:
+    """The sim bridge SIGKILLed at a random moment (seeded): the bridge_kill judgement."""
+    point = kill_point(ctx, ctx.iterations - 3)
+    return _bridge_kill(ctx, 'kill_sim_bridge', point)
+
+
+def _bridge_kill(ctx: Ctx, name: str, point: tuple[int, float]) -> dict[str, Any]:
+    run = ctx.launch(name)
     pids = run.pids()
-    if not wait_for(lambda: len(iterations(run.out, 0)) >= 3, 180):
-        return _result('bridge_kill', 'no progress before the fault', False, '?', '?', '?', '?')
-    before = {k: len(iterations(run.out, k)) for k in range(ROBOTS)}
+    at = f'after record {point[0]} + {point[1]} s'
+    if not wait_point(run, point, 180):
+        return _result(name, f'no progress before the fault ({at})', False, '?', '?', '?', '?')
     os.kill(pids[1], signal.SIGKILL)
     t_kill = time.monotonic()
     code = run.wait(120)
@@ -165,23 +247,27 @@ def sc_bridge_kill(ctx: Ctx) -> dict[str, Any]:
     if code is None:
         run.kill()
         lost, dup = record_damage(run.out)
-        return _result('bridge_kill', 'launcher still running 120 s after the kill (hang)',
+        return _result(name, f'launcher still running 120 s after the kill ({at}; hang)',
                        False, '?', lost, dup, '> 120')
+    before = {k: len(iterations(run.out, k)) for k in range(ROBOTS)}
     summary = {}
     if (run.out / 'summary.json').exists():
         summary = json.loads((run.out / 'summary.json').read_text())
     hint = re.search(r'--resume \S+', out_text) is not None
     incomplete = summary.get('complete') is False
     # Continue the run as the launcher says, check nothing was lost or doubled.
-    again = ctx.launch('bridge_kill', resume=run.out)
+    again = ctx.launch(name, resume=run.out)
+    t_resume = time.monotonic()
     code2 = again.wait(300)
     lost, dup = record_damage(run.out, ctx.iterations)
-    after_kill = {k: len(iterations(run.out, k)) for k in range(ROBOTS)}
-    its_lost = sum(1 for k in range(ROBOTS) if after_kill[k] >= before[k])  # in-progress its
+    # Work lost: the iteration each robot was in when the bridge died (redone on resume).
+    in_progress = sum(1 for k in range(ROBOTS) if before[k] < ctx.iterations)
     ok = code not in (0, None) and incomplete and hint and code2 == 0 and not lost and not dup
-    return _result('bridge_kill', f'launcher exit {code} after {detect:.1f} s, incomplete='
-                   f'{incomplete}, resume hint={hint}; resumed: exit {code2}', ok,
-                   f'<= {its_lost} (in progress)', lost, dup, round(detect, 1))
+    return _result(name, f'killed {at}: launcher exit {code} after {detect:.1f} s, '
+                   f'incomplete={incomplete}, resume hint={hint}; resumed: exit {code2} '
+                   f'({time.monotonic() - t_resume:.1f} s)', ok,
+                   f'<= {in_progress} (in progress)', lost, dup, round(detect, 1),
+                   kill_point=point)
 
 
 def _cmdline(pid: int) -> list[str]:
@@ -189,41 +275,464 @@ def _cmdline(pid: int) -> list[str]:
 
 
 def sc_learner_restart(ctx: Ctx) -> dict[str, Any]:
-    run = ctx.launch('learner_restart')
+    return _learner_kill(ctx, 'learner_restart', 1, None)
+
+
+def sc_kill_learner(ctx: Ctx) -> dict[str, Any]:
+    """A random learner SIGKILLed at a random moment (seeded), restarted with its command
+    line as compose's restart policy would (resume auto)."""
+    robot = ctx.rng.randrange(ROBOTS)
+    return _learner_kill(ctx, 'kill_learner', robot, kill_point(ctx, ctx.iterations - 5))
+
+
+def _learner_kill(ctx: Ctx, name: str, robot: int,
+                  point: tuple[int, float] | None) -> dict[str, Any]:
+    run = ctx.launch(name)
     pids = run.pids()
-    if not wait_for(lambda: len(iterations(run.out, 1)) >= 3, 180):
-        return _result('learner_restart', 'no progress before the fault', False, '?', '?', '?', '?')
-    cmd = _cmdline(pids[3])
-    env = dict(ctx.env)
-    os.kill(pids[3], signal.SIGKILL)
+    pid = pids[2 + robot]
+    if point is None:
+        at = 'after its record 3'
+        got = wait_for(lambda: len(iterations(run.out, robot)) >= 3, 180)
+    else:
+        at = f'after record {point[0]} of robot_0 + {point[1]} s'
+        got = wait_point(run, point, 180)
+    if not got:
+        return _result(name, f'no progress before the fault ({at})', False, '?', '?', '?', '?')
+    cmd = _cmdline(pid)
+    os.kill(pid, signal.SIGKILL)
     t_kill = time.monotonic()
-    n_before = len(iterations(run.out, 1))
-    log = open(run.out / 'logs' / 'robot_1.restarted.log', 'w')
-    again = subprocess.Popen(cmd, env=env, stdout=log, stderr=subprocess.STDOUT,
-                             start_new_session=True)
+    wait_for(lambda: gone(pid), 30)         # its last record write may still land
+    n_before = len(iterations(run.out, robot))
+    again = ctx.start(cmd, run.out / 'logs' / f'robot_{robot}.restarted.log')
+    got = wait_for(lambda: len(iterations(run.out, robot)) > n_before, 120)
+    recover = time.monotonic() - t_kill if got else None
+    code = run.wait(300)
+    # The launcher is done once its own learners are; the restarted one then loses its
+    # bridge and stops (exit 3) after bridge_timeout_s; give it that long.
     try:
-        got = wait_for(lambda: len(iterations(run.out, 1)) > n_before, 120)
-        recover = time.monotonic() - t_kill if got else None
-        code = run.wait(300)
-        try:
-            again.wait(timeout=60)
-        except subprocess.TimeoutExpired:
-            pass
-    finally:
-        if again.poll() is None:
-            os.killpg(again.pid, signal.SIGKILL)
-            again.wait()
-        log.close()
+        code_again = again.wait(timeout=60)
+    except subprocess.TimeoutExpired:
+        code_again = stop(again)
     lost, dup = record_damage(run.out)
-    its = iterations(run.out, 1)
+    its = iterations(run.out, robot)
     went_back = any(b <= a for a, b in zip(its, its[1:]))
-    summary = json.loads((run.out / 'summary.json').read_text()) if (run.out / 'summary.json').exists() else {}
-    restarts = summary.get('restarts')
-    ok = code is not None and not dup and not went_back and bool(restarts)
-    return _result('learner_restart', f'launcher exit {code}; robot_1 iterations go back: '
-                   f'{went_back}; summary restarts: {restarts}', ok,
-                   1 if recover else '?', lost, dup,
-                   round(recover, 1) if recover else 'never')
+    # Iterations robot k never did: the others do not wait for a robot that is behind, so
+    # a restarted learner finishes behind them by about its restart time.
+    tail = ctx.iterations - (max(its) + 1 if its else 0)
+    summary = json.loads((run.out / 'summary.json').read_text()) \
+        if (run.out / 'summary.json').exists() else {}
+    restarts = [r.get('robot') for r in summary.get('restarts') or []]
+    repaired = sum(1 for r in records(run.out, robot) if r.get('type') == 'iteration'
+                   and r.get('epoch') == 0) - n_before
+    ok = code is not None and not dup and not lost and not went_back and \
+        restarts == [f'robot_{robot}'] and recover is not None
+    return _result(name, f'robot_{robot} killed {at}: launcher exit {code}, restarted one '
+                   f'exit {code_again}; iterations go back: {went_back}; summary restarts: '
+                   f'{restarts}; record repaired from the checkpoint: {repaired}', ok,
+                   f'{tail} (not done by robot_{robot}: behind the others at their end)'
+                   if tail else 0, lost, dup,
+                   round(recover, 1) if recover else 'never', kill_point=point, robot=robot)
+
+
+# Hardware world with fake robots (hw_bridge/hw_bridge/fake_robot.py, Khepera III on ptys)
+# and a tracker stand-in: per-robot PoseStamped on /robot_<k>/pose -> pose_adapter ->
+# /tracking/poses. The stand-in also watches /tracking/poses and reports every gap.
+TRACKER = r"""
+import json, sys, time, rclpy
+from geometry_msgs.msg import PoseStamped
+from swarm_msgs.msg import TrackedPoses
+from swarm_pso_node.qos import TRACKING_QOS
+n = int(sys.argv[1])
+rclpy.init()
+node = rclpy.create_node("chaos_tracker")
+pubs = [node.create_publisher(PoseStamped, f"/robot_{k}/pose", 10) for k in range(n)]
+last = [None]
+def heard(msg):
+    now = time.monotonic()
+    if last[0] is None:
+        print(json.dumps({"event": "poses", "t": now}), flush=True)
+    elif now - last[0] > 0.5:
+        print(json.dumps({"event": "gap", "s": round(now - last[0], 3), "end": now}), flush=True)
+    last[0] = now
+node.create_subscription(TrackedPoses, "/tracking/poses", heard, TRACKING_QOS)
+def tick():
+    for k, pub in enumerate(pubs):
+        m = PoseStamped()
+        m.header.stamp = node.get_clock().now().to_msg()
+        m.header.frame_id = "arena"
+        m.pose.position.x = 0.3 * k
+        m.pose.orientation.w = 1.0
+        pub.publish(m)
+node.create_timer(0.05, tick)
+try:
+    rclpy.spin(node)
+except (KeyboardInterrupt, rclpy.executors.ExternalShutdownException):
+    pass
+"""
+
+HW_SETS = ['--set', 'optimiser.neighbourhood=radius', '--set', 'learning.neighbourhood_radius=5.0',
+           '--set', 'learning.eval_s=1.0', '--set', 'learning.randomise_s=0.25',
+           '--set', 'learning.final_runs=2', '--set', 'learning.final_eval_s=1.0']
+
+
+def _executable(package: str, name: str) -> str:
+    return str(INSTALL / package / 'lib' / package / name)
+
+
+def _hw_rig(ctx: Ctx, name: str) -> tuple[Run, subprocess.Popen, subprocess.Popen, Path]:
+    """Fake robots, tracker stand-in and pose_adapter up, then run_swarm.sh --world hardware."""
+    base = ctx.base / f'{name}_rig'
+    base.mkdir(parents=True, exist_ok=True)
+    robots = []
+    for k in range(ROBOTS):
+        link = base / f'robot_{k}.tty'
+        log = base / f'fake_{k}.log'
+        ctx.start([sys.executable, '-m', 'hw_bridge.fake_robot', '--backend', 'khepera3',
+                   '--link', str(link), '--ir', ','.join(['40'] * 9)], log)
+        robots.append({'name': f'robot_{k}', 'backend': 'khepera3', 'port': str(link),
+                       'firmware': 3.0})
+    for k in range(ROBOTS):
+        if not wait_for(lambda: (base / f'robot_{k}.tty').exists(), 60):
+            raise RuntimeError(f'fake robot {k} did not come up (see {base}/fake_{k}.log)')
+    robots_file = base / 'robots.yaml'
+    robots_file.write_text(json.dumps({'robots': robots}))      # JSON is YAML
+    tracker = ctx.start([sys.executable, '-c', TRACKER, str(ROBOTS)], base / 'tracker.log')
+    adapter = ctx.start([_executable('hw_bridge', 'pose_adapter'), '--ros-args',
+                         '-p', f'num_robots:={ROBOTS}'], base / 'pose_adapter.log')
+    if not wait_for(lambda: '"poses"' in (base / 'tracker.log').read_text(), 120):
+        raise RuntimeError(f'no /tracking/poses from the pose adapter (see {base})')
+    run = ctx.launch(name, '--world', 'hardware', '--robots-file', str(robots_file), *HW_SETS,
+                     iterations=ctx.hw_iterations)
+    return run, tracker, adapter, base
+
+
+def _hw_result(ctx: Ctx, name: str, run: Run, code: int | None, what: str, ok: bool,
+               recover: Any, **extra: Any) -> dict[str, Any]:
+    lost, dup = record_damage(run.out, ctx.hw_iterations)
+    finals = sum(1 for k in range(ROBOTS)
+                 if any(r.get('type') == 'final' for r in records(run.out, k)))
+    lonely = sum(1 for k in range(ROBOTS) for r in records(run.out, k)
+                 if r.get('type') == 'iteration' and len(r.get('neighbours') or []) < ROBOTS - 1)
+    ok = ok and code == 0 and not lost and not dup and finals == ROBOTS
+    return _result(name, f'{what}; launcher exit {code}, final tests {finals}/{ROBOTS}, '
+                   f'records with fewer than {ROBOTS - 1} neighbours: {lonely}', ok,
+                   0 if not lost else '?', lost, dup, recover, **extra)
+
+
+def sc_kill_hw_bridge(ctx: Ctx) -> dict[str, Any]:
+    """One hw_bridge SIGKILLed at a random moment and restarted with its command line
+    (compose: on-failure): its learner must carry on (readings back well within its
+    bridge_timeout_s) and the run finish with every record."""
+    name = 'kill_hw_bridge'
+    run, _tracker, _adapter, base = _hw_rig(ctx, name)
+    pids = run.pids()
+    robot = ctx.rng.randrange(ROBOTS)
+    point = kill_point(ctx, ctx.hw_iterations - 2)
+    at = f'hw_bridge_robot_{robot} killed after record {point[0]} of robot_0 + {point[1]} s'
+    if not wait_point(run, point, 300):
+        return _result(name, f'no progress before the fault ({at})', False, '?', '?', '?', '?')
+    pid = pids[1 + robot]                  # launcher, the hw_bridges in robot order, learners
+    cmd = _cmdline(pid)
+    os.kill(pid, signal.SIGKILL)
+    t_kill = time.monotonic()
+    wait_for(lambda: gone(pid), 30)
+    n_before = len(iterations(run.out, robot))
+    ctx.start(cmd, base / f'hw_bridge_robot_{robot}.restarted.log')
+    got = wait_for(lambda: len(iterations(run.out, robot)) > n_before or
+                   run.proc.poll() is not None, 120)
+    recover = round(time.monotonic() - t_kill, 1) if got and \
+        len(iterations(run.out, robot)) > n_before else 'never'
+    code = run.wait(400)
+    said = 'hw_bridge pid' in run.output()
+    return _hw_result(ctx, name, run, code, f'{at}; launcher reported it: {said}', said,
+                      recover, kill_point=point, robot=robot)
+
+
+def sc_kill_pose_adapter(ctx: Ctx) -> dict[str, Any]:
+    """The pose adapter SIGKILLed at a random moment and restarted: the learners keep the
+    last poses they had (radius neighbourhood) and the run finishes with every record."""
+    name = 'kill_pose_adapter'
+    run, _tracker, adapter, base = _hw_rig(ctx, name)
+    run.pids()
+    point = kill_point(ctx, ctx.hw_iterations - 2)
+    at = f'pose_adapter killed after record {point[0]} of robot_0 + {point[1]} s'
+    if not wait_point(run, point, 300):
+        return _result(name, f'no progress before the fault ({at})', False, '?', '?', '?', '?')
+    cmd = _cmdline(adapter.pid)
+    os.kill(adapter.pid, signal.SIGKILL)
+    t_kill = time.monotonic()
+    adapter.wait()
+    ctx.start(cmd, base / 'pose_adapter.restarted.log')
+    gaps = lambda: [json.loads(ln) for ln in (base / 'tracker.log').read_text().splitlines()
+                    if ln.startswith('{"event": "gap"') and json.loads(ln)['end'] > t_kill]
+    got = wait_for(lambda: bool(gaps()), 120)
+    recover = round(gaps()[0]['end'] - t_kill, 1) if got else 'never'
+    code = run.wait(400)
+    return _hw_result(ctx, name, run, code, f'{at}; /tracking/poses back after {recover} s',
+                      got, recover, kill_point=point)
+
+
+# ------------------------------------------------------------- multi-host over netns
+# DESIGN 15: the bridge in one network namespace, each learner in its own, joined by a
+# Linux bridge in the bridge's namespace; addresses only in 10.200.0.0/24 inside
+# namespaces made here (nothing is added to the host's namespace), removed on exit.
+NS_NET = '10.200.0'
+
+
+def _sh(*argv: str) -> subprocess.CompletedProcess:
+    return subprocess.run(list(argv), capture_output=True, text=True, timeout=30)
+
+
+class Netns:
+    def __init__(self, tag: str, robots: int) -> None:
+        self.br = f'swc{tag}_br'
+        self.robot_ns = [f'swc{tag}_r{k}' for k in range(robots)]
+        self.port = [f'swc{tag}b{k}' for k in range(robots)]     # the switch side
+        self.nic = [f'swc{tag}r{k}' for k in range(robots)]      # the robot's side
+        self.made: list[str] = []
+
+    def addr(self, k: int | None) -> str:
+        return f'{NS_NET}.1' if k is None else f'{NS_NET}.{10 + k}'
+
+    def _do(self, *argv: str) -> None:
+        res = _sh(*argv)
+        if res.returncode != 0:
+            raise RuntimeError(f'`{" ".join(argv)}` failed: {res.stderr.strip()}')
+
+    def up(self) -> None:
+        for ns in [self.br, *self.robot_ns]:
+            self._do('ip', 'netns', 'add', ns)
+            self.made.append(ns)
+            self._do('ip', '-n', ns, 'link', 'set', 'lo', 'up')
+        b = ('ip', '-n', self.br)
+        self._do(*b, 'link', 'add', 'br0', 'type', 'bridge', 'mcast_snooping', '0')
+        self._do(*b, 'addr', 'add', f'{self.addr(None)}/24', 'dev', 'br0')
+        self._do(*b, 'link', 'set', 'br0', 'up')
+        # Multicast (DDS discovery) has no route without a default one: give it the LAN.
+        self._do(*b, 'route', 'add', '224.0.0.0/4', 'dev', 'br0')
+        for k, ns in enumerate(self.robot_ns):
+            # Made in the two namespaces directly: no interface ever exists on the host.
+            self._do('ip', 'link', 'add', self.port[k], 'netns', self.br, 'type', 'veth',
+                     'peer', 'name', self.nic[k], 'netns', ns)
+            self._do(*b, 'link', 'set', self.port[k], 'master', 'br0')
+            self._do(*b, 'link', 'set', self.port[k], 'up')
+            r = ('ip', '-n', ns)
+            self._do(*r, 'addr', 'add', f'{self.addr(k)}/24', 'dev', self.nic[k])
+            self._do(*r, 'link', 'set', self.nic[k], 'up')
+            self._do(*r, 'route', 'add', '224.0.0.0/4', 'dev', self.nic[k])
+
+    def down(self) -> None:
+        # Deleting a namespace destroys its interfaces; a veth pair goes with either end.
+        for ns in reversed(self.made):
+            _sh('ip', 'netns', 'del', ns)
+        self.made = []
+
+    def traffic(self) -> list[int]:
+        """Packets received by each robot's interface: proof that DDS went over the LAN."""
+        out = []
+        for k, ns in enumerate(self.robot_ns):
+            text = _sh('ip', '-n', ns, '-s', 'link', 'show', self.nic[k]).stdout.split('\n')
+            rx = [i for i, ln in enumerate(text) if ln.strip().startswith('RX:')]
+            out.append(int(text[rx[0] + 1].split()[1]) if rx else -1)
+        return out
+
+    def exec(self, k: int | None) -> list[str]:
+        return ['ip', 'netns', 'exec', self.br if k is None else self.robot_ns[k]]
+
+    def cable(self, k: int, connected: bool) -> None:
+        """Pull (or plug) robot k's cable at the switch: its bridge port down/up."""
+        self._do('ip', '-n', self.br, 'link', 'set', self.port[k], 'up' if connected else 'down')
+
+    def lossy(self, k: int, loss: float) -> tuple[str, Callable[[], dict[str, int]]]:
+        """Drop `loss` of robot k's packets each way. netem if the kernel has it, else
+        iptables' statistic match. Returns the mechanism and a counter of what it did."""
+        pct = f'{loss * 100:g}%'
+        tries = []
+        for ns, dev in ((self.robot_ns[k], self.nic[k]), (self.br, self.port[k])):
+            res = _sh('ip', 'netns', 'exec', ns, 'tc', 'qdisc', 'add', 'dev', dev, 'root',
+                      'netem', 'loss', pct)
+            tries.append(res)
+            if res.returncode != 0:
+                break
+        if all(t.returncode == 0 for t in tries) and len(tries) == 2:
+            def tc_counts() -> dict[str, int]:
+                out = {'sent': 0, 'dropped': 0}
+                for ns, dev in ((self.robot_ns[k], self.nic[k]), (self.br, self.port[k])):
+                    text = _sh('ip', 'netns', 'exec', ns, 'tc', '-s', 'qdisc', 'show', 'dev',
+                               dev).stdout
+                    m = re.search(r'Sent \d+ bytes (\d+) pkt \(dropped (\d+)', text)
+                    if m:
+                        out['sent'] += int(m.group(1))
+                        out['dropped'] += int(m.group(2))
+                return out
+            return f'tc netem loss {pct} on both ends of the veth', tc_counts
+        why = tries[-1].stderr.strip().splitlines()[0] if tries[-1].stderr.strip() else '?'
+        # On arrival only (INPUT): a DROP on OUTPUT makes sendto fail with EPERM, which is
+        # not what a lossy radio does. Robot k's packets are dropped where they arrive
+        # (the bridge's and the other robots' namespaces), the ones to it in its own.
+        rules = [(self.robot_ns[k], ['-i', self.nic[k]])] + [
+            (n, ['-s', self.addr(k)]) for n in [self.br, *self.robot_ns] if n != self.robot_ns[k]]
+        for n, match in rules:
+            ipt = ('ip', 'netns', 'exec', n, 'iptables')
+            self._do(*ipt, '-A', 'INPUT', *match)          # no target: counts every packet
+            self._do(*ipt, '-A', 'INPUT', *match, '-m', 'statistic', '--mode', 'random',
+                     '--probability', f'{loss:g}', '-j', 'DROP')
+
+        def ipt_counts() -> dict[str, int]:
+            out = {'sent': 0, 'dropped': 0}
+            for n, _match in rules:
+                text = _sh('ip', 'netns', 'exec', n, 'iptables', '-L', 'INPUT', '-v', '-n',
+                           '-x').stdout
+                for row in (ln.split() for ln in text.splitlines()[2:]):
+                    if len(row) >= 2 and row[0].isdigit():
+                        out['dropped' if 'DROP' in row else 'sent'] += int(row[0])
+            return out
+        return (f'iptables statistic DROP {pct} of robot_{k}\'s packets each way, on arrival '
+                f'(no netem: tc said "{why}")'), ipt_counts
+
+
+def _remove_orphans() -> None:
+    """Namespaces of an earlier chaos.py that was SIGKILLed (its pid is in their names)."""
+    listing = _sh('ip', 'netns', 'list').stdout.split()
+    for name in listing:
+        m = re.fullmatch(r'swc(\d+)_(br|r\d+)', name)
+        if m and not Path(f'/proc/{m.group(1)}').exists():
+            _sh('ip', 'netns', 'del', name)
+
+
+def _facts(text: str) -> dict[str, str]:
+    return dict(tok.split('=', 1) for tok in shlex.split(text) if '=' in tok)
+
+
+def _ns_run(ctx: Ctx, name: str, fault: str | None) -> dict[str, Any]:
+    """Start the processes of run_swarm.sh's description in the namespaces, as a
+    launcher on several hosts would, then collect the run as run_swarm.sh does."""
+    if os.geteuid() != 0:
+        return _result(name, 'skipped: network namespaces need root (CAP_NET_ADMIN); '
+                       f'this runs as uid {os.geteuid()}', True, '-', '-', '-', '-', skipped=True)
+    _remove_orphans()
+    ns = Netns(str(os.getpid()), ROBOTS)
+    ctx.cleanups.append(ns.down)
+    try:
+        ns.up()
+    except (RuntimeError, OSError, subprocess.TimeoutExpired) as exc:
+        return _result(name, f'skipped: {exc}', True, '-', '-', '-', '-', skipped=True)
+    out = ctx.base / name
+    iters = ctx.ns_iterations
+    prep = subprocess.run([sys.executable, '-m', RUN_MODULE, 'prepare', '--out', str(out),
+                           '--config', str(SMOKE), '--engine', 'ros', '--set',
+                           f'learning.iterations={iters}'], env=ctx.env, capture_output=True,
+                          text=True, timeout=120)
+    if prep.returncode != 0:
+        return _result(name, f'prepare failed: {prep.stderr.strip()}', False, '?', '?', '?', '?')
+    facts = _facts(prep.stdout)
+    exits = out / 'exit_codes.txt'
+    exits.write_text('')
+    desc = [sys.executable, '-m', BRINGUP_MODULE, 'shell', '--run-dir', str(out), '--robots',
+            facts['ROBOTS'], '--world', 'sim', '--exits-file', str(exits), '--auth',
+            facts['AUTH']]
+    if facts.get('KEYS_FILE'):
+        desc += ['--keys-file', facts['KEYS_FILE']]
+    lines = subprocess.run(desc, env=ctx.env, capture_output=True, text=True, timeout=60,
+                           check=True).stdout.splitlines()
+    env = dict(ctx.env)
+    # Discovery over the namespaces' LAN (multicast on the Linux bridge), UDP only: shared
+    # memory would join processes across namespaces behind the network's back.
+    env.update(ROS_AUTOMATIC_DISCOVERY_RANGE='SUBNET', FASTDDS_BUILTIN_TRANSPORTS='UDPv4',
+               ROS_DOMAIN_ID=ctx.env.get('ROS_DOMAIN_ID', '0'))
+    env.pop('ROS_STATIC_PEERS', None)
+    logs = out / 'logs'
+    logs.mkdir(parents=True, exist_ok=True)
+    bridge = None
+    learners: dict[int, subprocess.Popen] = {}
+    t0 = time.monotonic()
+    for line in lines:
+        role, pname, package, executable, rest = line.split(' ', 4)
+        cmd = [_executable(package, executable), '--ros-args', *shlex.split(rest)]
+        log = logs / f'{pname}.log'
+        if role == 'bridge':
+            bridge = ctx.start(ns.exec(None) + cmd, log, env=env)
+        else:
+            k = int(pname.rsplit('_', 1)[1])
+            log.write_text(f'command: ip netns exec {ns.robot_ns[k]} {shlex.join(cmd)}\n')
+            learners[k] = ctx.start(ns.exec(k) + cmd, log, env=env)
+    where = (f'bridge in {ns.br} ({ns.addr(None)}), robot_k in {ns.robot_ns[0][:-1]}k '
+             f'({NS_NET}.1k), multicast discovery')
+    what, counts, t_fix, detail = 'no fault', None, None, {}
+    if not wait_for(lambda: len(iterations(out, 0)) >= 1 or bridge.poll() is not None, 240):
+        return _result(name, f'no progress in 240 s ({where}; see {logs})', False,
+                       '?', '?', '?', '?')
+    victim = 1
+    if fault == 'partition':
+        ns.cable(victim, False)
+        t_cut = time.monotonic()
+        time.sleep(10.0)
+        ns.cable(victim, True)
+        t_fix = time.monotonic()
+        n_at_fix = len(iterations(out, victim))
+        what = f'robot_{victim} cut off 10 s (bridge port down) at {t_cut - t0:.1f} s'
+    elif fault == 'lossy':
+        mech, counts = ns.lossy(victim, 0.2)
+        what = f'robot_{victim} link lossy from {time.monotonic() - t0:.1f} s: {mech}'
+    codes: dict[int, int] = {}
+    deadline = time.monotonic() + ctx.ns_timeout
+    bridge_code = None
+    while len(codes) < len(learners) and time.monotonic() < deadline:
+        for k, proc in learners.items():
+            if k not in codes and proc.poll() is not None:
+                codes[k] = proc.returncode
+                with open(exits, 'a') as f:           # the bridge stops waiting for it
+                    f.write(f'robot_{k} {proc.returncode}\n')
+        if bridge.poll() is not None and bridge_code is None:
+            bridge_code = bridge.returncode
+            break
+        time.sleep(0.2)
+    wall = time.monotonic() - t0
+    hung = len(codes) < len(learners) and bridge_code is None
+    for k, proc in learners.items():
+        if k not in codes:
+            codes[k] = stop(proc)
+            with open(exits, 'a') as f:
+                f.write(f'robot_{k} {codes[k]}\n')
+    stop(bridge)
+    detail['rx_packets'] = ns.traffic()
+    if counts is not None:
+        c = counts()
+        total = c['sent'] + c['dropped'] if 'netem' in what else c['sent']
+        detail['dropped'] = f"{c['dropped']}/{total} packets ({100 * c['dropped'] / max(1, total):.1f} %)"
+    coll = [sys.executable, '-m', RUN_MODULE, 'collect', str(out), '--wall', f'{wall:.1f}',
+            '--exit-codes', str(exits)]
+    if hung or bridge_code is not None:
+        coll += ['--incomplete', 'hung' if hung else f'bridge exited {bridge_code}']
+    res = subprocess.run(coll, env=ctx.env, capture_output=True, text=True, timeout=300)
+    (out / 'collect.out').write_text(res.stdout + res.stderr)
+    lost, dup = record_damage(out, iters)
+    recover: Any = '-'
+    if t_fix is not None:
+        # Recovery: link back -> the cut-off robot's next record (it had no readings).
+        after = [r for r in records(out, victim) if r.get('type') == 'iteration'][n_at_fix:]
+        recover = round(after[0]['wall_time'] - (time.time() - (time.monotonic() - t_fix)), 1) \
+            if after and 'wall_time' in after[0] else ('never' if not after else '?')
+    stale = stale_seen(out)
+    ok = res.returncode == 0 and not lost and not dup and not hung and bridge_code is None
+    outcome = (f'{what}; {where}; collect exit {res.returncode}, learners '
+               f'{sorted(codes.values())}, run {wall:.1f} s, stale marks: {stale}, '
+               f'packets received per robot {detail["rx_packets"]}'
+               + (f", dropped {detail['dropped']}" if 'dropped' in detail else ''))
+    return _result(name, outcome, ok, 0 if not lost else '?', lost, dup, recover,
+                   wall_s=round(wall, 1), stale=stale, **detail)
+
+
+def sc_netns(ctx: Ctx) -> dict[str, Any]:
+    return _ns_run(ctx, 'netns', None)
+
+
+def sc_netns_partition(ctx: Ctx) -> dict[str, Any]:
+    return _ns_run(ctx, 'netns_partition', 'partition')
+
+
+def sc_netns_lossy(ctx: Ctx) -> dict[str, Any]:
+    return _ns_run(ctx, 'netns_lossy', 'lossy')
 
 
 def sc_corrupt_checkpoint(ctx: Ctx) -> dict[str, Any]:
@@ -276,7 +785,7 @@ def sc_flood(ctx: Ctx) -> dict[str, Any]:
     run.pids()
     if not wait_for(lambda: len(iterations(run.out, 0)) >= 1, 180):
         return _result('flood', 'no progress before the fault', False, '?', '?', '?', '?')
-    flood = subprocess.Popen([sys.executable, '-m', 'swarm_pso_node.tools.flood', '--rate',
+    flood = subprocess.Popen([sys.executable, '-m', FLOOD_MODULE, '--rate',
                               os.environ.get('CHAOS_FLOOD_RATE', '35000'), '--duration', '240',
                               '--senders', 'robot_1', '--wait-subscribers', '5'],
                              env=ctx.env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -318,12 +827,20 @@ def sc_disk_full(ctx: Ctx) -> dict[str, Any]:
 
 SCENARIOS = {'baseline': sc_baseline, 'bridge_kill': sc_bridge_kill,
              'learner_restart': sc_learner_restart, 'corrupt_checkpoint': sc_corrupt_checkpoint,
-             'freeze': sc_freeze, 'flood': sc_flood, 'disk_full': sc_disk_full}
+             'freeze': sc_freeze, 'flood': sc_flood, 'disk_full': sc_disk_full,
+             'kill_sim_bridge': sc_kill_sim_bridge, 'kill_learner': sc_kill_learner,
+             'kill_hw_bridge': sc_kill_hw_bridge, 'kill_pose_adapter': sc_kill_pose_adapter,
+             'netns': sc_netns, 'netns_partition': sc_netns_partition,
+             'netns_lossy': sc_netns_lossy}
+
+
+def _verdict(r: dict[str, Any]) -> str:
+    return 'SKIP' if r.get('skipped') else 'OK' if r['ok'] else 'FAIL'
 
 
 def table(results: list[dict[str, Any]]) -> str:
     head = ('scenario', 'outcome', 'iterations lost', 'records lost/duplicated', 'time to recover')
-    rows = [head] + [(r['scenario'], ('OK ' if r['ok'] else 'FAIL ') + r['outcome'],
+    rows = [head] + [(r['scenario'], _verdict(r) + ' ' + r['outcome'],
                       str(r['iterations_lost']), f"{r['records_lost']}/{r['records_duplicated']}",
                       f"{r['time_to_recover_s']} s" if r['time_to_recover_s'] not in ('-', None)
                       else str(r['time_to_recover_s'])) for r in results]
@@ -336,7 +853,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--out', default=str(ROOT / 'runs' / f'chaos-{time.strftime("%Y%m%d-%H%M%S")}'))
     ap.add_argument('--iterations', type=int, default=60, help='iterations of each run')
     ap.add_argument('--json', action='store_true', help='print one JSON line per scenario too')
+    ap.add_argument('--seed', type=int, default=None,
+                    help='seed of the random kill times and victims (default: drawn, printed)')
+    ap.add_argument('--ns-iterations', type=int, default=10,
+                    help='iterations of the network-namespace runs (a lossy link is slow)')
     args = ap.parse_args(argv)
+    seed = args.seed if args.seed is not None else random.SystemRandom().randrange(2 ** 31)
+    # SIGTERM unwinds like Ctrl-C, so every scenario's processes and namespaces go.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    print(f'[chaos] seed {seed} (repeat with --seed {seed})', flush=True)
     names = args.scenarios or list(SCENARIOS)
     bad = [n for n in names if n not in SCENARIOS]
     if bad:
@@ -345,20 +870,45 @@ def main(argv: list[str] | None = None) -> int:
     base.mkdir(parents=True, exist_ok=True)
     env = dict(os.environ)
     env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    claimed = None
+    if not env.get('ROS_DOMAIN_ID'):
+        # One domain for the whole battery: the launcher and the outside processes of a
+        # scenario (flooder, fake tracker, pose adapter) must be on the same one.
+        claimed = subprocess.run([sys.executable, '-m', DOMAIN_MODULE, str(os.getpid())],
+                                 env=env, capture_output=True, text=True, check=True,
+                                 timeout=60).stdout.strip()
+        env['ROS_DOMAIN_ID'] = claimed
+    print(f'[chaos] ROS_DOMAIN_ID={env["ROS_DOMAIN_ID"]}', flush=True)
+    try:
+        return _battery(names, base, env, args, seed)
+    finally:
+        if claimed is not None:
+            subprocess.run([sys.executable, '-m', DOMAIN_MODULE, '--release', claimed,
+                            str(os.getpid())], env=env, capture_output=True, timeout=60)
+
+
+def _battery(names: list[str], base: Path, env: dict[str, str], args: argparse.Namespace,
+             seed: int) -> int:
     results = []
     for name in names:
-        ctx = Ctx(base, env, args.iterations)
+        # One generator per scenario, from the seed and its name: a scenario's draws do
+        # not depend on which others ran before it.
+        ctx = Ctx(base, env, args.iterations, random.Random(f'{seed}:{name}'))
+        ctx.ns_iterations = args.ns_iterations
         try:
             res = SCENARIOS[name](ctx)
+        except Exception as exc:      # noqa: BLE001  (one broken scenario is a FAIL row)
+            res = _result(name, f'error: {type(exc).__name__}: {exc}', False, '?', '?', '?', '?')
         finally:
             ctx.close()
+        res['seed'] = seed
         results.append(res)
         if args.json:
             print(json.dumps(res), flush=True)
         else:
-            print(f'[chaos] {name}: {"OK" if res["ok"] else "FAIL"} {res["outcome"]}', flush=True)
+            print(f'[chaos] {name}: {_verdict(res)} {res["outcome"]}', flush=True)
     print(table(results))
-    print(f'runs in {base}/')
+    print(f'runs in {base}/ (seed {seed})')
     return 0 if all(r['ok'] for r in results) else 1
 
 

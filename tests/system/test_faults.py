@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -263,3 +264,43 @@ def test_a_lying_robot_does_not_capture_the_swarm(tmp_path, ros_env):
     chosen = final['pool'][final['pool_index']]
     assert chosen['robot'] != 'robot_1'
     assert all(r['robot'] not in r['retest_by'] for r in final['pool'])   # never by itself
+
+
+def _chaos(ros_env: dict, tmp_path: Path, *args: str, timeout: float = 900) -> list[dict]:
+    """scripts/chaos.py SCENARIO --json: one result per scenario, as it judged it."""
+    res = subprocess.run([sys.executable, str(RUN.parent / 'chaos.py'), *args, '--json',
+                          '--out', str(tmp_path / 'chaos')], env=_env(ros_env),
+                         capture_output=True, text=True, timeout=timeout)
+    rows = [json.loads(ln) for ln in res.stdout.splitlines() if ln.startswith('{')]
+    assert rows, res.stdout + res.stderr
+    return rows
+
+
+def _netns_blocker() -> str | None:
+    """Why network namespaces cannot be made here (None: they can)."""
+    if os.geteuid() != 0:
+        return f'network namespaces need root (uid {os.geteuid()})'
+    name = f'swc_probe{os.getpid()}'
+    res = subprocess.run(['ip', 'netns', 'add', name], capture_output=True, text=True)
+    if res.returncode != 0:
+        return f'`ip netns add` failed: {res.stderr.strip()}'
+    subprocess.run(['ip', 'netns', 'del', name], capture_output=True)
+    return None
+
+
+def test_multi_host_run_over_network_namespaces_with_a_partition(tmp_path, ros_env):
+    """DESIGN 15: the bridge and each learner in their own network namespace (multicast
+    discovery over a Linux bridge); robot_1's link down for 10 s: the run still ends with
+    every record, once, and robot_1 records again after its link is back."""
+    blocker = _netns_blocker()
+    if blocker:
+        pytest.skip(blocker)
+    [row] = _chaos(ros_env, tmp_path, 'netns_partition', '--ns-iterations', '6')
+    assert row['ok'], row
+    assert row['records_lost'] == 0 and row['records_duplicated'] == 0, row
+    assert isinstance(row['time_to_recover_s'], float), row
+    # Nothing of it is left behind (its namespaces are named after chaos.py's pid).
+    left = subprocess.run(['ip', 'netns', 'list'], capture_output=True, text=True).stdout
+    pid = re.compile(r'swc(\d+)_')
+    assert not [ln for ln in left.splitlines()
+                if pid.match(ln) and not Path(f'/proc/{pid.match(ln).group(1)}').exists()], left
