@@ -414,15 +414,19 @@ def _hw_result(ctx: Ctx, name: str, run: Run, code: int | None, what: str, ok: b
     lonely = sum(1 for k in range(ROBOTS) for r in records(run.out, k)
                  if r.get('type') == 'iteration' and len(r.get('neighbours') or []) < ROBOTS - 1)
     ok = ok and code == 0 and not lost and not dup and finals == ROBOTS
-    return _result(name, f'{what}; launcher exit {code}, final tests {finals}/{ROBOTS}, '
+    shown = extra.get('launcher_exit', code)
+    return _result(name, f'{what}; launcher exit {shown}, final tests {finals}/{ROBOTS}, '
                    f'records with fewer than {ROBOTS - 1} neighbours: {lonely}', ok,
                    0 if not lost else '?', lost, dup, recover, **extra)
 
 
 def sc_kill_hw_bridge(ctx: Ctx) -> dict[str, Any]:
-    """One hw_bridge SIGKILLed at a random moment and restarted with its command line
-    (compose: on-failure): its learner must carry on (readings back well within its
-    bridge_timeout_s) and the run finish with every record."""
+    """One hw_bridge SIGKILLed at a random moment. What happens next is the bring-up's
+    restart policy (compose): the bridge comes back (on-failure); its learner sees a new
+    bridge (its step count starts again), stops its wheels and exits 3, and is restarted
+    (on-failure) to resume from its checkpoint. Both restarts are done here by their
+    command lines. Judged: the robot records again, nothing doubled or missing, and it
+    finishes its run (with its own bridge, after the launcher has stopped the others)."""
     name = 'kill_hw_bridge'
     run, _tracker, _adapter, base = _hw_rig(ctx, name)
     pids = run.pids()
@@ -432,20 +436,37 @@ def sc_kill_hw_bridge(ctx: Ctx) -> dict[str, Any]:
     if not wait_point(run, point, 300):
         return _result(name, f'no progress before the fault ({at})', False, '?', '?', '?', '?')
     pid = pids[1 + robot]                  # launcher, the hw_bridges in robot order, learners
-    cmd = _cmdline(pid)
+    lpid = pids[1 + ROBOTS + robot]
+    cmd, lcmd = _cmdline(pid), _cmdline(lpid)
     os.kill(pid, signal.SIGKILL)
     t_kill = time.monotonic()
     wait_for(lambda: gone(pid), 30)
     n_before = len(iterations(run.out, robot))
     ctx.start(cmd, base / f'hw_bridge_robot_{robot}.restarted.log')
-    got = wait_for(lambda: len(iterations(run.out, robot)) > n_before or
-                   run.proc.poll() is not None, 120)
-    recover = round(time.monotonic() - t_kill, 1) if got and \
-        len(iterations(run.out, robot)) > n_before else 'never'
+    # Its learner leaves (exit 3) once it sees the new bridge, or after bridge_timeout_s.
+    left = wait_for(lambda: gone(lpid), 120)
+    learner = None
+    if left:
+        learner = ctx.start(lcmd, run.out / 'logs' / f'robot_{robot}.restarted.log')
+    got = wait_for(lambda: len(iterations(run.out, robot)) > n_before, 180)
+    recover = round(time.monotonic() - t_kill, 1) if got else 'never'
     code = run.wait(400)
     said = 'hw_bridge pid' in run.output()
-    return _hw_result(ctx, name, run, code, f'{at}; launcher reported it: {said}', said,
-                      recover, kill_point=point, robot=robot)
+    code_again = None
+    if learner is not None:
+        try:
+            code_again = learner.wait(timeout=300)
+        except subprocess.TimeoutExpired:
+            code_again = stop(learner)
+    exits = (run.out / 'exit_codes.txt').read_text().split() if \
+        (run.out / 'exit_codes.txt').exists() else []
+    own = dict(zip(exits[::2], exits[1::2])).get(f'robot_{robot}')
+    what = (f'{at}; launcher reported it: {said}; its learner left with {own} and was '
+            f'restarted: exit {code_again}')
+    # The launcher may count the learner it lost (exit 1) unless the restarted one had
+    # finished by the time it collected; the restarted one must finish (exit 0).
+    return _hw_result(ctx, name, run, 0 if code in (0, 1) and code_again == 0 else code,
+                      what, said, recover, kill_point=point, robot=robot, launcher_exit=code)
 
 
 def sc_kill_pose_adapter(ctx: Ctx) -> dict[str, Any]:
