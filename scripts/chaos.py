@@ -123,6 +123,7 @@ class Ctx:
         self.env = env
         self.iterations = iterations
         self.rng = rng or random.Random(0)
+        self.sets: list[str] = []           # --set KEY=VALUE for every launch
         self.hw_iterations = 6              # wall-clock time on (fake) robots: keep it short
         self.ns_iterations = 10             # a lossy link makes every step slower
         self.ns_timeout = 900.0
@@ -150,6 +151,8 @@ class Ctx:
                      f'learning.iterations={iterations or self.iterations}']
         if self.env.get('ROS_DOMAIN_ID'):
             args += ['--domain-id', self.env['ROS_DOMAIN_ID']]
+        for kv in self.sets:
+            args += ['--set', kv]
         log = self.base / f'{name}{"_resume" if resume else ""}.out'
         run = Run(resume or out, [*args, *extra], self.env, log)
         self.runs.append(run)
@@ -876,6 +879,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--json', action='store_true', help='print one JSON line per scenario too')
     ap.add_argument('--seed', type=int, default=None,
                     help='seed of the random kill times and victims (default: drawn, printed)')
+    ap.add_argument('--set', action='append', default=[], metavar='KEY=VALUE',
+                    help="passed to every run_swarm.sh of the scenarios (e.g. auth=false)")
     ap.add_argument('--ns-iterations', type=int, default=10,
                     help='iterations of the network-namespace runs (a lossy link is slow)')
     args = ap.parse_args(argv)
@@ -911,11 +916,20 @@ def main(argv: list[str] | None = None) -> int:
 def _battery(names: list[str], base: Path, env: dict[str, str], args: argparse.Namespace,
              seed: int) -> int:
     results = []
+    seen: dict[str, int] = {}
     for name in names:
+        # A scenario given again (e.g. baseline flood baseline flood) runs in a folder of
+        # its own, and draws its own moments.
+        seen[name] = seen.get(name, 0) + 1
+        nth = seen[name]
+        where = base if nth == 1 else base / f'repeat{nth}'
+        where.mkdir(parents=True, exist_ok=True)
         # One generator per scenario, from the seed and its name: a scenario's draws do
         # not depend on which others ran before it.
-        ctx = Ctx(base, env, args.iterations, random.Random(f'{seed}:{name}'))
+        ctx = Ctx(where, env, args.iterations,
+                  random.Random(f'{seed}:{name}' + (f':{nth}' if nth > 1 else '')))
         ctx.ns_iterations = args.ns_iterations
+        ctx.sets = list(args.set)
         try:
             res = SCENARIOS[name](ctx)
         except Exception as exc:      # noqa: BLE001  (one broken scenario is a FAIL row)

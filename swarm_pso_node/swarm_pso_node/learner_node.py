@@ -92,6 +92,9 @@ FLOOD_PER_STEP = 10       # messages of one claimed sender between two readings:
 MAX_TRACKED_NAMES = 256   # bound on the per-name bookkeeping of unknown senders
 STATUS_PERIOD_S = 1.0     # status is re-published at least this often (wall)
 PBEST_POLL_S = 0.001      # /swarm/pbest is taken at most this often (wall)
+DROPPED_MEMORY = 64       # recently dropped /swarm/pbest messages whose repeats are dropped at once
+_VERIFIER_COUNTER = {'unauthenticated': 'unauthenticated', 'bad tag': 'bad_tag',
+                     'replayed': 'replayed'}
 RESEND_STEPS = 4          # while waiting, the last message is re-sent every this many steps
 DISCOVERY_S = 30.0        # wall s the first reading waits for every other learner on /swarm/pbest
 
@@ -215,6 +218,7 @@ class Learner(Node):
         self.pbest_superseded = 0
         self.flood_senders: set[str] = set()
         self._pending: dict[int, tuple[tuple, bytes]] = {}     # sender -> (key, raw message)
+        self._dropped: dict[bytes, tuple[str | None, str]] = {}  # raw -> (claimed sender, why)
         self._step_counts: dict[str, int] = {}                 # claimed sender -> messages
         self._sent: deque[bytes] = deque(maxlen=8)             # own messages (DDS echoes them)
         self._last_raw: bytes | None = None                     # last one, before signing
@@ -411,10 +415,27 @@ class Learner(Node):
 
     def _intake(self, data: bytes) -> None:
         """Sort one raw /swarm/pbest message by its header; the newest per sender waits."""
+        seen = self._dropped.get(data)
+        if seen is not None:
+            # The same bytes as a message dropped lately (a flood repeats itself): the same
+            # verdict, counted the same way, without parsing or checking it again.
+            robot, why = seen
+            counts = self._step_counts
+            if robot is not None and (robot in counts or len(counts) < MAX_TRACKED_NAMES):
+                counts[robot] = counts.get(robot, 0) + 1
+            if why == 'own':
+                self.own_name_rejected += 1
+            elif why in _VERIFIER_COUNTER:
+                attr = _VERIFIER_COUNTER[why]
+                setattr(self.verifier, attr, getattr(self.verifier, attr) + 1)
+            else:
+                self.learner.rejected += 1
+            return
         try:
             robot, idx, epoch, iteration, rnd, final, seq, tag_at = parse_pbest_header(data)
         except (ValueError, struct.error, UnicodeError):
             self.learner.rejected += 1
+            self._remember_dropped(data, None, 'malformed')
             return
         counts = self._step_counts
         if robot in counts or len(counts) < MAX_TRACKED_NAMES:
@@ -422,13 +443,20 @@ class Learner(Node):
         if robot == self.robot or idx == self.index:
             if data not in self._sent:
                 self.own_name_rejected += 1       # not ours: someone speaks in our name
+                self._remember_dropped(data, robot, 'own')
             return
         if not 0 <= idx < self.learner.config.n_robots or robot != f'robot_{idx}':
             self.learner.rejected += 1
+            self._remember_dropped(data, robot, 'invalid')
             return
         # Authenticated before it is kept: a forged message must not displace a real one.
-        if self.verifier is not None and self.verifier.check(robot, seq, data, tag_at):
-            return
+        if self.verifier is not None:
+            why = self.verifier.check(robot, seq, data, tag_at)
+            if why:
+                # Every one of these verdicts holds for the same bytes again (a replayed
+                # seq stays at or below the last accepted one).
+                self._remember_dropped(data, robot, why)
+                return
         key = (epoch, iteration, rnd, final)
         cur = self._pending.get(idx)
         if cur is not None:
@@ -436,6 +464,11 @@ class Learner(Node):
             if key < cur[0]:
                 return                            # older than the one waiting: drop it
         self._pending[idx] = (key, data)
+
+    def _remember_dropped(self, data: bytes, robot: str | None, why: str) -> None:
+        if len(self._dropped) >= DROPPED_MEMORY:
+            self._dropped.clear()                 # bounded; a flood refills it at once
+        self._dropped[data] = (robot, why)
 
     def _absorb_pending(self) -> None:
         """Once per control step: validate and use the newest message of each sender."""

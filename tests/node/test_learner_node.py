@@ -335,21 +335,23 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     raw = bytes(serialize_message(msg))
     good = sign_pbest(raw, auth.Signer(keys['robot_1']))
     wrong_key = sign_pbest(raw, auth.Signer(keys['robot_0']))
-    for data in (raw, wrong_key, good, good):          # unsigned, wrong key, ok, replay
+    # Unsigned, wrong key, ok, replay; then each forgery again (repeats of a dropped
+    # message are dropped from memory, without a second check: counted all the same).
+    for data in (raw, wrong_key, good, good, wrong_key, good, wrong_key):
         bridge.pbest_pub.publish(data)
 
     # (Unsigned messages of earlier tests' publishers in this domain may come on top.)
     def counted() -> bool:
-        return (node.verifier.unauthenticated >= 1 and node.verifier.bad_tag == 1
-                and node.verifier.replayed == 1)
+        return (node.verifier.unauthenticated >= 1 and node.verifier.bad_tag == 3
+                and node.verifier.replayed == 2)
     assert bridge.spin_until(counted, 10), node.verifier.counts()
     for k in range(1, 4):
         bridge.step(k)
     assert 1 in node.learner.latest                     # the authentic one was used
-    assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].pbest_replayed == 1, 5)
+    assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].pbest_replayed == 2, 5)
     st = bridge.status[-1]
-    assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 1
-    assert st.messages_rejected >= st.pbest_unauthenticated + 2
+    assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 3
+    assert st.messages_rejected >= st.pbest_unauthenticated + 5
 
     # What the learner itself sends arrives as it was signed and verifies under its key,
     # with growing seq. Other robot_0 publishers in this domain (learner processes of
