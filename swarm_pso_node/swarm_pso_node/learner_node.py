@@ -345,6 +345,10 @@ class Learner(Node):
         if self.last_stamp is None and not self._peers_discovered():
             self.held_reading = data              # answered by run() once they are
             return
+        # A newer reading than the held one (peers were discovered in between; a hardware
+        # bridge does not wait): the held one is stale, answering it later would look
+        # like a bridge that restarted.
+        self.held_reading = None
         if step < self.last_step:
             self.stop_wheels()
             self._bridge_lost(f'the bridge restarted (step {step} after {self.last_step})')
