@@ -1,9 +1,12 @@
 """Fault scenarios against scripts/run_swarm.sh (see scripts/chaos.sh --help).
 
-Each scenario starts a real multi-process run of configs/smoke.yaml (more iterations),
-injects one fault and judges the outcome from what an operator sees: the launcher's exit
-code and output, summary.json, and the records in robot_<k>.jsonl. Processes are started
-in their own session and killed by PID (process group) whatever happens.
+Each scenario starts a real multi-process run of configs/smoke.yaml (more iterations;
+the hardware ones on fake robots on ptys, the netns ones across network namespaces made
+here), injects one fault and judges the outcome from what an operator sees: the
+launcher's exit code and output, summary.json, and the records in robot_<k>.jsonl.
+Random moments and victims come from one seed (--seed, printed). Processes are started
+in their own session and killed by PID (process group), and namespaces removed, whatever
+happens.
 """
 from __future__ import annotations
 
@@ -497,7 +500,7 @@ def sc_kill_pose_adapter(ctx: Ctx) -> dict[str, Any]:
 
 
 # ------------------------------------------------------------- multi-host over netns
-# DESIGN 15: the bridge in one network namespace, each learner in its own, joined by a
+# Multi-host on one machine: the bridge in one network namespace, each learner in its own, joined by a
 # Linux bridge in the bridge's namespace; addresses only in 10.200.0.0/24 inside
 # namespaces made here (nothing is added to the host's namespace), removed on exit.
 NS_NET = '10.200.0'

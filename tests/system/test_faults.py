@@ -289,7 +289,7 @@ def _netns_blocker() -> str | None:
 
 
 def test_multi_host_run_over_network_namespaces_with_a_partition(tmp_path, ros_env):
-    """DESIGN 15: the bridge and each learner in their own network namespace (multicast
+    """Multi-host: the bridge and each learner in their own network namespace (multicast
     discovery over a Linux bridge); robot_1's link down for 10 s: the run still ends with
     every record, once, and robot_1 records again after its link is back."""
     blocker = _netns_blocker()
