@@ -16,6 +16,7 @@ import os
 import random
 import re
 import shlex
+import shutil
 import signal
 import subprocess
 import sys
@@ -644,6 +645,15 @@ def _ns_run(ctx: Ctx, name: str, fault: str | None) -> dict[str, Any]:
         ns.up()
     except (RuntimeError, OSError, subprocess.TimeoutExpired) as exc:
         return _result(name, f'skipped: {exc}', True, '-', '-', '-', '-', skipped=True)
+    if fault == 'lossy':
+        probe = _sh('ip', 'netns', 'exec', ns.br, 'tc', 'qdisc', 'add', 'dev', 'lo', 'root',
+                    'netem', 'loss', '0%')
+        if probe.returncode == 0:
+            _sh('ip', 'netns', 'exec', ns.br, 'tc', 'qdisc', 'del', 'dev', 'lo', 'root')
+        elif shutil.which('iptables') is None:
+            return _result(name, 'skipped: no lossy link possible: tc netem says '
+                           f'"{probe.stderr.strip()}" and iptables is not installed '
+                           '(apt-get install iptables)', True, '-', '-', '-', '-', skipped=True)
     out = ctx.base / name
     iters = ctx.ns_iterations
     prep = subprocess.run([sys.executable, '-m', RUN_MODULE, 'prepare', '--out', str(out),
