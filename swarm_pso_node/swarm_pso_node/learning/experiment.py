@@ -177,6 +177,12 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'ocba_delta': Param(_OPT.ocba_delta, 'pso_ocba: samples per allocation step', 1, 1000),
         'ocba_budget': Param(_OPT.ocba_budget, 'pso_ocba: evaluations per particle per iteration', 2, 100000),
         'homogeneous': Param(_OPT.homogeneous, 'all robots evaluate the same candidate (group fitness)'),
+        'confirm_runs': Param(_OPT.confirm_runs, 'claim confirmation (pso family): a neighbour\'s '
+                              'personal best becomes a social attractor only once robots other '
+                              'than its claimant have evaluated it; a robot re-tests a would-be '
+                              'attractor this many times (extra evaluations, recorded) and ranks '
+                              'it by the median of the non-claimants\' means (learning/claims.py; '
+                              '0: claims taken on their word, the papers\' algorithms)', 0, 1000),
         'velocity_form': Param(_OPT.velocity_form, "pso: 'standard' v = w v + pw r (x* - x) + nw r "
                                "(x*' - x) (Di Mario Eq. 2) or 'pugh' v = w (v + ...) (Pugh 2006)",
                                choices=VELOCITY_FORMS),

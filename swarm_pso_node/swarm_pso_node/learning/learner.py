@@ -34,13 +34,13 @@ are marked stale and no longer waited for until they speak again).
 """
 from __future__ import annotations
 
-import statistics
 import time as wall_clock
 from dataclasses import asdict, dataclass, field, fields, replace
 from typing import Any, Callable
 
 import numpy as np
 
+from .claims import confirmed_score, confirmers, robust_score  # noqa: F401 (robust_score: re-export)
 from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
 from .evaluation import EvaluationCycle, steps_for
@@ -202,16 +202,6 @@ def pool_slots(pool: list[tuple[float, int, int, CandidateReport]], runs: int,
     return [s + [None] * (longest - len(s)) for s in slots]
 
 
-def robust_score(means: list[float]) -> float:
-    """The merge of several evaluators' means: their median. With three or more
-    evaluators one liar among them (too high or too low) decides nothing; with two (a
-    three-robot swarm) it is their mean, so a liar who reports an honest candidate at 0
-    halves it but cannot sink it to the poison's true ~0 (the poison's own evaluators are
-    honest: its claimant never re-tests it). Two colluding liars among two evaluators
-    would win; that needs pool_runs >= 3 and N >= 4 to be ruled out."""
-    return float(statistics.median(means))
-
-
 def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
                 results: dict[int, ShareMessage], n_robots: int) -> dict[str, Any]:
     """The pool candidate with the best robust re-test score over everyone's re-test
@@ -225,9 +215,9 @@ def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
             by[i] = by.get(i, RunningStats()).merged(rep.stats)
     table, best, best_score = [], None, None
     for j, (est, n, sender, rep) in enumerate(pool):
-        evals = {i: st for i, st in per.get((rep.id.particle, rep.id.born), {}).items()
-                 if st.n > 0 and (i != sender or n_robots == 1)}
-        score = robust_score([st.mean for st in evals.values()]) if evals else None
+        by = per.get((rep.id.particle, rep.id.born), {})
+        evals = confirmers(by, sender, alone=n_robots == 1)
+        score = confirmed_score(by, sender, alone=n_robots == 1)
         if score is not None and (best_score is None or score > best_score):
             best, best_score = j, score          # first in pool order on a tie
         table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',

@@ -34,6 +34,8 @@ class EvalTask:
 NEIGHBOURHOODS = ('ring', 'global', 'closest_k', 'radius')
 VELOCITY_FORMS = ('standard', 'pugh')
 BA_ATTRACTIONS = ('toward', 'printed')
+# Algorithms whose social attractors can wait for confirmation (optimisers/pso.py).
+CONFIRM_ALGORITHMS = ('pso', 'pso_nr', 'pso_rep', 'pso_ocba', 'pso_ocba_central')
 
 
 def pair_rule_broken(o: dict[str, Any]) -> str | None:
@@ -45,6 +47,10 @@ def pair_rule_broken(o: dict[str, Any]) -> str | None:
         return 'optimiser.ba_fmin must be <= optimiser.ba_fmax'
     if o['ocba_budget'] < o['ocba_n0']:
         return 'optimiser.ocba_budget must be >= optimiser.ocba_n0'
+    if o['confirm_runs'] and (o['homogeneous'] or o['algorithm'] not in CONFIRM_ALGORITHMS):
+        what = 'homogeneous' if o['homogeneous'] else o['algorithm']
+        return (f'optimiser.confirm_runs (claim confirmation) works with '
+                f'{", ".join(CONFIRM_ALGORITHMS)}, not homogeneous; got {what}')
     return None
 
 
@@ -87,6 +93,8 @@ class OptimiserConfig:
     bounds_high: float | None = None  # (None: unbounded, Di Mario's robot set-up)
     gwo_iterations: int = 50          # gwo: a decreases linearly 2 -> 0 over this many (Fan: 50)
     shared_seed: int | None = None    # homogeneous: seed of the replicated optimiser (run seed)
+    confirm_runs: int = 0             # re-tests of a would-be social attractor before it is
+                                      # adopted (claims.py; 0: claims taken on their word)
 
     @property
     def particles_total(self) -> int:

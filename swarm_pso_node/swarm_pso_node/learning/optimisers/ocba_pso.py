@@ -119,7 +119,7 @@ class OCBAPSOAgent(PSOAgent):
                 cid = CandidateId(p, self.iteration)
                 self._entry(cid, self.x[j])
                 tasks += [EvalTask(cid, self.x[j].copy()) for _ in range(self.config.ocba_n0)]
-            self._tasks = tasks
+            self._tasks = tasks + self._confirm_tasks()
             self.candidates = self._own_candidates()
         else:
             self._tasks = self._allocate(self._round_budget(self.round), self.candidates)
@@ -157,7 +157,8 @@ class OCBAPSOAgent(PSOAgent):
 
     def _keep(self) -> set[CandidateId]:
         # Candidates of the iteration just ended may be someone's personal best now.
-        return set(self.candidates) | {c for c in self.pbest_id if c is not None}
+        return (set(self.candidates) | {c for c in self.pbest_id if c is not None}
+                | self._confirm_keep())
 
     # ------------------------------------------------------------ state
     def state_dict(self) -> dict[str, Any]:

@@ -28,6 +28,17 @@ particle's social attractor x*_i' is a memory that is only replaced by the best
 personal best; its own personal best is thus never its neighbourhood best
 (the first attractor is the best other neighbour; a particle alone uses its
 own personal best).
+
+Claim confirmation (``confirm_runs`` > 0; not in the papers, off by default): a
+neighbour's claimed personal best is a candidate attractor only once robots other
+than its claimant have evaluated it, ranked by ``claims.confirmed_score`` (median of
+the non-claimants' means) instead of the claim. A particle's neighbourhood is thus
+its own candidates plus the neighbours' confirmed ones (per neighbour particle its
+current claim once confirmed, else the last confirmed one). A claim that would have
+been the attractor on its word (claimed mean above the adopted attractor's score;
+with Pugh's rule, above the particle's own personal best) is queued, and the robot
+re-tests it ``confirm_runs`` times in the next iteration (extra evaluations, in
+``evaluations`` and the record's ``confirm``), at most one per own particle.
 """
 from __future__ import annotations
 
@@ -35,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from ..claims import claimant, confirmed_score
 from ..neighbourhood import ring_particle_neighbours
 from ..protocol import CandidateId, CandidateReport, ShareMessage
 from .base import EvalTask, OptimiserConfig
@@ -71,6 +83,10 @@ class PSOAgent(BookAgent):
         self.pbest_id: list[CandidateId | None] = [None] * self.ppr
         self.attractor_pos = self.x.copy()                    # Pugh's rule memory
         self.attractor_id: list[CandidateId | None] = [None] * self.ppr
+        # Claim confirmation (confirm_runs): neighbour particle -> its latest confirmed
+        # candidate, and the would-be attractors to re-test in the coming iteration.
+        self.confirmed: dict[int, CandidateId] = {}
+        self.to_confirm: list[CandidateId] = []
         self._start_round()
 
     # ------------------------------------------------------------ sampling
@@ -91,7 +107,7 @@ class PSOAgent(BookAgent):
             if self.pbest_id[j] is not None:
                 tasks += [EvalTask(self.pbest_id[j], self.pbest_pos[j].copy())
                           for _ in range(self._pbest_samples())]
-        self._tasks = tasks
+        self._tasks = tasks + self._confirm_tasks()
 
     def _close_round(self) -> None:
         self._update_pbests()
@@ -133,14 +149,85 @@ class PSOAgent(BookAgent):
             return sorted({p, left, right} & available)
         return sorted(available)
 
+    # ------------------------------------------------------------ claim confirmation
+    def _confirm_tasks(self) -> list[EvalTask]:
+        """This iteration's re-tests of the would-be attractors queued at the last one's end."""
+        return [EvalTask(c, self.book[c].position.copy()) for c in self.to_confirm
+                for _ in range(self.config.confirm_runs)]
+
+    def _owner(self, cid: CandidateId) -> int:
+        return claimant(cid.particle, self.ppr)
+
+    def _trusted(self, cid: CandidateId) -> float | None:
+        """Own candidate: its merged mean; a neighbour's: the confirmed score, None while
+        only its claimant has evaluated it."""
+        if self._owner(cid) == self.robot_index:
+            return self.merged(cid).mean
+        e = self.book.get(cid)
+        if e is None:
+            return None
+        return confirmed_score({k: st for k, (_stamp, st) in e.by.items()}, self._owner(cid))
+
+    def _evaluators(self, cid: CandidateId | None) -> list[str]:
+        """Who scored ``cid`` as an attractor (the record's ``nbest_by``)."""
+        e = self.book.get(cid) if cid is not None else None
+        if e is None:
+            return []
+        owner = self._owner(cid)
+        return [f'robot_{k}' for k in sorted(e.by) if e.by[k][1].n > 0
+                and (k != owner or owner == self.robot_index)]
+
+    def _confirmed_options(self, claims: dict[int, list[CandidateId]],
+                           ) -> tuple[dict[int, list[CandidateId]], dict[CandidateId, float]]:
+        """The candidates that may be attractors (own ones and confirmed claims, per
+        particle) and their trusted scores."""
+        for c in self.to_confirm:                 # just re-tested: confirmed now
+            known = self.confirmed.get(c.particle)
+            if self._trusted(c) is not None and (known is None or c.born >= known.born):
+                self.confirmed[c.particle] = c
+        options: dict[int, list[CandidateId]] = {}
+        means: dict[CandidateId, float] = {}
+        for q, cids in claims.items():
+            scored = [(c, v) for c in cids if (v := self._trusted(c)) is not None]
+            if q not in self.particles:
+                if scored:
+                    self.confirmed[q] = max(scored, key=lambda t: (t[0].born, t[1]))[0]
+                elif q in self.confirmed and (v := self._trusted(self.confirmed[q])) is not None:
+                    scored = [(self.confirmed[q], v)]
+            if scored:
+                options[q] = [c for c, _v in scored]
+                means.update(scored)
+        return options, means
+
+    def _queue_claims(self, claims: dict[int, list[CandidateId]],
+                      thresholds: list[float]) -> None:
+        """Per own particle, the best unconfirmed claim of its neighbourhood whose claimed
+        mean beats ``thresholds[j]`` (what it would have been attracted to on its word)."""
+        ring = self.config.neighbourhood == 'ring'
+        claimed = {c: self.merged(c).mean for cids in claims.values() for c in cids
+                   if self._owner(c) != self.robot_index and self._trusted(c) is None}
+        queue = set()
+        for j, p in enumerate(self.particles):
+            allowed = self._allowed(p, set(claims)) if ring else sorted(claims)
+            pending = sorted((c for q in allowed for c in claims[q] if c in claimed),
+                             key=lambda c: (-claimed[c], c.particle, c.born))
+            if pending and claimed[pending[0]] > thresholds[j]:
+                queue.add(pending[0])
+        self.to_confirm = sorted(queue)
+
     def _social(self, inbox: list[ShareMessage]) -> tuple[np.ndarray, list[dict[str, Any]]]:
         """Social attractors (ppr, D) and what was used, per own particle."""
         options = self._options(inbox)
+        confirm = self.config.confirm_runs > 0
         means: dict[CandidateId, float] = {}
-        for cids in options.values():
-            for c in cids:
-                if c not in means:
-                    means[c] = self.merged(c).mean
+        if confirm:
+            claims = options
+            options, means = self._confirmed_options(claims)
+        else:
+            for cids in options.values():
+                for c in cids:
+                    if c not in means:
+                        means[c] = self.merged(c).mean
         available = set(options)
         # Best first: higher mean, then lower particle index, then older candidate.
         def ranked(particles: list[int]) -> list[CandidateId]:
@@ -150,6 +237,7 @@ class PSOAgent(BookAgent):
         everyone = None if ring else ranked(sorted(available))   # shared by all own particles
         out = np.empty_like(self.x)
         used = []
+        thresholds = []
         for j, p in enumerate(self.particles):
             allowed = self._allowed(p, available) if ring else None
             order = ranked(allowed) if ring else everyone
@@ -162,28 +250,44 @@ class PSOAgent(BookAgent):
                     self.attractor_pos[j] = self.pbest_pos[j]
                 chosen = self.attractor_id[j] if self.attractor_id[j] is not None else self.pbest_id[j]
                 out[j] = self.attractor_pos[j]
+                thresholds.append(own_best)
             else:
                 chosen = order[0]
                 out[j] = self.book[chosen].position
+                thresholds.append(means[chosen])
             used.append({'particle': p, 'nbest': cid_to_list(chosen),
                          'neighbourhood': allowed if ring else len(available)})
+            if confirm:
+                used[-1]['nbest_by'] = self._evaluators(chosen)
+        if confirm:
+            self._queue_claims(claims, thresholds)
         return out, used
 
     def _end_round(self, inbox: list[ShareMessage]) -> bool:
         return self._end_iteration(inbox)
 
     def _end_iteration(self, inbox: list[ShareMessage]) -> bool:
+        retested = list(self.to_confirm)
         nbest, used = self._social(inbox)
         evaluated = self.x.copy()
         self.x, self.v = pso_velocity_update(self.x, self.v, self.pbest_pos, nbest,
                                              self.config, self.rng)
         self._record = self._make_record(evaluated, used)
+        if self.config.confirm_runs:
+            self._record['confirm'] = {
+                'retested': [cid_to_list(c) for c in retested],
+                'evaluations': len(retested) * self.config.confirm_runs,
+                'queued': [cid_to_list(c) for c in self.to_confirm]}
         self.iteration += 1
         self._prune(self._keep())
         return True
 
     def _keep(self) -> set[CandidateId]:
-        return {c for c in self.pbest_id if c is not None}
+        return {c for c in self.pbest_id if c is not None} | self._confirm_keep()
+
+    def _confirm_keep(self) -> set[CandidateId]:
+        """Neighbours' candidates claim confirmation still needs (their samples included)."""
+        return set(self.confirmed.values()) | set(self.to_confirm)
 
     def _make_record(self, evaluated: np.ndarray, used: list[dict[str, Any]]) -> dict[str, Any]:
         parts = []
@@ -213,7 +317,9 @@ class PSOAgent(BookAgent):
         s.update(x=self.x.tolist(), v=self.v.tolist(), pbest_pos=self.pbest_pos.tolist(),
                  pbest_id=[cid_to_list(c) for c in self.pbest_id],
                  attractor_pos=self.attractor_pos.tolist(),
-                 attractor_id=[cid_to_list(c) for c in self.attractor_id])
+                 attractor_id=[cid_to_list(c) for c in self.attractor_id],
+                 confirmed=[[q, cid_to_list(c)] for q, c in sorted(self.confirmed.items())],
+                 to_confirm=[cid_to_list(c) for c in self.to_confirm])
         return s
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -226,3 +332,6 @@ class PSOAgent(BookAgent):
             setattr(self, name, arr)
         self.pbest_id = [cid_from_list(c) for c in state['pbest_id']]
         self.attractor_id = [cid_from_list(c) for c in state['attractor_id']]
+        # Checkpoints from before claim confirmation have neither (nothing to confirm).
+        self.confirmed = {int(q): cid_from_list(c) for q, c in state.get('confirmed', [])}
+        self.to_confirm = [cid_from_list(c) for c in state.get('to_confirm', [])]
