@@ -238,6 +238,37 @@ def test_in_process_run_equals_the_multi_process_run(tmp_path, ros_env):
     assert a == b
 
 
+def test_claim_confirmation_over_ros_equals_in_process(tmp_path, ros_env):
+    """optimiser.confirm_runs through the learner nodes' parameters: a lying robot's
+    inflated claims are re-tested by the others before they can attract (claims.py), and
+    the ROS run's records are the in-process run's."""
+    multi, single = tmp_path / 'multi', tmp_path / 'single'
+    sets = ['--set', 'optimiser.confirm_runs=1', '--set', 'faults.liars=[1]',
+            '--set', 'faults.lie=inflate']
+    proc = _launch(multi, ros_env, '--set', 'bridge.step_timeout=10.0', *sets)
+    log = _finish(proc)
+    assert proc.returncode == 0, log
+    res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--out', str(single),
+                          '--in-process', *sets], env=_env(ros_env), capture_output=True,
+                         text=True, timeout=240)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+    def learning(out):
+        return [(k, r['iteration'], r['fitness_samples'], r['evaluations'], r['confirm'],
+                 [(p['nbest'], p['nbest_by']) for p in r['particles']])
+                for k in range(3) for r in _records(out, k) if r['type'] == 'iteration']
+    a, b = learning(multi), learning(single)
+    assert len(a) == 2 * 3 and a == b
+    assert _fitness_records(multi, 3) == _fitness_records(single, 3)
+    # Iteration 0: robots 0 and 2 queue robot_1's claim (1.0); iteration 1: re-tested.
+    retested = {k: rec for k, it, _s, _e, rec, _p in a if it == 1}
+    assert retested[0]['retested'] and retested[2]['retested'], retested
+    for k, _it, _s, _e, _rec, parts in a:
+        for (particle, _born), by in parts:
+            owner = particle // 2
+            assert owner == k or set(by) - {f'robot_{owner}'}, (k, particle, by)
+
+
 def test_aggregation_over_ros_equals_in_process(tmp_path, ros_env):
     """The learners take /robot_<k>/range_bearing in step with their readings."""
     multi, single = tmp_path / 'multi', tmp_path / 'single'

@@ -40,7 +40,8 @@ from typing import Any, Callable
 
 import numpy as np
 
-from .claims import confirmed_score, confirmers, robust_score  # noqa: F401 (robust_score: re-export)
+# robust_score is re-exported: the final-pool rule and its callers predate claims.py.
+from .claims import confirmed_score, confirmers, robust_score  # noqa: F401
 from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
 from .evaluation import EvaluationCycle, steps_for
