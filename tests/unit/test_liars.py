@@ -1,14 +1,14 @@
 """Insiders that lie (learning/faults.py) cannot capture the swarm: a claim counts only
 once robots other than the claimant confirm it, merged by a robust rule (learner.py
-pool_slots, robust_score, pool_choice). No ROS, no physics."""
+pool_slots, pool_choice; claims.robust_score). No ROS, no physics."""
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
 from swarm_pso_node.learning import experiment, faults
-from swarm_pso_node.learning.learner import (RobotLearner, pool_choice, pool_slots, rank_pool,
-                                             robust_score)
+from swarm_pso_node.learning.claims import robust_score
+from swarm_pso_node.learning.learner import RobotLearner, pool_choice, pool_slots, rank_pool
 from swarm_pso_node.learning.protocol import (CandidateId, CandidateReport, ShareMessage,
                                               validation_error)
 from swarm_pso_node.learning.stats import RunningStats

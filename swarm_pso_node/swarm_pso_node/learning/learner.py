@@ -40,8 +40,7 @@ from typing import Any, Callable
 
 import numpy as np
 
-# robust_score is re-exported: the final-pool rule and its callers predate claims.py.
-from .claims import confirmed_score, confirmers, robust_score  # noqa: F401
+from .claims import confirmed_score, confirmers
 from .controller import controller_dimension
 from .diversity import euclidean_diversity, social_entropy
 from .evaluation import EvaluationCycle, steps_for
@@ -207,7 +206,7 @@ def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
                 results: dict[int, ShareMessage], n_robots: int) -> dict[str, Any]:
     """The pool candidate with the best robust re-test score over everyone's re-test
     results: per candidate, each evaluator's own mean (the claimant's left out unless it
-    is the only robot), merged by ``robust_score``. {'by': 'retest' | 'estimate',
+    is the only robot), merged by ``claims.robust_score``. {'by': 'retest' | 'estimate',
     'index', 'pool': table}; 'estimate' when no candidate was confirmed by anyone."""
     per: dict[tuple[int, int], dict[int, RunningStats]] = {}
     for i in sorted(results):
