@@ -12,7 +12,9 @@ send; ``faults.lie`` says how:
 In the final-pool re-test (learner.py) a liar reports every candidate of a liar at 1.0
 and every other one at 0.0 (colluding liars, the worst case for the selection). The
 liar's own optimiser stays honest; only the messages lie. Both the learner (ros and
-in-process engines) and the batch engine apply ``lie`` to what leaves a liar.
+in-process engines) and the batch engine apply ``lie`` to what leaves a liar. What
+defends against the lies is ``claims.py`` (the re-test's choice and, with
+``optimiser.confirm_runs``, the social attractors during learning).
 """
 from __future__ import annotations
 
