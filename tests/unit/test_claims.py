@@ -113,6 +113,9 @@ def test_an_inflated_claim_never_becomes_an_attractor_before_confirmation(
                     # rule takes the best other as the first attractor, whatever its score.)
                     assert max(x for v in others.values() for x in v) > 0.0
     assert all(records[k] for k in range(config.n_robots))
+    # Every robot spends as many evaluations per iteration (the barriers line up).
+    for i in range(len(records[0])):
+        assert len({records[k][i][0]['evaluations'] for k in range(config.n_robots)}) == 1
 
 
 @pytest.mark.parametrize('lie', faults.LIES)
@@ -143,7 +146,8 @@ def test_an_honest_claim_is_adopted_once_confirmed():
     a.absorb([_msg(1, 0, [claim])])
     rec = a.record()
     assert rec['particles'][0]['nbest'] == [0, 0]
-    assert rec['confirm'] == {'retested': [], 'evaluations': 0, 'queued': [[1, 0]]}
+    assert rec['confirm'] == {'retested': [], 'evaluations': 0, 'pending': [[1, 0]],
+                              'queued': [[1, 0]]}
     # Iteration 1: the own new position, then two re-tests of the claimed position.
     tasks = []
     while (t := a.next_task()) is not None:
@@ -155,7 +159,9 @@ def test_an_honest_claim_is_adopted_once_confirmed():
     rec = a.record()
     assert rec['particles'][0]['nbest'] == [1, 0]             # confirmed at 0.8 > 0.1
     assert rec['particles'][0]['nbest_by'] == ['robot_0']
-    assert rec['confirm'] == {'retested': [[1, 0]], 'evaluations': 2, 'queued': []}
+    # Nothing pending: the next re-test is the foreign attractor again (equal loads).
+    assert rec['confirm'] == {'retested': [[1, 0]], 'evaluations': 2, 'pending': [],
+                              'queued': [[1, 0]]}
     assert a.evaluations == 4                                  # re-tests are in the budget
     # The attractor is the claimed position; the claim's own number did not rank it.
     np.testing.assert_array_equal(a.book[CandidateId(1, 0)].position, there)
@@ -171,8 +177,9 @@ def test_a_claim_confirmed_low_stays_out_and_is_not_retested_again():
     a.absorb([_msg(1, 1, [claim])])
     rec = a.record()
     assert rec['particles'][0]['nbest'] == [0, 0]              # own 0.3 beats the measured 0.0
-    assert rec['confirm']['queued'] == []
-    assert [t.id for t in a._tasks] == [CandidateId(0, 2)]
+    # Not pending again; the iteration's re-test goes to the own best personal best.
+    assert rec['confirm']['pending'] == [] and rec['confirm']['queued'] == [[0, 0]]
+    assert [t.id for t in a._tasks] == [CandidateId(0, 2), CandidateId(0, 0)]
 
 
 def test_the_last_confirmed_candidate_stays_an_attractor_while_a_new_claim_waits():
@@ -186,7 +193,7 @@ def test_the_last_confirmed_candidate_stays_an_attractor_while_a_new_claim_waits
     a.absorb([_msg(1, 1, [newer])])                            # the neighbour moved on
     rec = a.record()
     assert rec['particles'][0]['nbest'] == [1, 0]              # confirmed 0.6, kept
-    assert rec['confirm']['queued'] == [[1, 1]]
+    assert rec['confirm']['pending'] == rec['confirm']['queued'] == [[1, 1]]
 
 
 def test_confirmation_state_survives_a_checkpoint():

@@ -36,9 +36,14 @@ the non-claimants' means) instead of the claim. A particle's neighbourhood is th
 its own candidates plus the neighbours' confirmed ones (per neighbour particle its
 current claim once confirmed, else the last confirmed one). A claim that would have
 been the attractor on its word (claimed mean above the adopted attractor's score;
-with Pugh's rule, above the particle's own personal best) is queued, and the robot
-re-tests it ``confirm_runs`` times in the next iteration (extra evaluations, in
-``evaluations`` and the record's ``confirm``), at most one per own particle.
+with Pugh's rule, above the particle's own personal best) is pending; the robot
+re-tests the best pending claim ``confirm_runs`` times in the next iteration (extra
+evaluations, in ``evaluations`` and the record's ``confirm``), one candidate per
+iteration. With nothing pending it re-tests its best foreign attractor (more
+non-claimant samples of it) or else its best personal best: every robot then spends the
+same number of evaluations per iteration, so the barriers line up and the ros and
+in-process engines stay step for step alike (uneven loads would make a waiting robot's
+start depend on when a message arrives).
 """
 from __future__ import annotations
 
@@ -87,6 +92,7 @@ class PSOAgent(BookAgent):
         # candidate, and the would-be attractors to re-test in the coming iteration.
         self.confirmed: dict[int, CandidateId] = {}
         self.to_confirm: list[CandidateId] = []
+        self._pending: list[CandidateId] = []        # for the record only
         self._start_round()
 
     # ------------------------------------------------------------ sampling
@@ -183,7 +189,8 @@ class PSOAgent(BookAgent):
         particle) and their trusted scores."""
         for c in self.to_confirm:                 # just re-tested: confirmed now
             known = self.confirmed.get(c.particle)
-            if self._trusted(c) is not None and (known is None or c.born >= known.born):
+            if (self._owner(c) != self.robot_index and self._trusted(c) is not None
+                    and (known is None or c.born >= known.born)):
                 self.confirmed[c.particle] = c
         options: dict[int, list[CandidateId]] = {}
         means: dict[CandidateId, float] = {}
@@ -199,21 +206,35 @@ class PSOAgent(BookAgent):
                 means.update(scored)
         return options, means
 
-    def _queue_claims(self, claims: dict[int, list[CandidateId]],
-                      thresholds: list[float]) -> None:
-        """Per own particle, the best unconfirmed claim of its neighbourhood whose claimed
-        mean beats ``thresholds[j]`` (what it would have been attracted to on its word)."""
+    def _queue_claims(self, claims: dict[int, list[CandidateId]], thresholds: list[float],
+                      chosen: list[CandidateId | None], means: dict[CandidateId, float],
+                      ) -> list[CandidateId]:
+        """The next iteration's re-test (``to_confirm``, one candidate) and the pending
+        claims: per own particle, the best unconfirmed claim of its neighbourhood whose
+        claimed mean beats ``thresholds[j]`` (its attractor had it been taken on its word)."""
         ring = self.config.neighbourhood == 'ring'
         claimed = {c: self.merged(c).mean for cids in claims.values() for c in cids
                    if self._owner(c) != self.robot_index and self._trusted(c) is None}
-        queue = set()
+        order = lambda c: (-claimed[c], c.particle, c.born)    # noqa: E731
+        pending = set()
         for j, p in enumerate(self.particles):
             allowed = self._allowed(p, set(claims)) if ring else sorted(claims)
-            pending = sorted((c for q in allowed for c in claims[q] if c in claimed),
-                             key=lambda c: (-claimed[c], c.particle, c.born))
-            if pending and claimed[pending[0]] > thresholds[j]:
-                queue.add(pending[0])
-        self.to_confirm = sorted(queue)
+            best = min((c for q in allowed for c in claims[q] if c in claimed), key=order,
+                       default=None)
+            if best is not None and claimed[best] > thresholds[j]:
+                pending.add(best)
+        pending_list = sorted(pending, key=order)
+        if pending_list:
+            self.to_confirm = pending_list[:1]
+        else:
+            # Same load on every robot: re-test the best foreign attractor, else the own
+            # best personal best.
+            foreign = [c for c in chosen if c is not None and c in means
+                       and self._owner(c) != self.robot_index]
+            own = max(range(self.ppr), key=lambda j: (self.merged(self.pbest_id[j]).mean, -j))
+            self.to_confirm = [min(foreign, key=lambda c: (-means[c], c.particle, c.born))
+                               if foreign else self.pbest_id[own]]
+        return pending_list
 
     def _social(self, inbox: list[ShareMessage]) -> tuple[np.ndarray, list[dict[str, Any]]]:
         """Social attractors (ppr, D) and what was used, per own particle."""
@@ -238,6 +259,7 @@ class PSOAgent(BookAgent):
         out = np.empty_like(self.x)
         used = []
         thresholds = []
+        chosen_ids: list[CandidateId | None] = []
         for j, p in enumerate(self.particles):
             allowed = self._allowed(p, available) if ring else None
             order = ranked(allowed) if ring else everyone
@@ -257,10 +279,11 @@ class PSOAgent(BookAgent):
                 thresholds.append(means[chosen])
             used.append({'particle': p, 'nbest': cid_to_list(chosen),
                          'neighbourhood': allowed if ring else len(available)})
+            chosen_ids.append(chosen)
             if confirm:
                 used[-1]['nbest_by'] = self._evaluators(chosen)
         if confirm:
-            self._queue_claims(claims, thresholds)
+            self._pending = self._queue_claims(claims, thresholds, chosen_ids, means)
         return out, used
 
     def _end_round(self, inbox: list[ShareMessage]) -> bool:
@@ -277,6 +300,7 @@ class PSOAgent(BookAgent):
             self._record['confirm'] = {
                 'retested': [cid_to_list(c) for c in retested],
                 'evaluations': len(retested) * self.config.confirm_runs,
+                'pending': [cid_to_list(c) for c in self._pending],
                 'queued': [cid_to_list(c) for c in self.to_confirm]}
         self.iteration += 1
         self._prune(self._keep())
