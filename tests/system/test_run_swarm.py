@@ -260,9 +260,13 @@ def test_claim_confirmation_over_ros_equals_in_process(tmp_path, ros_env):
     a, b = learning(multi), learning(single)
     assert len(a) == 2 * 3 and a == b
     assert _fitness_records(multi, 3) == _fitness_records(single, 3)
-    # Iteration 0: robots 0 and 2 queue robot_1's claim (1.0); iteration 1: re-tested.
-    retested = {k: rec for k, it, _s, _e, rec, _p in a if it == 1}
-    assert retested[0]['retested'] and retested[2]['retested'], retested
+    # Iteration 0: robot_1's claims (1.0) are pending at robots 0 and 2, one is queued
+    # for the re-test; iteration 1: re-tested.
+    confirm = {(k, it): rec for k, it, _s, _e, rec, _p in a}
+    for k in (0, 2):
+        assert any(p // 2 == 1 for p, _born in confirm[k, 0]['pending']), confirm
+        assert confirm[k, 1]['retested'] == confirm[k, 0]['queued'], confirm
+        assert confirm[k, 0]['queued'][0][0] // 2 == 1, confirm
     for k, _it, _s, _e, _rec, parts in a:
         for (particle, _born), by in parts:
             owner = particle // 2
