@@ -247,7 +247,9 @@ def test_learners_that_left_are_not_waited_for(start, observer: Observer,
     before = observer.proximity[0][-1].step
     assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 90)
     proc.wait_for_output(r"\['robot_1'\]: learner left", timeout=10)
-    assert observer.spin_until(lambda: observer.latest_status().departed == 2, 10)
+    # (The observer has spun little so far: it may not have had a status yet.)
+    assert observer.spin_until(lambda: getattr(observer.latest_status(), 'departed', 0) == 2,
+                               30)
     assert observer.latest_status().timeouts == 0
     assert observer.latest_status().invalid_commands == 0
 
