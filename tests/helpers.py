@@ -301,3 +301,25 @@ class ReadOnlyDir:
             subprocess.run(['umount', str(self.path)], check=False)
         else:
             os.chmod(self.path, 0o700)
+
+
+def drive_learners(learners: Sequence[Any], max_steps: int, period: float,
+                   seed: int = 0) -> None:
+    """Step ROS-free RobotLearners together on random readings, every message delivered
+    to all the others at once, until all have finished (asserted)."""
+    import numpy as np
+    rng = np.random.default_rng(seed)
+    for step in range(max_steps):
+        for lr in learners:
+            if lr.finished:
+                continue
+            prox = rng.uniform(0, 0.3, 9)
+            lr.on_reading(step, step * period, prox, prox)
+            for msg in lr.outbox:
+                for other in learners:
+                    if other is not lr:
+                        other.on_message(msg)
+            lr.outbox.clear()
+        if all(lr.finished for lr in learners):
+            break
+    assert all(lr.finished for lr in learners)

@@ -10,6 +10,8 @@ import json
 import numpy as np
 import pytest
 
+import helpers
+
 from swarm_pso_node.learning import experiment, faults
 from swarm_pso_node.learning.claims import claimant, confirmed_score, confirmers, robust_score
 from swarm_pso_node.learning.learner import RobotLearner
@@ -260,21 +262,7 @@ def _learners(confirm_runs, liars, lie, seed=3, robots=4):
     records: list[list[dict]] = [[] for _ in range(robots)]
     learners = [RobotLearner(experiment.learner_config(exp, k, 9),
                              on_iteration=records[k].append) for k in range(robots)]
-    rng = np.random.default_rng(0)
-    for step in range(60000):
-        for lr in learners:
-            if lr.finished:
-                continue
-            prox = rng.uniform(0, 0.3, 9)
-            lr.on_reading(step, step * PERIOD, prox, prox)
-            for msg in lr.outbox:
-                for other in learners:
-                    if other is not lr:
-                        other.on_message(msg)
-            lr.outbox.clear()
-        if all(lr.finished for lr in learners):
-            break
-    assert all(lr.finished for lr in learners)
+    helpers.drive_learners(learners, 60000, PERIOD)
     return learners, records
 
 

@@ -6,6 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+import helpers
+
 from swarm_pso_node.learning import experiment, faults
 from swarm_pso_node.learning.claims import robust_score
 from swarm_pso_node.learning.learner import RobotLearner, pool_choice, pool_slots, rank_pool
@@ -169,21 +171,7 @@ def _swarm(liars, lie, robots=4, seed=3):
                                  'learning.final_eval_s=0.512', 'learning.pool_runs=3',
                                  f'faults.liars={list(liars)}', f'faults.lie={lie}'])
     learners = [RobotLearner(experiment.learner_config(exp, k, 9)) for k in range(robots)]
-    rng = np.random.default_rng(0)
-    for step in range(40000):
-        for lr in learners:
-            if lr.finished:
-                continue
-            prox = rng.uniform(0, 0.3, 9)
-            lr.on_reading(step, step * PERIOD, prox, prox)
-            for msg in lr.outbox:
-                for other in learners:
-                    if other is not lr:
-                        other.on_message(msg)
-            lr.outbox.clear()
-        if all(lr.finished for lr in learners):
-            break
-    assert all(lr.finished for lr in learners)
+    helpers.drive_learners(learners, 40000, PERIOD)
     return learners
 
 
