@@ -303,15 +303,21 @@ class ReadOnlyDir:
             os.chmod(self.path, 0o700)
 
 
-def drive_learners(learners: Sequence[Any], max_steps: int, period: float,
-                   seed: int = 0) -> None:
+def drive_learners(learners: Sequence[Any], max_steps: int, period: float, seed: int = 0,
+                   frozen: tuple[int, int, int] | None = None) -> dict[int, int]:
     """Step ROS-free RobotLearners together on random readings, every message delivered
-    to all the others at once, until all have finished (asserted)."""
+    to all the others at once, until all have finished or ``max_steps``. ``frozen=(k,
+    from_step, to_step)`` skips robot k in those steps (a SIGSTOP). Returns {robot index:
+    the step at which it was first seen finished}."""
     import numpy as np
     rng = np.random.default_rng(seed)
+    done: dict[int, int] = {}
     for step in range(max_steps):
         for lr in learners:
             if lr.finished:
+                done.setdefault(lr.index, step)
+                continue
+            if frozen and lr.index == frozen[0] and frozen[1] <= step < frozen[2]:
                 continue
             prox = rng.uniform(0, 0.3, 9)
             lr.on_reading(step, step * period, prox, prox)
@@ -320,6 +326,6 @@ def drive_learners(learners: Sequence[Any], max_steps: int, period: float,
                     if other is not lr:
                         other.on_message(msg)
             lr.outbox.clear()
-        if all(lr.finished for lr in learners):
+        if len(done) == len(learners):
             break
-    assert all(lr.finished for lr in learners)
+    return done

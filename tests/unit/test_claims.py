@@ -263,6 +263,7 @@ def _learners(confirm_runs, liars, lie, seed=3, robots=4):
     learners = [RobotLearner(experiment.learner_config(exp, k, 9),
                              on_iteration=records[k].append) for k in range(robots)]
     helpers.drive_learners(learners, 60000, PERIOD)
+    assert all(lr.finished for lr in learners)
     return learners, records
 
 

@@ -17,7 +17,6 @@ a hardware bridge must import with PyBullet and the other packages absent.
 from __future__ import annotations
 
 import ast
-import json
 import re
 import subprocess
 import sys

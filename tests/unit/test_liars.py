@@ -172,6 +172,7 @@ def _swarm(liars, lie, robots=4, seed=3):
                                  f'faults.liars={list(liars)}', f'faults.lie={lie}'])
     learners = [RobotLearner(experiment.learner_config(exp, k, 9)) for k in range(robots)]
     helpers.drive_learners(learners, 40000, PERIOD)
+    assert all(lr.finished for lr in learners)
     return learners
 
 

@@ -11,9 +11,10 @@ import time
 import uuid
 from pathlib import Path
 
-import numpy as np
 import pytest
 import yaml
+
+import helpers
 
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.learner import RobotLearner
@@ -36,25 +37,7 @@ def _run(exp, frozen=None, steps=20000):
 
     Returns {robot: step at which it finished}."""
     learners = [RobotLearner(experiment.learner_config(exp, k, 9)) for k in range(3)]
-    rng = np.random.default_rng(0)
-    done = {}
-    for step in range(steps):
-        for lr in learners:
-            if lr.finished:
-                done.setdefault(lr.index, step)
-                continue
-            if frozen and lr.index == frozen[0] and frozen[1] <= step < frozen[2]:
-                continue
-            prox = rng.uniform(0, 0.3, 9)
-            lr.on_reading(step, step * PERIOD, prox, prox)
-            for msg in lr.outbox:
-                for other in learners:
-                    if other is not lr:
-                        other.on_message(msg)
-            lr.outbox.clear()
-        if len(done) == 3:
-            break
-    return done, learners
+    return helpers.drive_learners(learners, steps, PERIOD, frozen=frozen), learners
 
 
 def test_a_robot_behind_rejoins_only_when_caught_up():
@@ -100,7 +83,6 @@ def test_record_writer_full_disk_names_the_path_and_keeps_lines_whole(tmp_path):
 
 
 def test_atomic_write_error_names_the_path(tmp_path):
-    import helpers
     with helpers.ReadOnlyDir(tmp_path / 'ro') as ro:
         target = ro / 'summary.json'
         with pytest.raises(OSError) as err:
@@ -110,7 +92,6 @@ def test_atomic_write_error_names_the_path(tmp_path):
 
 
 def test_keys_file_write_error_names_the_keys_file(tmp_path):
-    import helpers
 
     from swarm_pso_node import auth
     with helpers.ReadOnlyDir(tmp_path / 'ro') as ro:

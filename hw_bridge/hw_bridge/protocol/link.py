@@ -146,6 +146,12 @@ class RobotLink:
         except LinkError as link_exc:
             self._link_lost(link_exc, now)
 
+    def _failed(self, exc: LinkError | ProtocolError, now: float) -> None:
+        if isinstance(exc, LinkError):
+            self._link_lost(exc, now)
+        else:
+            self._protocol_error(exc, now)
+
     def tick(self, now: float) -> Optional[Reading]:
         """One control step: (re)connect if needed, send the wanted speeds if they changed,
         read the IR. Returns the raw reading and its stamp (the midpoint of request and
@@ -156,11 +162,8 @@ class RobotLink:
             try:
                 # The robot may still run the speeds it had when the link dropped.
                 self._set_units((0, 0))
-            except LinkError as exc:
-                self._link_lost(exc, now)
-                return None
-            except ProtocolError as exc:
-                self._protocol_error(exc, now)
+            except (LinkError, ProtocolError) as exc:
+                self._failed(exc, now)
                 return None
             finally:
                 self.changed = True
@@ -173,11 +176,8 @@ class RobotLink:
                                            self.backend.ir_prefix, self.answer_timeout_s)
             t_recv = self.wall_ns()
             raw = self.backend.parse_ir(line)
-        except LinkError as exc:
-            self._link_lost(exc, now)
-            return None
-        except ProtocolError as exc:
-            self._protocol_error(exc, now)
+        except (LinkError, ProtocolError) as exc:
+            self._failed(exc, now)
             return None
         finally:
             self.counters['discarded_lines'] = self.transport.discarded_lines

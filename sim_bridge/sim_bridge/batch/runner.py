@@ -37,7 +37,6 @@ from pathlib import Path
 from typing import Any, Callable
 
 import numpy as np
-import yaml
 
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.evaluation import steps_for
@@ -49,7 +48,7 @@ from swarm_pso_node.learning.neighbourhood import robot_neighbours
 from swarm_pso_node.learning.optimisers import make_agent
 from swarm_pso_node.learning.protocol import CandidateReport, ShareMessage
 from swarm_pso_node.learning.stats import RunningStats
-from swarm_pso_node.learning.results import RecordWriter, atomic_write_text
+from swarm_pso_node.learning.results import RecordWriter
 from swarm_pso_node.learning.robot_profile import RobotProfile, load_profile
 
 from .cycle import KINDS, BatchCycle
