@@ -289,7 +289,10 @@ def sc_kill_learner(ctx: Ctx) -> dict[str, Any]:
     """A random learner SIGKILLed at a random moment (seeded), restarted with its command
     line as compose's restart policy would (resume auto)."""
     robot = ctx.rng.randrange(ROBOTS)
-    return _learner_kill(ctx, 'kill_learner', robot, kill_point(ctx, ctx.iterations - 5))
+    # In the first half: the restarted process needs 1.5-3 s to start (~10-20 iterations
+    # of the others here) and must find them still running to rejoin (seed 7 killed at
+    # record 53 of 60 and the others were done before the restarted one was up).
+    return _learner_kill(ctx, 'kill_learner', robot, kill_point(ctx, ctx.iterations // 2))
 
 
 def _learner_kill(ctx: Ctx, name: str, robot: int,

@@ -27,8 +27,9 @@ scenarios:
                       (CHAOS_FLOOD_RATE overrides); run time vs baseline, nothing stale
   disk_full           robot_0.jsonl on /dev/full: one line naming it, non-zero, no traceback
   kill_sim_bridge     SIGKILL the sim bridge at a random moment, judged as bridge_kill
-  kill_learner        SIGKILL a random learner at a random moment and restart it with its
-                      command line (compose's restart): resumes, nothing lost or doubled
+  kill_learner        SIGKILL a random learner at a random moment of the run's first half
+                      and restart it with its command line (compose's restart): it
+                      resumes and rejoins, nothing lost or doubled
   kill_hw_bridge      hardware world on fake robots (hw_bridge/fake_robot.py, Khepera III
                       on ptys) with a tracker stand-in -> pose_adapter: SIGKILL a random
                       robot's hw_bridge at a random moment, restart it: the run finishes

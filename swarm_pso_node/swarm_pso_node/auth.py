@@ -128,6 +128,9 @@ class Signer:
         return _tag(self.key, data[:tag_at] + data[tag_at + TAG_BYTES:])
 
 
+_COUNTER = {'unauthenticated': 'unauthenticated', 'bad tag': 'bad_tag', 'replayed': 'replayed'}
+
+
 class Verifier:
     """Checks ``/swarm/pbest`` messages against the claimed sender's key; counts drops."""
 
@@ -138,23 +141,31 @@ class Verifier:
         self.bad_tag = 0             # tampered, or signed with another key
         self.replayed = 0            # seq not above the last accepted one of the sender
 
-    def check(self, sender: str, seq: int, data: bytes, tag_at: int) -> str | None:
+    def check(self, sender: str, seq: int, data: bytes, tag_at: int,
+              count: bool = True) -> str | None:
         """None if ``data`` (a serialised message claiming ``sender``, tag at ``tag_at``)
-        is authentic and new (then its seq is remembered); otherwise why it was dropped.
+        is authentic and new (then its seq is remembered); otherwise why it was dropped,
+        counted unless ``count`` is false (a second copy of what another reader counts).
         ``tag_at`` < 0: the message could not be laid out (big-endian), so unauthenticated."""
         tag = bytes(data[tag_at:tag_at + TAG_BYTES]) if tag_at >= 0 else NO_TAG
         key = self.keys.get(sender)
         if key is None or len(tag) != TAG_BYTES or tag == NO_TAG:
-            self.unauthenticated += 1
-            return 'unauthenticated'
-        if not hmac.compare_digest(tag, _tag(key, data[:tag_at] + data[tag_at + TAG_BYTES:])):
-            self.bad_tag += 1
-            return 'bad tag'
-        if seq <= self.last_seq.get(sender, 0):
-            self.replayed += 1
-            return 'replayed'
-        self.last_seq[sender] = seq
-        return None
+            why = 'unauthenticated'
+        elif not hmac.compare_digest(tag, _tag(key, data[:tag_at] + data[tag_at + TAG_BYTES:])):
+            why = 'bad tag'
+        elif seq <= self.last_seq.get(sender, 0):
+            why = 'replayed'
+        else:
+            self.last_seq[sender] = seq
+            return None
+        if count:
+            self.count(why)
+        return why
+
+    def count(self, why: str) -> None:
+        """Count one dropped message under ``why`` (a verdict of ``check``)."""
+        attr = _COUNTER[why]
+        setattr(self, attr, getattr(self, attr) + 1)
 
     def counts(self) -> dict[str, int]:
         return {'pbest_unauthenticated': self.unauthenticated, 'pbest_bad_tag': self.bad_tag,

@@ -55,13 +55,14 @@ from .ros.convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
 from .learning.controller import controller_dimension
 from .learning.drive import wheels_to_twist
-from .learning.learner import RobotLearner
+from .learning.learner import WAIT_PHASES, RobotLearner
 from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, load_controller,
                                read_records, save_checkpoint)
 from .learning.robot_profile import load_profile
 from .ros.node_main import NodeExit, run_node
 from .ros.params import descriptor_fields
-from .ros.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
+from .ros.qos import (COMMAND_QOS, PBEST_HOT_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS,
+                      TRACKING_QOS)
 from .ros.waitloop import WaitLoop
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
@@ -92,10 +93,10 @@ FLOOD_PER_STEP = 10       # messages of one claimed sender between two readings:
 MAX_TRACKED_NAMES = 256   # bound on the per-name bookkeeping of unknown senders
 STATUS_PERIOD_S = 1.0     # status is re-published at least this often (wall)
 PBEST_POLL_S = 0.001      # /swarm/pbest is taken at most this often (wall)
+TWINS_MEMORY = 4096       # bound on the raw messages remembered to pair the two readers' copies
 DROPPED_MEMORY = 64       # recently dropped /swarm/pbest messages whose repeats are dropped at once
-_VERIFIER_COUNTER = {'unauthenticated': 'unauthenticated', 'bad tag': 'bad_tag',
-                     'replayed': 'replayed'}
 RESEND_STEPS = 4          # while waiting, the last message is re-sent every this many steps
+CATCH_UP_STEPS = 8        # a wait this many steps past the exchange time opens the catch-up reader
 DISCOVERY_S = 30.0        # wall s the first reading waits for every other learner on /swarm/pbest
 
 
@@ -181,9 +182,17 @@ class Learner(Node):
         self.loop.add(self.create_subscription(Proximity, 'proximity', noop, SENSOR_QOS, raw=True),
                       self._on_proximity)
         # Polled at most every PBEST_POLL_S: a flood costs a bounded number of wake-ups.
-        self.loop.add(self.create_subscription(PersonalBests, '/swarm/pbest', noop, PBEST_SUB_QOS,
+        # Best effort (ros/qos.py PBEST_HOT_QOS); the catch-up reader repairs its losses.
+        self.loop.add(self.create_subscription(PersonalBests, '/swarm/pbest', noop, PBEST_HOT_QOS,
                                                raw=True), self._intake, max_per_spin=1024,
                       min_interval_s=PBEST_POLL_S)
+        self.catch_up_sub = None       # the reliable, transient-local reader, while behind
+        self.catch_ups = 0             # how often it was opened
+        self._catch_up_opened_ns = 0   # when (wall clock, as DDS source timestamps)
+        self._joined = deploy is not None  # a first wait is over (or nothing to share)
+        # The two readers deliver each sample once each: raw -> copies seen by the hot
+        # reader only (> 0) or by the catch-up reader only (< 0), so twins are not counted.
+        self._twins: dict[bytes, int] = {}
         # Liveness: a paused bridge sends no readings but its status at ~2 Hz.
         self.loop.add(self.create_subscription(BridgeStatus, '/bridge/status', noop, STATUS_QOS,
                                                raw=True), self._on_bridge_status)
@@ -232,6 +241,9 @@ class Learner(Node):
         # Parameter and type-description services, and /clock for use_sim_time: served by
         # the wait loop at most every waitloop.SERVICE_POLL_S (no executor).
         self.loop.serve_node(self)
+        # Behind from the start: other writers may not know our best-effort reader yet
+        # when they send, and a resumed learner needs the running swarm's last messages.
+        self._set_catch_up(not self._joined)
         self._publish_status()
         self.get_logger().info(
             f'{self.robot}: {config.optimiser.algorithm}, D = {config.dimension}, '
@@ -374,6 +386,7 @@ class Learner(Node):
                                                   np.clip(values, 0.0, 1.0),
                                                   np.clip(true, 0.0, 1.0) if true.size else None,
                                                   rab)
+        self._update_catch_up()
         if self.learner.outbox:
             ros_stamp = s_to_stamp(stamp_seconds(stamp))
             for share in self.learner.outbox:
@@ -420,61 +433,121 @@ class Learner(Node):
             self._on_proximity(self.pending[0])
 
     def _intake(self, data: bytes) -> None:
-        """Sort one raw /swarm/pbest message by its header; the newest per sender waits."""
+        """The hot reader's /swarm/pbest message."""
+        if self.catch_up_sub is not None or self._twins:
+            n = self._twins.get(data, 0)
+            if n < 0:                             # the catch-up reader's copy came first
+                self._pair(data, n + 1)
+                return
+            if self.catch_up_sub is not None:
+                self._pair(data, n + 1)
+        self._take(data, count=True)
+
+    def _catch_up_intake(self, data: bytes, info: dict) -> None:
+        """The catch-up reader's message. Sent before the reader was opened: the writers'
+        history, which the hot reader had (counted then) or lost, so used if new and
+        counted never. Sent after: the hot reader gets it too, and the first copy counts."""
+        if info.get('source_timestamp', 0) < self._catch_up_opened_ns:
+            self._take(data, count=False)
+            return
+        n = self._twins.get(data, 0)
+        self._pair(data, n - 1)
+        if n <= 0:
+            self._take(data, count=True)
+
+    def _take(self, data: bytes, count: bool) -> None:
+        """Sort one raw /swarm/pbest message by its header; the newest per sender waits.
+        Drops are counted (with ``count``) and the verdict remembered for repeats."""
         seen = self._dropped.get(data)
         if seen is not None:
             # The same bytes as a message dropped lately (a flood repeats itself): the same
             # verdict, counted the same way, without parsing or checking it again.
-            robot, why = seen
-            counts = self._step_counts
-            if robot is not None and (robot in counts or len(counts) < MAX_TRACKED_NAMES):
-                counts[robot] = counts.get(robot, 0) + 1
-            if why == 'own':
-                self.own_name_rejected += 1
-            elif why in _VERIFIER_COUNTER:
-                attr = _VERIFIER_COUNTER[why]
-                setattr(self.verifier, attr, getattr(self.verifier, attr) + 1)
-            else:
-                self.learner.rejected += 1
+            if count:
+                self._count_drop(*seen)
             return
         try:
             robot, idx, epoch, iteration, rnd, final, seq, tag_at = parse_pbest_header(data)
         except CdrError:
-            self.learner.rejected += 1
-            self._remember_dropped(data, None, 'malformed')
+            why, robot = 'malformed', None
+        else:
+            why = None
+            if robot == self.robot or idx == self.index:
+                if data in self._sent:
+                    return                        # our own, echoed by DDS
+                why = 'own'                       # someone speaks in our name
+            elif not 0 <= idx < self.learner.config.n_robots or robot != f'robot_{idx}':
+                why = 'invalid'
+            elif self.verifier is not None:
+                # Authenticated before it is kept: a forgery must not displace a real one.
+                # Every verdict holds for the same bytes again (a replayed seq stays at
+                # or below the last accepted one), so it is remembered with the others.
+                why = self.verifier.check(robot, seq, data, tag_at, count=False)
+        if why is not None:
+            if len(self._dropped) >= DROPPED_MEMORY:
+                self._dropped.clear()             # bounded; a flood refills it at once
+            self._dropped[data] = (robot, why)
+            if count:
+                self._count_drop(robot, why)
             return
-        counts = self._step_counts
-        if robot in counts or len(counts) < MAX_TRACKED_NAMES:
-            counts[robot] = counts.get(robot, 0) + 1
-        if robot == self.robot or idx == self.index:
-            if data not in self._sent:
-                self.own_name_rejected += 1       # not ours: someone speaks in our name
-                self._remember_dropped(data, robot, 'own')
-            return
-        if not 0 <= idx < self.learner.config.n_robots or robot != f'robot_{idx}':
-            self.learner.rejected += 1
-            self._remember_dropped(data, robot, 'invalid')
-            return
-        # Authenticated before it is kept: a forged message must not displace a real one.
-        if self.verifier is not None:
-            why = self.verifier.check(robot, seq, data, tag_at)
-            if why:
-                # Every one of these verdicts holds for the same bytes again (a replayed
-                # seq stays at or below the last accepted one).
-                self._remember_dropped(data, robot, why)
-                return
-        key = (epoch, iteration, rnd, final)
+        if count:
+            self._count_sender(robot)
         cur = self._pending.get(idx)
         if cur is not None:
-            self.pbest_superseded += 1
-            if key < cur[0]:
+            if count:
+                self.pbest_superseded += 1
+            if (epoch, iteration, rnd, final) < cur[0]:
                 return                            # older than the one waiting: drop it
-        self._pending[idx] = (key, data)
+        self._pending[idx] = ((epoch, iteration, rnd, final), data)
 
-    def _remember_dropped(self, data: bytes, robot: str | None, why: str) -> None:
-        if len(self._dropped) >= DROPPED_MEMORY:
-            self._dropped.clear()                 # bounded; a flood refills it at once
-        self._dropped[data] = (robot, why)
+    def _count_sender(self, robot: str | None) -> None:
+        counts = self._step_counts
+        if robot is not None and (robot in counts or len(counts) < MAX_TRACKED_NAMES):
+            counts[robot] = counts.get(robot, 0) + 1
+
+    def _count_drop(self, robot: str | None, why: str) -> None:
+        self._count_sender(robot)
+        if why == 'own':
+            self.own_name_rejected += 1
+        elif why in ('malformed', 'invalid'):
+            self.learner.rejected += 1
+        else:
+            self.verifier.count(why)
+
+    def _pair(self, data: bytes, n: int) -> None:
+        if n:
+            if len(self._twins) >= TWINS_MEMORY:
+                self._twins.clear()               # bounded; at worst a twin is counted
+            self._twins[data] = n
+        else:
+            self._twins.pop(data, None)
+
+    def _set_catch_up(self, on: bool) -> None:
+        """Open or close the reliable, transient-local /swarm/pbest reader: on opening the
+        writers deliver their last messages (PBEST_QOS history) and anything the
+        best-effort reader lost that they still hold."""
+        if on == (self.catch_up_sub is not None):
+            return
+        if on:
+            self.catch_up_sub = self.create_subscription(
+                PersonalBests, '/swarm/pbest', lambda _msg: None, PBEST_SUB_QOS, raw=True)
+            self._catch_up_opened_ns = time.time_ns()
+            self.loop.add(self.catch_up_sub, self._catch_up_intake, max_per_spin=1024,
+                          min_interval_s=PBEST_POLL_S, with_info=True)
+            self.catch_ups += 1
+        else:
+            self.loop.remove(self.catch_up_sub)
+            self.destroy_subscription(self.catch_up_sub)
+            self.catch_up_sub = None
+            # Hot copies can no longer get a twin; catch-up copies still can.
+            self._twins = {raw: n for raw, n in self._twins.items() if n < 0}
+
+    def _update_catch_up(self) -> None:
+        """Behind: until a first wait for the neighbours is over, or in a wait that has
+        lasted CATCH_UP_STEPS longer than the exchange time."""
+        lr = self.learner
+        if lr.waits_completed or lr.phase in ('final_test', 'done'):
+            self._joined = True
+        self._set_catch_up(not self._joined or lr.overdue_steps() >= CATCH_UP_STEPS)
 
     def _absorb_pending(self) -> None:
         """Once per control step: validate and use the newest message of each sender."""
@@ -519,7 +592,8 @@ class Learner(Node):
                 'poses_rejected': self.poses_rejected,
                 'own_name_rejected': self.own_name_rejected,
                 'pbest_superseded': self.pbest_superseded,
-                'flood_senders': sorted(self.flood_senders)}
+                'flood_senders': sorted(self.flood_senders),
+                'catch_ups': self.catch_ups}
 
     def _bridge_lost(self, why: str) -> None:
         it = self.learner.agent.iteration

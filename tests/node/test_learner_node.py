@@ -74,17 +74,23 @@ class FakeBridge:
         return self.cmds[-1]
 
 
-@pytest.fixture
-def learner(rclpy_context, tmp_path, request):
-    settings = {**SHORT, **getattr(request, 'param', {})}
+def start_learner(context, out: Path, settings: dict) -> tuple[Learner, threading.Thread]:
+    """robot_0's learner with SHORT and ``settings``, running in a thread; keys_file
+    'write': a keys file for two robots is written into ``out`` first."""
+    settings = {**SHORT, **settings}
     if settings.get('keys_file') == 'write':
-        settings['keys_file'] = str(auth.write_keys_file(tmp_path / 'keys.txt',
-                                                         auth.generate_keys(2)))
+        settings['keys_file'] = str(auth.write_keys_file(out / 'keys.txt', auth.generate_keys(2)))
     overrides = [Parameter(k, value=v) for k, v in settings.items()]
-    overrides.append(Parameter('output_dir', value=str(tmp_path)))
-    node = Learner(context=rclpy_context, namespace='/robot_0', parameter_overrides=overrides)
+    overrides.append(Parameter('output_dir', value=str(out)))
+    node = Learner(context=context, namespace='/robot_0', parameter_overrides=overrides)
     thread = threading.Thread(target=node.run, daemon=True)
     thread.start()
+    return node, thread
+
+
+@pytest.fixture
+def learner(rclpy_context, tmp_path, request):
+    node, thread = start_learner(rclpy_context, tmp_path, getattr(request, 'param', {}))
     yield node, thread, tmp_path
     node.done = True
     thread.join(timeout=5)
@@ -173,6 +179,65 @@ def test_a_flood_is_latest_only_and_counted(learner, rclpy_context):
     assert 1 in node.learner.latest                  # the newest one was used
     assert bridge.spin_until(lambda: bridge.status and list(bridge.status[-1].flood_senders)
                              == ['robot_1'], 10)
+
+
+def test_catch_up_reader_brings_what_the_hot_reader_cannot(rclpy_context, tmp_path):
+    """The learner's own /swarm/pbest reader is best effort and gets no history: a robot's
+    message sent before the learner started reaches it through the catch-up reader, which
+    is open until the first wait is over and again when a wait runs long. Twins of one
+    message (both readers) and history are not counted as replays or supersessions."""
+    from rclpy.serialization import serialize_message
+    keys = auth.generate_keys(2)
+    auth.write_keys_file(tmp_path / 'keys.txt', keys)
+    signer = auth.Signer(keys['robot_1'])
+
+    def robot_1(iteration: int, final: bool) -> bytes:
+        msg = PersonalBests(robot='robot_1', robot_index=1, iteration=iteration, round=0,
+                            final=final)
+        c = Candidate(particle=1, born=0, is_pbest=True, count=1, mean=0.5, m2=0.0)
+        c.position = [0.0] * 24
+        msg.candidates = [c]
+        return sign_pbest(bytes(serialize_message(msg)), signer)
+
+    bridge = FakeBridge(rclpy_context)
+    bridge.pbest_pub.publish(robot_1(0, False))          # before the learner exists
+    node, thread = start_learner(rclpy_context, tmp_path, {
+        'auth': True, 'keys_file': str(tmp_path / 'keys.txt'),
+        'learning.barrier_timeout_s': 8.0})
+    try:
+        assert node.catch_up_sub is not None and node.catch_ups == 1
+        assert bridge.spin_until(lambda: bridge.node.count_subscribers('/robot_0/proximity') > 0)
+        # Matching the new reader takes a moment (longer under load): the history comes then.
+        assert bridge.spin_until(lambda: 1 in node._pending, 30)
+        k = 0
+        while node.learner.phase != 'final_wait' and k < 40:
+            bridge.step(k)
+            k += 1
+        # The first barrier was met by robot_1's early message (no timeout, not stale),
+        # and with that wait over the catch-up reader was closed.
+        assert node.learner.phase == 'final_wait' and not node.learner.stale
+        assert 1 in node.learner.latest and node.catch_up_sub is None
+        # robot_1 says nothing final: once the wait is CATCH_UP_STEPS past the exchange
+        # time, the catch-up reader is open again.
+        while node.catch_up_sub is None and k < 60:
+            bridge.step(k)
+            k += 1
+        assert node.catch_up_sub is not None and node.catch_ups == 2
+        assert node.learner.phase == 'final_wait'
+        bridge.pbest_pub.publish(robot_1(0, True))       # its final word, now to both readers
+        while node.learner.phase == 'final_wait' and k < 120:
+            bridge.step(k)
+            k += 1
+        assert node.learner.phase != 'final_wait' and not node.learner.stale
+        assert node.learner.latest[1].final and node.catch_up_sub is None
+        bridge.spin_until(lambda: False, 0.5)            # late twins, if any
+        r = node.rejections()
+        assert (r['messages_rejected'], r['pbest_replayed'], r['pbest_superseded']) == (0, 0, 0), r
+    finally:
+        node.done = True
+        thread.join(timeout=5)
+        node.close()
+        node.destroy_node()
 
 
 @pytest.mark.parametrize('args,text', [

@@ -54,6 +54,7 @@ from .stats import RunningStats
 
 PHASES = ('evaluating', 'waiting', 'final_wait', 'pool_test', 'pool_wait', 'final_test', 'done',
           'deploy')   # see above
+WAIT_PHASES = ('waiting', 'final_wait', 'pool_wait')   # waiting for the neighbours' messages
 
 
 @dataclass
@@ -269,6 +270,7 @@ class RobotLearner:
         self.latest: dict[int, ShareMessage] = {}
         self.round_msgs: dict[tuple[int, int], dict[int, ShareMessage]] = {}
         self.stale: set[int] = set()
+        self.waits_completed = 0       # waits for the neighbours this object saw end
         self.rejected = 0
         self.poses: dict[float, np.ndarray] = {}   # time -> (N, 2) positions
         self.wait_start_time = 0.0
@@ -358,10 +360,12 @@ class RobotLearner:
         if self.phase == 'waiting':
             if not self._barrier_ready():
                 return 0.0, 0.0
+            self.waits_completed += 1
             self._finish_round()
         if self.phase == 'final_wait':
             if not self._final_ready():
                 return 0.0, 0.0
+            self.waits_completed += 1
             self._start_pool()
         if self.phase == 'pool_test' and self._idle_left > 0:
             if self._idle_fresh and self._off_grid():
@@ -374,6 +378,7 @@ class RobotLearner:
         if self.phase == 'pool_wait':
             if not self._pool_ready():
                 return 0.0, 0.0
+            self.waits_completed += 1
             self._choose_from_pool()
         if self.phase in ('evaluating', 'pool_test', 'final_test'):
             if self.cycle.fresh and self._off_grid():
@@ -453,6 +458,14 @@ class RobotLearner:
 
     def _waited_steps(self) -> int:
         return self.step - self.wait_start_step
+
+    def overdue_steps(self) -> int:
+        """Steps a wait for neighbours has lasted beyond the exchange time (0 when not
+        waiting, or not yet that long): how far behind the others' messages are."""
+        if self.phase not in WAIT_PHASES:
+            return 0
+        c = self.config
+        return max(0, self._waited_steps() - steps_for(c.exchange_s, c.control_period))
 
     def _have_round_message(self, sender: int, key: tuple[int, int]) -> bool:
         if sender in self.round_msgs.get(key, {}):

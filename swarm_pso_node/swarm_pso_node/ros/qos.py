@@ -15,15 +15,24 @@ COMMAND_QOS = SENSOR_QOS
 PBEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4,
                        reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# The reader needs a deep history: the topic has no key, so KEEP_LAST counts samples of
-# all writers together and depth 1 would drop one of two robots' messages that arrive
-# between two takes (a barrier would then time out). 4096: under a flood of 35k msg/s a
-# robot's message stays ~0.1 s in the history before newer ones push it out, longer
-# than a learner on a loaded 2-core machine is kept from running (with 256, ~7 ms, the
-# swarm's messages were lost and robots went stale); learners re-send while waiting too.
+# A reader that wants every message (tools, the bag recorder, a learner catching up)
+# needs a deep history: the topic has no key, so KEEP_LAST counts samples of all writers
+# together and depth 1 would drop one of two robots' messages that arrive between two
+# takes. 4096: under a flood of 35k msg/s a robot's message stays ~0.1 s in the history
+# before newer ones push it out, longer than a learner on a loaded 2-core machine is kept
+# from running (with 256, ~7 ms, the swarm's messages were lost and robots went stale).
 PBEST_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4096,
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A learner's own reader: best effort, so a flood costs its middleware no
+# acknowledgements and re-sends (a reliable reader made a 35k msg/s flood slow a smoke
+# run about 2x; best effort about 1.3x, docs/architecture.md section 9). A best-effort
+# reader gets no history of the writers, and what it loses is not re-sent: a learner
+# that is behind (starting, resuming, or waiting longer than it should) opens a second,
+# PBEST_SUB_QOS reader until it has caught up (learner_node.py, catch-up reader).
+PBEST_HOT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4096,
+                           reliability=ReliabilityPolicy.BEST_EFFORT,
+                           durability=DurabilityPolicy.VOLATILE)
 
 # Status topics: latest value for late joiners (tools, tests).
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,

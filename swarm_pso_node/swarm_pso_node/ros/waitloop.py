@@ -70,6 +70,13 @@ class WaitLoop:
             self._due[id(sub)] = 0.0
         self._wait_set = None
 
+    def remove(self, sub: Subscription) -> None:
+        """Stop taking ``sub``'s messages (the caller then destroys it)."""
+        self._subs = [entry for entry in self._subs if entry[0] is not sub]
+        self._interval.pop(id(sub), None)
+        self._due.pop(id(sub), None)
+        self._wait_set = None
+
     def add_service(self, srv: Service, min_interval_s: float = 0.0) -> None:
         """Serve ``srv`` from this loop: its callback runs inside ``spin_once``. With
         ``min_interval_s`` the loop's services are waited on at most that often (a request
