@@ -24,12 +24,11 @@ PBEST_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4,
 PBEST_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4096,
                            reliability=ReliabilityPolicy.RELIABLE,
                            durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# A learner's own reader: best effort, so a flood costs its middleware no
-# acknowledgements and re-sends (a reliable reader made a 35k msg/s flood slow a smoke
-# run about 2x; best effort about 1.3x, docs/architecture.md section 9). A best-effort
-# reader gets no history of the writers, and what it loses is not re-sent: a learner
-# that is behind (starting, resuming, or waiting longer than it should) opens a second,
-# PBEST_SUB_QOS reader until it has caught up (learner_node.py, catch-up reader).
+# A learner's own reader: best effort, so a flood's samples cost no acknowledgements or
+# repairs (a 35k msg/s flood slowed a smoke run 2.3-2.7x with a reliable reader, 1.5-1.7x
+# with this one; docs/architecture.md section 9.2). It gets none of the
+# writers' history and what it loses is not repaired: a learner that is behind opens a
+# PBEST_SUB_QOS reader as well until it has caught up (learner_node.py, catch-up reader).
 PBEST_HOT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4096,
                            reliability=ReliabilityPolicy.BEST_EFFORT,
                            durability=DurabilityPolicy.VOLATILE)
