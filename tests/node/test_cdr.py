@@ -119,9 +119,12 @@ def test_signed_pbest_has_seq_and_tag_where_rclpy_puts_them():
         assert seq == back.seq and bytes(back.auth) == signed[tag_at:tag_at + 32]
         v = auth.Verifier(keys)
         assert v.check('robot_2', seq, signed, tag_at) is None
-        # The same content serialised by rclpy with these fields verifies too.
+        # Serialised again by rclpy, the header parses to the same seq and tag place. (Its
+        # bytes need not verify: rclpy's serialiser leaves alignment padding as it finds
+        # it in memory, seen as 2 differing bytes in about 1 of 25 re-serialisations.)
         again = bytes(serialize_message(back))
-        assert auth.Verifier(keys).check('robot_2', seq, again, tag_at) is None
+        assert parse_pbest_header(again)[6:] == (seq, tag_at)
+        assert again[tag_at:tag_at + 32] == signed[tag_at:tag_at + 32]
         changed = bytearray(signed)
         changed[-8] ^= 1                                  # a bit of the last candidate's m2
         assert auth.Verifier(keys).check('robot_2', seq, bytes(changed), tag_at) == 'bad tag'

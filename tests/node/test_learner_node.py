@@ -43,6 +43,9 @@ class FakeBridge:
         self.status: list[LearnerStatus] = []
         self.node.create_subscription(TwistStamped, '/robot_0/cmd_vel', self.cmds.append, COMMAND_QOS)
         self.node.create_subscription(PersonalBests, '/swarm/pbest', self._pbest, PBEST_SUB_QOS)
+        self.pbest_raw: list[bytes] = []      # every /swarm/pbest message, as received
+        self.node.create_subscription(PersonalBests, '/swarm/pbest', self.pbest_raw.append,
+                                      PBEST_SUB_QOS, raw=True)
         self.node.create_subscription(LearnerStatus, '/robot_0/status', self.status.append, STATUS_QOS)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
@@ -423,11 +426,11 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     # What the learner itself sends arrives as it was signed and verifies under its key,
     # with growing seq. Other robot_0 publishers in this domain (learner processes of
     # earlier tests, with their own keys) are told apart by the learner's own record of
-    # what it published.
-    def signed() -> list:
-        own = list(node._sent)
-        return [m for m in bridge.pbests if m.seq >= started_ns
-                and bytes(serialize_message(m)) in own]
+    # what it published. Compared as received: a re-serialised message can differ from
+    # the sent bytes in its alignment padding (seen: 2 of 332 bytes, about 1 run in 25).
+    def signed() -> list[bytes]:
+        own = set(node._sent)
+        return [raw for raw in bridge.pbest_raw if raw in own]
     k = 4
     while len(signed()) < 2 and k < 400 and not node.done:
         bridge.step(k)
@@ -436,7 +439,7 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     sent = signed()
     assert len(sent) >= 2, 'the learner shared nothing signed'
     v = auth.Verifier(keys)
-    for m in sent:
-        data = bytes(serialize_message(m))
-        *_, seq, tag_at = parse_pbest_header(data)
-        assert seq == m.seq and v.check('robot_0', seq, data, tag_at) is None
+    for data in sent:
+        robot, *_, seq, tag_at = parse_pbest_header(data)
+        assert robot == 'robot_0' and seq >= started_ns
+        assert v.check('robot_0', seq, data, tag_at) is None
