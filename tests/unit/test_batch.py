@@ -10,7 +10,7 @@ import helpers
 
 from sim_bridge.arena import Arena, ArenaConfig
 from sim_bridge.batch import ArenaSpec, BatchCycle, BatchWorld, check_supported, run_batch
-from sim_bridge.batch.world import OVERLAP_TOLERANCE
+from sim_bridge.batch.world import _VERLET_SKIN, DENSE_MAX_ROBOTS, OVERLAP_TOLERANCE
 from swarm_pso_node.learning import experiment
 from swarm_pso_node.learning.evaluation import EvaluationCycle
 from swarm_pso_node.learning.robot_profile import load_profile
@@ -308,6 +308,27 @@ def test_an_arena_moves_the_same_alone_and_in_a_batch() -> None:
     for k in (0, 3, 7, 11):
         alone = drive([specs[k]], 5, 300)
         assert np.array_equal(together[5 * k:5 * k + 5], alone), k
+
+
+def test_grid_pairs_do_not_depend_on_when_the_list_was_built() -> None:
+    """Above DENSE_MAX_ROBOTS the pairs come from a Verlet list, rebuilt once any robot
+    of the batch has moved half the skin. A robot's contact pushes are summed in pair
+    order, so the pairs and their order must be the same whenever the list was built:
+    otherwise the other runs of a batch change this run's rounding (10-robot runs of
+    ``scripts/liars`` differed between --workers 1 and 3)."""
+    w = world(DENSE_MAX_ROBOTS + 4, side=0.8, arenas=3)
+    assert not w.dense
+    rng = np.random.default_rng(5)
+    for _ in range(20):
+        w._verlet = None
+        w._pairs(w.reach)                                # the list, built here
+        step = 0.2 * _VERLET_SKIN                        # |move| < half the skin: kept
+        w.pos = w.pos + step * (rng.uniform(-1, 1, w.m) + 1j * rng.uniform(-1, 1, w.m))
+        kept = w._pairs(w.reach)
+        w._verlet = None
+        rebuilt = w._pairs(w.reach)
+        for x, y in zip(kept, rebuilt):
+            assert np.array_equal(x, y)
 
 
 @pytest.mark.parametrize('n', [200, 1000])

@@ -273,7 +273,13 @@ class BatchWorld:
         within_run = np.arange(total) - np.repeat(np.cumsum(count) - count, count)
         j = order[np.repeat(lo, count) + within_run]
         keep = a != j
-        return a[keep], j[keep]          # a is already sorted (robots in row order)
+        a, j = a[keep], j[keep]
+        # Sorted by (a, j), not by cell: the list is rebuilt when any robot of the batch
+        # has moved far, and the contact pushes of a robot are summed in pair order, so
+        # an order that depended on the cells at the rebuild would let other runs of the
+        # batch change this run's rounding (seen: 10-robot runs differed with --workers).
+        order = np.lexsort((j, a))
+        return a[order], j[order]
 
     # ------------------------------------------------------------------ sensing
     def sense(self, ir_noise: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
