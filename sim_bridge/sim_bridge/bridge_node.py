@@ -624,7 +624,7 @@ class SimBridge(Node):
 def main(args: Optional[list[str]] = None) -> int:
     """Console script ``bridge``: exit 0 on limits and signals, 2 on a bad configuration."""
     return run_node('sim_bridge', SimBridge, SimBridge.run, cleanup=SimBridge.close,
-                    config_errors=(ConfigError,), args=args)
+                    config_errors=(ConfigError,), args=args, own_signals=True)
 
 
 if __name__ == '__main__':

@@ -161,7 +161,7 @@ def _cleanup(node: Responder) -> None:
 
 def main(args: Optional[list[str]] = None) -> int:
     return run_node('responder', Responder, Responder.spin, cleanup=_cleanup,
-                    config_errors=(ValueError,), args=args)
+                    config_errors=(ValueError,), args=args, own_signals=True)
 
 
 if __name__ == '__main__':

@@ -721,7 +721,7 @@ def _cleanup(node: Learner) -> None:
 
 def main(args: list[str] | None = None) -> int:
     return run_node('learner', Learner, Learner.run, cleanup=_cleanup,
-                    config_errors=(ConfigError,), args=args)
+                    config_errors=(ConfigError,), args=args, own_signals=True)
 
 
 if __name__ == '__main__':

@@ -50,6 +50,11 @@ class FakeBridge:
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
 
+    def learner_hears_pbest(self) -> bool:
+        """pbest_pub is matched with the learner's two /swarm/pbest readers (its hot one
+        and the catch-up one it holds until its first wait is over) besides our two."""
+        return self.pbest_pub.get_subscription_count() >= 4
+
     def _pbest(self, msg: PersonalBests) -> None:
         if msg.robot == 'robot_0':
             self.pbests.append(msg)
@@ -138,7 +143,7 @@ def test_lockstep_answers_share_candidates_and_finish(learner, rclpy_context):
 def test_lying_neighbours_are_rejected_and_counted(learner, rclpy_context):
     node, thread, _ = learner
     bridge = FakeBridge(rclpy_context)
-    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1)
+    assert bridge.spin_until(bridge.learner_hears_pbest)
     bad = PersonalBests(robot='robot_1', robot_index=1, iteration=0, round=0, final=True)
     c = Candidate(particle=1, born=0, is_pbest=True, count=1, mean=float('nan'), m2=0.0)
     c.position = [0.0] * 24
@@ -168,7 +173,7 @@ def test_lying_neighbours_are_rejected_and_counted(learner, rclpy_context):
 def test_a_flood_is_latest_only_and_counted(learner, rclpy_context):
     node, thread, _ = learner
     bridge = FakeBridge(rclpy_context)
-    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1)
+    assert bridge.spin_until(bridge.learner_hears_pbest)
     bridge.step(0)
     msg = PersonalBests(robot='robot_1', robot_index=1, iteration=0, round=0)
     c = Candidate(particle=1, born=0, is_pbest=True, count=1, mean=0.5, m2=0.0)
@@ -389,7 +394,7 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     keys = auth.load_keys_file(out / 'keys.txt')
     bridge = FakeBridge(rclpy_context)
     # Both directions matched (the learner's publisher too: what it signs is read below).
-    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/swarm/pbest') > 1
+    assert bridge.spin_until(lambda: bridge.learner_hears_pbest()
                              and bridge.node.count_publishers('/swarm/pbest') > 1, 30)
     cmd = bridge.step(0)
     stamp = struct.pack('<iI', cmd.header.stamp.sec, cmd.header.stamp.nanosec)

@@ -200,9 +200,11 @@ node = rclpy.create_node("forger")
 pbest = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)
 cmd = node.create_publisher(TwistStamped, "/robot_0/cmd_vel", COMMAND_QOS)
 # The swarm waits paused until every learner and the bridge have matched the forger's
-# publishers; then the forger resumes it (no race between its start and a short run).
+# publishers (each paused learner has two /swarm/pbest readers: its hot one and the
+# catch-up one it holds until its first wait is over); then the forger resumes it (no
+# race between its start and a short run).
 deadline = time.monotonic() + 120
-while time.monotonic() < deadline and (pbest.get_subscription_count() < 3
+while time.monotonic() < deadline and (pbest.get_subscription_count() < 6
                                        or cmd.get_subscription_count() < 1):
     time.sleep(0.05)
 pause = node.create_client(SetBool, "/bridge/pause")

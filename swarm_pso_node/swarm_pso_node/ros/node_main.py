@@ -14,6 +14,7 @@ launcher judges a learner by its final record, not by a teardown exit code.
 from __future__ import annotations
 
 import faulthandler
+import signal
 import sys
 from typing import Callable, TypeVar
 
@@ -22,6 +23,9 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
                               ParameterException)
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
+from rclpy.signals import SignalHandlerOptions
+
+from . import waitloop
 
 TEARDOWN_S = 5.0
 PARAMETER_ERRORS = (InvalidParameterValueException, InvalidParameterTypeException,
@@ -41,14 +45,24 @@ class NodeExit(Exception):
 def run_node(prog: str, make: Callable[[], N], run: Callable[[N], int | None], *,
              cleanup: Callable[[N], None] | None = None,
              config_errors: tuple[type[BaseException], ...] = (),
-             args: list[str] | None = None) -> int:
-    """Create the node with ``make``, call ``run(node)``, always clean up and destroy it."""
+             args: list[str] | None = None, own_signals: bool = False) -> int:
+    """Create the node with ``make``, call ``run(node)``, always clean up and destroy it.
+
+    ``own_signals`` (nodes whose ``run`` is a ``WaitLoop`` with bounded waits): SIGINT and
+    SIGTERM only ask the wait loop to stop (``waitloop.request_stop``), and this thread
+    then tears down alone. With rclpy's handlers, rclpy's signal thread shuts the
+    context down while this one destroys the node: the learner died of SIGSEGV in
+    ``destroy_publisher`` or ``_logging_fini`` in 1-3 of 100 signals under a CPU hog."""
     try:
-        rclpy.init(args=args)
+        rclpy.init(args=args, signal_handler_options=(
+            SignalHandlerOptions.NO if own_signals else SignalHandlerOptions.ALL))
     except Exception as exc:  # noqa: BLE001 - rcl reports bad --ros-args / params files this way
         print(f'{prog}: error: invalid arguments or parameters file: {exc}'.splitlines()[0],
               file=sys.stderr)
         return 2
+    if own_signals:
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda _sig, _frame: waitloop.request_stop())
     node: N | None = None
     code = 0
     try:

@@ -26,6 +26,16 @@ from rclpy.service import Service
 from rclpy.signals import SignalHandlerGuardCondition
 from rclpy.subscription import Subscription
 
+_stop_requested = False   # set by a node's own signal handler (node_main, own_signals)
+
+
+def request_stop() -> None:
+    """Make every WaitLoop.spin_once raise KeyboardInterrupt from now on (signal-safe:
+    it only sets a flag; a wait in progress ends at its timeout)."""
+    global _stop_requested
+    _stop_requested = True
+
+
 SERVICE_POLL_S = 0.05     # parameter/type-description services and /clock: latency bound
 RCLPY_VERSION = '7.1.6'   # the rclpy this module's private API use was checked against
 PRIVATE_API = ('rclpy.impl.implementation_singleton.rclpy_implementation.WaitSet',
@@ -108,8 +118,11 @@ class WaitLoop:
     def spin_once(self, timeout_s: float) -> int:
         """Wait up to ``timeout_s`` for messages, dispatch all that are ready.
 
-        Returns the number of messages handled; raises KeyboardInterrupt on SIGINT.
+        Returns the number of messages handled; raises KeyboardInterrupt on SIGINT (or
+        once ``request_stop`` was called).
         """
+        if _stop_requested:
+            raise KeyboardInterrupt
         if self._wait_set is None:
             self._build()
         ws = self._wait_set
@@ -135,7 +148,8 @@ class WaitLoop:
                 ws.add_service(srv.handle)
         ws.add_guard_condition(self._sigint.handle)
         ws.wait(int(timeout_s * 1e9) if timeout_s >= 0 else -1)
-        if self._sigint.handle.pointer in ws.get_ready_entities('guard_condition'):
+        if (_stop_requested
+                or self._sigint.handle.pointer in ws.get_ready_entities('guard_condition')):
             raise KeyboardInterrupt
         handled = 0
         for ptr in ws.get_ready_entities('subscription'):
