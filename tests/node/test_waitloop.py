@@ -61,3 +61,45 @@ def test_no_other_module_uses_private_rclpy() -> None:
             if pattern.search(path.read_text()):
                 offenders.append(str(path.relative_to(ROOT)))
     assert offenders == [], f'private rclpy API outside waitloop.py: {offenders}'
+
+
+def test_a_handler_may_remove_and_destroy_another_ready_subscription(rclpy_context) -> None:
+    """The learner closes its catch-up reader from the proximity handler; when both were
+    ready in one wake-up, the loop used to take from the destroyed one (RCLError
+    "subscription pointer is invalid", seen once in a hand-over run)."""
+    import time
+    from rclpy.qos import QoSProfile
+    node = Node('waitloop_remove_probe', context=rclpy_context)
+    try:
+        qos = QoSProfile(depth=10)
+        pub = node.create_publisher(String, '/waitloop_remove', qos)
+        loop = waitloop.WaitLoop(node)
+        got: dict[str, int] = {'a': 0, 'b': 0}
+        subs = {}
+
+        def on_a(_data: bytes) -> None:
+            got['a'] += 1
+            if 'b' in subs:
+                loop.remove(subs['b'])
+                node.destroy_subscription(subs.pop('b'))
+
+        def on_b(_data: bytes) -> None:
+            got['b'] += 1
+        # b is registered after a, so within one wake-up a's handler runs first.
+        loop.add(node.create_subscription(String, '/waitloop_remove', lambda _m: None, qos,
+                                          raw=True), on_a)
+        subs['b'] = node.create_subscription(String, '/waitloop_remove', lambda _m: None, qos,
+                                             raw=True)
+        loop.add(subs['b'], on_b)
+        deadline = time.monotonic() + 10
+        while pub.get_subscription_count() < 2 and time.monotonic() < deadline:
+            time.sleep(0.01)
+        for _ in range(3):
+            pub.publish(String(data='x'))
+        time.sleep(0.2)                       # both subscriptions hold messages now
+        while got['a'] < 3 and time.monotonic() < deadline:
+            loop.spin_once(0.1)
+        assert got['a'] == 3 and 'b' not in subs
+        loop.destroy()
+    finally:
+        node.destroy_node()

@@ -81,8 +81,10 @@ class WaitLoop:
         self._wait_set = None
 
     def remove(self, sub: Subscription) -> None:
-        """Stop taking ``sub``'s messages (the caller then destroys it)."""
+        """Stop taking ``sub``'s messages (the caller then destroys it). Safe from a
+        handler: the rest of this ``spin_once`` skips it even if it was ready."""
         self._subs = [entry for entry in self._subs if entry[0] is not sub]
+        self._by_ptr.pop(sub.handle.pointer, None)
         self._interval.pop(id(sub), None)
         self._due.pop(id(sub), None)
         self._wait_set = None
@@ -153,7 +155,10 @@ class WaitLoop:
             raise KeyboardInterrupt
         handled = 0
         for ptr in ws.get_ready_entities('subscription'):
-            sub, handler, limit, with_info = self._by_ptr[ptr]
+            entry = self._by_ptr.get(ptr)
+            if entry is None:
+                continue                           # removed by a handler of this spin
+            sub, handler, limit, with_info = entry
             if self._due:
                 interval = self._interval.get(id(sub))
                 if interval is not None:
