@@ -55,7 +55,7 @@ from .ros.convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learning import experiment
 from .learning.controller import controller_dimension
 from .learning.drive import wheels_to_twist
-from .learning.learner import WAIT_PHASES, RobotLearner
+from .learning.learner import RobotLearner
 from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, load_controller,
                                read_records, save_checkpoint)
 from .learning.robot_profile import load_profile
