@@ -17,6 +17,8 @@ import signal
 import subprocess
 from pathlib import Path
 
+import pytest
+
 from test_run_swarm import (ROOT, _Pause, _finish, _gone, _kill_launchers,  # noqa: F401
                             _launch, _learner_pids, _records, _wait_for, _env)
 
@@ -68,6 +70,9 @@ class _Status:
         self.node.destroy_node()
 
 
+# Its waits add up to more than pytest.ini's 300 s under heavy load (a reference run, then
+# the faulted one with waits of 180 + 300 + 600 s): the timeout covers them.
+@pytest.mark.timeout(1500)
 def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     # The reference: the same run without the fault.
     ref = tmp_path / 'ref'

@@ -213,15 +213,26 @@ def test_recorded_bag_of_a_run(tmp_path, ros_env):
     for topic, type_name in EXPECTED_TOPICS.items():
         assert listed.get(topic, ('', 0))[0] == type_name, (topic, info.stdout)
         assert {name for name, _ in decoded[topic]} == {type_name}
-    steps = json.loads((out / 'summary.json').read_text())['bridge']['steps']
+    bridge = json.loads((out / 'summary.json').read_text())['bridge']
+    steps = bridge['steps']
     assert steps > 100
-    print(f'bridge steps {steps};', {t: c for t, (_, c) in sorted(listed.items())})
+    print(f'bridge steps {steps}, timeouts {bridge["timeouts"]};',
+          {t: c for t, (_, c) in sorted(listed.items())})
     for k in range(3):
         # The recorder subscribed before the nodes existed: the bridge's readings of
         # every step are there (re-sends add duplicates, hence the set).
-        seen = {m.step for _, m in decoded[f'/robot_{k}/proximity']}
+        readings = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec: m.step
+                    for _, m in decoded[f'/robot_{k}/proximity']}
+        seen = set(readings.values())
         assert len(seen) >= 0.9 * steps and max(seen) <= steps, (k, len(seen), steps)
-        assert len(decoded[f'/robot_{k}/cmd_vel']) >= 0.9 * steps
+        commands = {m.header.stamp.sec * 10**9 + m.header.stamp.nanosec
+                    for _, m in decoded[f'/robot_{k}/cmd_vel']}
+        # Every command answers a recorded reading. One per step only if the bridge never
+        # stepped on without an answer: on a heavily loaded machine a robot can miss its
+        # step deadline, go stale and be stepped without (bridge 'timeouts').
+        assert commands and commands <= set(readings), k
+        if bridge['timeouts'] == 0:
+            assert len(commands) >= 0.9 * steps, (k, len(commands), steps)
     assert decoded['/swarm/pbest'] and all(m.candidates for _, m in decoded['/swarm/pbest'])
 
 

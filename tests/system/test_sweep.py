@@ -76,6 +76,7 @@ def ray_head():
         shutil.rmtree(temp, ignore_errors=True)
 
 
+@pytest.mark.timeout(1300)     # two sweeps of up to 600 s each under heavy load
 def test_pool_and_ray_cluster_give_identical_results(tmp_path: Path, ray_head: str) -> None:
     pool = _sweep(str(SPEC), '--out', str(tmp_path / 'pool'), '--workers', '2')
     assert pool.returncode == 0, pool.stderr
