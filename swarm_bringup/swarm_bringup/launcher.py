@@ -114,7 +114,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--live', nargs='?', type=int, const=live.DEFAULT_PORT, metavar='PORT',
                     help=f'serve the run to Foxglove on ws://HOST:PORT (default port '
                          f'{live.DEFAULT_PORT}; layout viz/foxglove_layout.json, '
-                         'docs/live-view.md); needs --engine ros')
+                         'docs/live-view.md)')
     ap.add_argument('--live-host', default=live.DEFAULT_HOST, metavar='HOST',
                     help=f'listen address of --live (default {live.DEFAULT_HOST})')
     ap.add_argument('--force', action='store_true',
@@ -170,9 +170,6 @@ def _check_arguments(a: argparse.Namespace) -> None:
     if a.record is not None and a.engine != 'ros':
         raise Refused('--record records the DDS topics; it needs --engine ros')
     if a.live is not None:
-        if a.engine != 'ros':
-            raise Refused('--live serves the DDS topics of a run; it needs --engine ros '
-                          '(in-process and batch runs: the swarm_bringup.live API)')
         _check_port(a.live_host, a.live)
     if a.engine == 'batch' and (a.resume or a.deploy):
         raise Refused('the batch engine runs whole experiments; --resume and --deploy need '
@@ -630,7 +627,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if p.engine != 'ros':
         if p.args.resume:
             run.mark_resume(p.out, p.exp['robots'])
-        return run.main([p.engine, str(p.out)] + (['--resume'] if p.args.resume else []))
+        live_args = ([] if p.args.live is None else
+                     ['--live', str(p.args.live), '--live-host', p.args.live_host])
+        return run.main([p.engine, str(p.out)] + (['--resume'] if p.args.resume else [])
+                        + live_args)
     return supervise(p)
 
 

@@ -134,7 +134,7 @@ class LiveView:
         activations ((N, S) in [0, 1], optional). Sent if the throttle allows and someone
         listens; returns whether it was sent."""
         now = time.monotonic() if now is None else now
-        if now < self._next or not self.scene.has_sinks():
+        if not self.due(now):
             return False
         self._next = now + self.period
         from foxglove.messages import (FrameTransform, FrameTransforms, Quaternion,
@@ -155,6 +155,12 @@ class LiveView:
             for n, (x, y, th) in zip(self.names, p.tolist())]))
         self.scenes_sent += 1
         return True
+
+    def due(self, now: Optional[float] = None) -> bool:
+        """Whether ``poses`` would send a scene now (the throttle allows, someone listens):
+        a per-step caller asks this first and builds nothing in between."""
+        now = time.monotonic() if now is None else now
+        return now >= self._next and self.scene.has_sinks()
 
     def status(self, robot: str, phase: str, neighbours: Iterable[str] = ()) -> None:
         """A robot's phase (body colour) and current neighbourhood (links)."""
@@ -262,13 +268,7 @@ def learner_hook(view: LiveView) -> Callable[[float, Any, Any, Sequence[Any]], N
     """A per-step hook for engines that hold the learners in-process
     (``run_in_process(..., on_step=learner_hook(view))``): poses and IR of the step, and
     each learner's phase and neighbours (``RobotLearner.phase``, ``.neighbours``)."""
-    names = view.names
-
-    def hook(sim_time: float, poses: Any, proximity: Any, learners: Sequence[Any]) -> None:
-        for k, lr in enumerate(learners[:len(names)]):
-            view.status(names[k], lr.phase, [names[j] for j in lr.neighbours if j < len(names)])
-        view.poses(sim_time, poses, proximity)
-    return hook
+    return EngineFeed(view).in_process_step
 
 
 def _kv(key: str, value: str):
@@ -282,17 +282,59 @@ def _finite(d: dict[str, Any]) -> dict[str, Any]:
             if not (isinstance(v, float) and not math.isfinite(v))}
 
 
-class RecordTail:
-    """The series of a run folder (any engine): reads each robot's new ``robot_<k>.jsonl``
-    lines and feeds ``LiveView.evaluation`` (per evaluation of each iteration record) and
-    ``LiveView.swarm`` (per iteration: best and mean estimate, diversity)."""
+class SeriesFeed:
+    """Records -> series: ``feed`` one robot's record (an iteration record: one
+    ``LiveView.evaluation`` per fitness sample, and the robot's neighbours; a final
+    record: a log line), ``flush`` the swarm series of every iteration all robots wrote
+    (best and mean estimate, diversity). Any engine's records (``robot_<k>.jsonl``)."""
+
+    def __init__(self, names: Sequence[str]) -> None:
+        self.n = len(names)
+        self.per_iter: dict[int, dict[str, dict]] = {}
+        self.sent_iter = -1
+
+    def feed(self, view: LiveView, name: str, rec: dict[str, Any]) -> None:
+        if rec.get('type') == 'iteration':
+            it = int(rec['iteration'])
+            best = rec.get('best_estimate', float('nan'))
+            if rec.get('neighbours') is not None:     # the links, where no status says them
+                view.status(name, view.phase.get(name, ''), rec['neighbours'])
+            for f in rec.get('fitness_samples') or []:
+                view.evaluation(name, float(rec.get('sim_time', 0.0)), float(f), it,
+                                float('nan') if best is None else float(best))
+            self.per_iter.setdefault(it, {})[name] = rec
+        elif rec.get('type') == 'final':
+            view.log(f"{name}: final test done, mean "
+                     f"{np.mean(rec.get('samples') or [float('nan')]):.3f}", name=name)
+
+    def flush(self, view: LiveView, rtf: float = float('nan')) -> None:
+        # An iteration is complete once every robot wrote it (or a later one exists).
+        for it in sorted(self.per_iter):
+            recs = self.per_iter[it]
+            if it <= self.sent_iter or (len(recs) < self.n and max(self.per_iter) == it):
+                continue
+            ests = [float(r['best_estimate']) for r in recs.values()
+                    if r.get('best_estimate') is not None]
+            pb = [float(p['pbest_mean']) for r in recs.values()
+                  for p in r.get('particles', []) if p.get('pbest_mean') is not None]
+            div = [r['swarm_diversity'] for r in recs.values() if r.get('swarm_diversity')]
+            d = max(div, key=lambda x: x.get('pbests', 0))['euclidean'] if div else float('nan')
+            view.swarm(max(float(r.get('sim_time', 0.0)) for r in recs.values()), it,
+                       max(ests) if ests else float('nan'),
+                       float(np.mean(pb or ests)) if (pb or ests) else float('nan'), d, rtf)
+            self.sent_iter = it
+            del self.per_iter[it]
+
+
+class RecordTail(SeriesFeed):
+    """The series of a run folder (any engine, any process): reads each robot's new
+    ``robot_<k>.jsonl`` lines and feeds them (``SeriesFeed``)."""
 
     def __init__(self, folder: str | Path, names: Sequence[str]) -> None:
+        super().__init__(names)
         self.paths = {n: Path(folder) / f'{n}.jsonl' for n in names}
         self.offsets = {n: 0 for n in names}
         self.partial = {n: '' for n in names}
-        self.per_iter: dict[int, dict[str, dict]] = {}
-        self.sent_iter = -1
 
     def poll(self, view: LiveView, rtf: float = float('nan')) -> int:
         """Feed the lines written since the last poll; returns how many records."""
@@ -314,36 +356,85 @@ class RecordTail:
                 except ValueError:
                     continue
                 count += 1
-                self._record(view, name, rec)
-        self._swarm(view, rtf)
+                self.feed(view, name, rec)
+        self.flush(view, rtf)
         return count
 
-    def _record(self, view: LiveView, name: str, rec: dict[str, Any]) -> None:
-        if rec.get('type') == 'iteration':
-            it = int(rec['iteration'])
-            best = rec.get('best_estimate', float('nan'))
-            for f in rec.get('fitness_samples') or []:
-                view.evaluation(name, float(rec.get('sim_time', 0.0)), float(f), it,
-                                float('nan') if best is None else float(best))
-            self.per_iter.setdefault(it, {})[name] = rec
-        elif rec.get('type') == 'final':
-            view.log(f"{name}: final test done, mean "
-                     f"{np.mean(rec.get('samples') or [float('nan')]):.3f}", name=name)
 
-    def _swarm(self, view: LiveView, rtf: float) -> None:
-        # An iteration is complete once every robot wrote it (or a later one exists).
-        for it in sorted(self.per_iter):
-            recs = self.per_iter[it]
-            if it <= self.sent_iter or (len(recs) < len(self.paths) and
-                                        max(self.per_iter) == it):
-                continue
-            ests = [float(r['best_estimate']) for r in recs.values()
-                    if r.get('best_estimate') is not None]
-            pb = [float(p['pbest_mean']) for r in recs.values()
-                  for p in r.get('particles', []) if p.get('pbest_mean') is not None]
-            div = [r['swarm_diversity'] for r in recs.values() if r.get('swarm_diversity')]
-            d = max(div, key=lambda x: x.get('pbests', 0))['euclidean'] if div else float('nan')
-            view.swarm(max(float(r.get('sim_time', 0.0)) for r in recs.values()), it,
-                       max(ests) if ests else float('nan'),
-                       float(np.mean(pb or ests)) if (pb or ests) else float('nan'), d, rtf)
-            self.sent_iter = it
+def view_for_run(run: str | Path, **kw: Any) -> LiveView:
+    """A LiveView for the robots and arena of a run folder's experiment.yaml."""
+    from swarm_pso_node.learning.robot_profile import load_profile
+    from swarm_pso_node.learning.run_folder import read_run
+    exp = read_run(run)
+    prof = load_profile(exp['arena']['profile'])
+    names = [f'robot_{k}' for k in range(int(exp['robots']))]
+    return LiveView(names, float(exp['arena']['side']), float(prof.radius),
+                    [float(b) for b in prof.ir_bearings], float(prof.ir_range), **kw)
+
+
+# Phases of the batch engine's runs (runner._Run.phase) as the learners name them.
+BATCH_PHASES = {'learning': 'evaluating', 'pool': 'pool_test', 'final': 'final_test',
+                'done': 'done'}
+
+
+class EngineFeed:
+    """The live view of an engine that runs in this process (``--engine inprocess`` or
+    ``batch``): the scene from the engine's per-step hook (throttled by the view: between
+    two scenes a step costs one clock reading), the series from its records as they are
+    written (``on_record``), and log lines (``say``). RTF: simulated over wall seconds
+    since the first step."""
+
+    def __init__(self, view: LiveView) -> None:
+        self.view = view
+        self.series = SeriesFeed(view.names)
+        self.t0: Optional[tuple[float, float]] = None
+        self.rtf = float('nan')
+
+    def _clock(self, sim_time: float) -> None:
+        now = time.monotonic()
+        if self.t0 is None:
+            self.t0 = (now, sim_time)
+        elif now > self.t0[0]:
+            self.rtf = (sim_time - self.t0[1]) / (now - self.t0[0])
+
+    def in_process_step(self, sim_time: float, poses: Any, proximity: Any,
+                        learners: Sequence[Any]) -> None:
+        """``run_in_process(on_step=...)``: poses, IR and each learner's phase/neighbours."""
+        if not self.view.due():
+            return
+        self._clock(sim_time)
+        names = self.view.names
+        for k, lr in enumerate(learners[:len(names)]):
+            self.view.status(names[k], lr.phase,
+                             [names[j] for j in lr.neighbours if j < len(names)])
+        self.view.poses(sim_time, poses, proximity)
+
+    def batch_step(self, arena: int = 0, period: float = 0.0
+                   ) -> Callable[[int, Any, Sequence[int], Sequence[Any]], None]:
+        """``run_batch(on_step=...)`` for run ``arena`` of the batch (its index in the items),
+        whose control period is ``period`` s: its robots' poses (no IR: the batch engine
+        keeps no readings between steps) and its phase. The scene's clock counts simulated
+        control steps (the exchanges, which stand the robots still, cost none)."""
+        n = len(self.view.names)
+
+        def hook(step: int, world: Any, members: Sequence[int], runs: Sequence[Any]) -> None:
+            if arena not in members or not self.view.due():
+                return
+            j = list(members).index(arena)
+            sim_time = step * period
+            self._clock(sim_time)
+            phase = BATCH_PHASES.get(runs[j].phase, runs[j].phase)
+            for name in self.view.names:
+                self.view.status(name, phase, self.view.neighbours.get(name, ()))
+            self.view.poses(sim_time, world.poses[j * n:(j + 1) * n])
+        return hook
+
+    def on_record(self, record: dict[str, Any]) -> None:
+        """An engine's record sink (``on_iteration``): the series."""
+        name = record.get('robot')
+        if name in self.view.phase:
+            self.series.feed(self.view, name, record)
+            self.series.flush(self.view, self.rtf)
+
+    def say(self, text: str) -> None:
+        self.view.log(text)

@@ -27,7 +27,8 @@ from typing import Any, Optional
 
 import numpy as np
 
-from .live import DEFAULT_HOST, DEFAULT_PORT, SCENE_HZ, LiveError, LiveView, RecordTail
+from .live import (DEFAULT_HOST, DEFAULT_PORT, SCENE_HZ, LiveError, LiveView, RecordTail,
+                   view_for_run)
 
 RECORDS_POLL_S = 0.5
 
@@ -45,17 +46,6 @@ def _parser() -> argparse.ArgumentParser:
                     help='with --source topics: scene messages per wall second at most (10)')
     ap.add_argument('--record', help='also write the live channels into this MCAP file')
     return ap
-
-
-def view_for_run(run: str | Path, **kw: Any) -> LiveView:
-    """A LiveView for the robots and arena of a run folder's experiment.yaml."""
-    from swarm_pso_node.learning.robot_profile import load_profile
-    from swarm_pso_node.learning.run_folder import read_run
-    exp = read_run(run)
-    prof = load_profile(exp['arena']['profile'])
-    names = [f'robot_{k}' for k in range(int(exp['robots']))]
-    return LiveView(names, float(exp['arena']['side']), float(prof.radius),
-                    [float(b) for b in prof.ir_bearings], float(prof.ir_range), **kw)
 
 
 class LiveNode:

@@ -352,30 +352,56 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
 
 
 
-def _progress_printer(exp: dict[str, Any], start: float) -> Callable[[dict], None]:
-    """A record sink that prints the progress line once every robot reported an iteration."""
+def _progress_printer(exp: dict[str, Any], start: float, feed: Any = None
+                      ) -> Callable[[dict], None]:
+    """A record sink that prints the progress line once every robot reported an iteration
+    (and with a live view, ``live.EngineFeed``: feeds it the record and the line)."""
     from swarm_pso_node.learning.results import iteration_table
     n, iterations = exp['robots'], exp['learning']['iterations']
     seen: dict[int, list[dict]] = {}
 
     def on_iteration(record: dict) -> None:
+        if feed is not None:
+            feed.on_record(record)
         rows = seen.setdefault(record['iteration'], [])
         rows.append(record)
         if len(rows) == n:
             row = iteration_table({r['robot']: [r] for r in rows})[0]
-            print(progress_line(row, iterations, time.monotonic() - start, n, n), flush=True)
+            line = progress_line(row, iterations, time.monotonic() - start, n, n)
+            print(line, flush=True)
+            if feed is not None:
+                feed.say(line)
     return on_iteration
+
+
+def _live_feed(args: argparse.Namespace, out: Path) -> Any:
+    """--live PORT: the live view of this process's engine (``live.EngineFeed``), or None."""
+    if getattr(args, 'live', None) is None:
+        return None
+    from .live import EngineFeed, LiveError, view_for_run
+    try:
+        view = view_for_run(out, port=args.live, host=args.live_host)
+    except LiveError as exc:
+        raise ValueError(str(exc)) from None
+    print(f'live view: ws://{args.live_host}:{view.port} (Foxglove: open connection, layout '
+          'viz/foxglove_layout.json)', flush=True)
+    return EngineFeed(view)
 
 
 def inprocess(args: argparse.Namespace) -> int:
     from sim_bridge.inprocess import run_in_process
     out = Path(args.dir)
     exp = read_run(out)
+    feed = _live_feed(args, out)
     start = time.monotonic()
     try:
-        run_in_process(exp, out, _progress_printer(exp, start), resume=args.resume)
+        run_in_process(exp, out, _progress_printer(exp, start, feed), resume=args.resume,
+                       on_step=feed.in_process_step if feed is not None else None)
     except CheckpointError as exc:
         raise ValueError(f'cannot resume: {exc}') from None
+    finally:
+        if feed is not None:
+            feed.view.close()
     summary = collect(out, wall_time_s=time.monotonic() - start,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])))
     print_summary(summary, out)
@@ -388,11 +414,18 @@ def batch(args: argparse.Namespace) -> int:
     out = Path(args.dir)
     exp = read_run(out)
     check_supported(exp)
+    feed = _live_feed(args, out)
     start = time.monotonic()
-    printer = _progress_printer(exp, start)
+    printer = _progress_printer(exp, start, feed)
     for k in range(exp['robots']):            # a fresh run: no records of an earlier one
         (out / f'robot_{k}.jsonl').unlink(missing_ok=True)
-    run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=lambda _run, r: printer(r))
+    try:
+        run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=lambda _run, r: printer(r),
+                  on_step=None if feed is None else
+                  feed.batch_step(0, exp['arena']['control_period']))
+    finally:
+        if feed is not None:
+            feed.view.close()
     summary = collect(out, wall_time_s=time.monotonic() - start,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])))
     print_summary(summary, out)
@@ -428,6 +461,12 @@ def main(argv: list[str] | None = None) -> int:
     b = sub.add_parser('batch', help='run a prepared experiment with the batch engine')
     b.add_argument('dir')
     b.set_defaults(func=batch)
+    from .live import DEFAULT_HOST
+    for engine in (i, b):
+        engine.add_argument('--live', type=int, metavar='PORT',
+                            help='serve the run to Foxglove on ws://HOST:PORT (docs/live-view.md)')
+        engine.add_argument('--live-host', default=DEFAULT_HOST, metavar='HOST',
+                            help=f'listen address of --live ({DEFAULT_HOST})')
     args = ap.parse_args(argv)
     try:
         return args.func(args)

@@ -58,6 +58,8 @@ async def foxglove_client(url: str, want_scene: int, series: str, deadline: floa
                 frame = await asyncio.wait_for(ws.recv(), 1.0)
             except asyncio.TimeoutError:
                 frame = None
+            except websockets.ConnectionClosed:       # the run (and its server) ended
+                break
             if isinstance(frame, str):
                 msg = json.loads(frame)
                 if msg['op'] == 'serverInfo':

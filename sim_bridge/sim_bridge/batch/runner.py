@@ -64,6 +64,7 @@ __all__ = ['BatchResult', 'run_batch', 'check_supported', 'BATCH_SUBSTEPS', 'BAC
 BACKENDS = ('numba', 'numpy')   # batch.backend: compiled (kernel.py) or the numpy reference
 BATCH_SUBSTEPS = 1            # motion/contact substeps per control period (see world.py; the
                               # cross-check agrees as well with 1 as with 2)
+ON_STEP_CHUNK = 8             # with an on_step hook: compiled steps per call at most
 
 
 @dataclass
@@ -325,11 +326,13 @@ def _arena_spec(exp: dict[str, Any], profile: RobotProfile) -> ArenaSpec:
                      heterogeneity=a['heterogeneity'], heterogeneity_sigma=a['heterogeneity_sigma'])
 
 
-def _run_group(runs: list, substeps: int) -> None:
+def _run_group(runs: list, substeps: int, on_step: Callable | None = None) -> None:
     """Advance runs of one shape (profile, robots, control period) together to the end.
 
     A run is a `_Run` (learning) or a `_TestRun` (fixed controllers): anything with
     ``exp``, the step counts, ``change``, ``cycle_rngs``, ``next_slot`` and ``end_slot``.
+    ``on_step(step, world, runs)``: after every step (compiled: every ON_STEP_CHUNK steps
+    at most; splitting the calls changes no result).
     """
     exps = [r.exp for r in runs]
     profile = load_profile(exps[0]['arena']['profile'])
@@ -438,9 +441,14 @@ def _run_group(runs: list, substeps: int) -> None:
             from .kernel import CompiledStepper
             stepper = CompiledStepper(world, cycle, by_measured)
             while (next_event := int(event.min())) < never:
-                # All arenas to the next phase change in one compiled call.
-                stepper.advance(step, next_event - step, ir_noise, slip)
-                step = next_event
+                # All arenas to the next phase change in one compiled call (a hook: chunks).
+                while step < next_event:
+                    k = next_event - step if on_step is None else min(ON_STEP_CHUNK,
+                                                                      next_event - step)
+                    stepper.advance(step, k, ir_noise, slip)
+                    step += k
+                    if on_step is not None:
+                        on_step(step, world, runs)
                 phase(np.flatnonzero(event == step).tolist())
             return
         fitness_input = ('measured' if by_measured.all() else 'true' if not by_measured.any()
@@ -457,6 +465,8 @@ def _run_group(runs: list, substeps: int) -> None:
                     rab = world.range_and_bearing() if task == 'aggregation' else (None, None)
                     world.step(cycle.step(measured, fit, *rab), slip[:, at].reshape(world.m, 2))
                     step += 1
+                    if on_step is not None:
+                        on_step(step, world, runs)
                 phase(np.flatnonzero(event == step).tolist())
     finally:
         if pool is not None:
@@ -474,7 +484,9 @@ def _noise_threads(compiled: bool) -> int:
 def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = 'pybullet',
               out_dirs: list[str | Path | None] | None = None, substeps: int = BATCH_SUBSTEPS,
               on_iteration: Callable[[int, dict], None] | None = None,
-              workers: int = 1, threads: int | None = None) -> list[BatchResult]:
+              workers: int = 1, threads: int | None = None,
+              on_step: Callable[[int, Any, list[int], list], None] | None = None
+              ) -> list[BatchResult]:
     """Run every (resolved experiment, seed) to the end; one BatchResult each, in order.
 
     ``final_physics``: 'pybullet' (default, reference physics) or 'batch' for the
@@ -485,6 +497,9 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     ``workers``: processes to spread the runs over (each advances its share as one
     batch); the records do not depend on it. ``threads``: the compiled backend's threads
     per process (default: the cores, shared out between the workers); nor on this.
+    ``on_step(step, world, members, runs)`` (e.g. the live view, workers=1 only): after
+    the control steps of a group of runs, with its `BatchWorld` (arena j of it is run
+    ``members[j]``: rows j*robots to (j+1)*robots) and its runs (``.phase``).
     """
     if final_physics not in ('pybullet', 'batch'):
         raise ValueError(f"final_physics must be 'pybullet' or 'batch', got {final_physics!r}")
@@ -502,6 +517,8 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
                                 or threads < 1):
         raise ValueError(f'threads must be an integer >= 1, got {threads!r}')
+    if on_step is not None and workers > 1:
+        raise ValueError('on_step watches the runs in this process: it needs workers=1')
     if workers > 1 and len(exps) > 1:
         return _run_parallel(exps, out_dirs, final_physics, substeps, on_iteration, workers,
                              threads)
@@ -530,7 +547,8 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
             start = wall_clock.perf_counter()
             profile = load_profile(exps[members[0]]['arena']['profile'])
             runs = [_Run(exps[i], profile, partial(on_record, i)) for i in members]
-            _run_group(runs, substeps)
+            _run_group(runs, substeps, None if on_step is None else
+                       partial(_watch, on_step, members))
             learn_wall = (wall_clock.perf_counter() - start) / len(members)
             for j, run in enumerate(runs):
                 i = members[j]
@@ -541,6 +559,10 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
         for w in writers.values():
             w.close()
     return results
+
+
+def _watch(on_step: Callable, members: list[int], step: int, world: Any, runs: list) -> None:
+    on_step(step, world, members, runs)
 
 
 def _run_parallel(exps: list[dict[str, Any]], out_dirs: list, final_physics: str,
