@@ -339,6 +339,7 @@ class Supervisor:
         self.learners: dict[subprocess.Popen, str] = {}  # -> robot name
         self.recorder: Optional[subprocess.Popen] = None
         self.bag: Optional[Path] = None
+        self.live_record: Optional[Path] = None     # --live --record: goes into the bag
         self.exits = p.out / 'exit_codes.txt'
         self.shm_record = p.out / '.shm_files'
         self.t0 = time.monotonic()
@@ -405,7 +406,8 @@ class Supervisor:
         if self.plan.facts['WORLD'] != 'sim':
             argv += ['--source', 'topics']        # no sim bridge publishes /swarm/markers
         if a.record is not None:
-            argv += ['--record', str(self.out / 'live.mcap')]
+            self.live_record = self.out / 'live.mcap'
+            argv += ['--record', str(self.live_record)]
         log = self.logs / 'live.log'
         proc = self._start(argv, log)
         deadline = time.monotonic() + 30.0
@@ -415,6 +417,20 @@ class Supervisor:
             time.sleep(0.1)
         self.say(f'live view pid {proc.pid}: ws://{a.live_host}:{a.live} '
                  '(Foxglove; layout viz/foxglove_layout.json)')
+
+    def _live_into_bag(self) -> None:
+        """--live --record: the live channels join the bag (Foxglove replays it with the
+        layout); the live node's own recording goes once they are in."""
+        rec, self.live_record = self.live_record, None
+        if rec is None or self.bag is None or not rec.is_file():
+            return
+        try:
+            n = live.merge_into_bag(rec, self.bag)
+        except (OSError, ValueError) as exc:
+            self.say(f'run_swarm.sh: the live channels stay in {rec}: {exc}', err=True)
+            return
+        rec.unlink()
+        self.say(f'bag: {n} live-view messages (/live/*) added to {self.bag}')
 
     def start(self) -> None:
         self._domain()
@@ -559,6 +575,7 @@ class Supervisor:
                      f'scripts/ros2 bag info {self.bag})')
             self.recorder = None
         stop_pids(self.started, shm_record=self.shm_record)
+        self._live_into_bag()
         shm.clean(self.shm_record)
         self.shm_record.unlink(missing_ok=True)
         if self.claimed is not None:

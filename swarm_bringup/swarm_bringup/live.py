@@ -372,6 +372,57 @@ def view_for_run(run: str | Path, **kw: Any) -> LiveView:
                     [float(b) for b in prof.ir_bearings], float(prof.ir_range), **kw)
 
 
+def merge_into_bag(live_file: str | Path, bag_dir: str | Path) -> int:
+    """Write the live channels of ``live_file`` (a ``LiveView(record=...)`` recording)
+    into the MCAP file of the rosbag2 folder ``bag_dir``, in log-time order with its ROS
+    topics, so that Foxglove replays the run's bag with the live layout. The schemas and
+    channels are copied as the live view wrote them (it alone defines them); both files
+    stamp their messages with wall-clock nanoseconds. The bag file is replaced atomically;
+    returns how many live messages went in."""
+    import heapq
+
+    from mcap.reader import make_reader
+    from mcap.writer import CompressionType, Writer
+    bag_dir = Path(bag_dir)
+    files = sorted(bag_dir.glob('*.mcap'))
+    if len(files) != 1:
+        raise ValueError(f'{bag_dir}: expected one .mcap file, found {len(files)}')
+    bag_file = files[0]
+    tmp = bag_file.with_name(bag_file.name + '.tmp')
+    copied = 0
+    with open(bag_file, 'rb') as fa, open(live_file, 'rb') as fb, open(tmp, 'wb') as out:
+        ra, rb = make_reader(fa), make_reader(fb)
+        header = ra.get_header()
+        writer = Writer(out, compression=CompressionType.ZSTD)
+        writer.start(profile=header.profile, library=header.library)
+        schemas: dict[tuple[int, int], int] = {}
+        channels: dict[tuple[int, int], int] = {}
+
+        def tagged(source: int, reader: Any) -> Iterable[tuple[int, int, Any, Any, Any]]:
+            for schema, channel, msg in reader.iter_messages(log_time_order=True):
+                yield msg.log_time, source, schema, channel, msg
+
+        for _t, source, schema, channel, msg in heapq.merge(
+                tagged(0, ra), tagged(1, rb), key=lambda item: (item[0], item[1])):
+            key = (source, channel.id)
+            if key not in channels:
+                sid = 0
+                if schema is not None:
+                    skey = (source, schema.id)
+                    if skey not in schemas:
+                        schemas[skey] = writer.register_schema(schema.name, schema.encoding,
+                                                               schema.data)
+                    sid = schemas[skey]
+                channels[key] = writer.register_channel(channel.topic, channel.message_encoding,
+                                                        sid, dict(channel.metadata))
+            writer.add_message(channels[key], msg.log_time, msg.data, msg.publish_time,
+                               msg.sequence)
+            copied += source
+        writer.finish()
+    tmp.replace(bag_file)
+    return copied
+
+
 # Phases of the batch engine's runs (runner._Run.phase) as the learners name them.
 BATCH_PHASES = {'learning': 'evaluating', 'pool': 'pool_test', 'final': 'final_test',
                 'done': 'done'}

@@ -196,22 +196,49 @@ def test_live_on_a_port_in_use_fails_with_one_line(tmp_path):
         proc.stderr
 
 
-def test_the_recorded_bag_holds_the_markers_and_they_decode_from_its_schema(tmp_path, ros_env):
-    """run_swarm.sh --record subscribes to the contract, /swarm/markers included, so the
-    bag replays the scene in Foxglove (its 3D panel draws MarkerArray): every recorded
-    MarkerArray decodes from the bag's ros2msg schema alone, one arrow per robot."""
+def test_the_recorded_bag_holds_the_markers_and_the_live_scene(tmp_path, ros_env):
+    """run_swarm.sh --record --live: the bag holds /swarm/markers (the recorder subscribes
+    to the contract) and the live view's channels (merged in at the end, no live.mcap
+    left), so Foxglove replays the run from the one bag with the same layout. Every
+    recorded MarkerArray decodes from the bag's ros2msg schema alone, and every scene
+    from its protobuf schema alone, one robot entity per robot inside the arena."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory
     out = tmp_path / 'run'
-    _finish(_launch(out, ros_env, '--set', 'learning.iterations=6', '--record'))
-    arrays = []
+    port = _free_port()
+    log = _finish(_launch(out, ros_env, '--set', 'learning.iterations=6', '--record',
+                          '--live', str(port)))
+    assert 'live-view messages (/live/*) added to' in log, log
+    assert not (out / 'live.mcap').exists()
+    arrays, scenes, topics = [], [], set()
     with open(out / 'bag' / 'bag_0.mcap', 'rb') as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])
         for schema, channel, _, msg in reader.iter_decoded_messages(topics=['/swarm/markers']):
             assert schema.name == 'visualization_msgs/msg/MarkerArray'
             arrays.append(msg)
+        stream.seek(0)
+        for schema, channel, msg in make_reader(stream).iter_messages():
+            topics.add(channel.topic)
+            if channel.topic == '/live/scene':
+                scenes.append((schema, msg.data))
     assert arrays, 'no /swarm/markers in the bag'
     for arr in arrays:
         arrows = [m for m in arr.markers if m.ns == 'robots']
         assert sorted(m.id for m in arrows) == [0, 1, 2]
         assert all(abs(m.pose.position.x) < 0.5 and abs(m.pose.position.y) < 0.5 for m in arrows)
+    assert {'/live/scene', '/live/tf', '/live/swarm', '/tracking/poses'} <= topics, topics
+    assert scenes, 'no /live/scene in the bag'
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(scenes[0][0].data).file:
+        pool.Add(fd)
+    Scene = message_factory.GetMessageClass(pool.FindMessageTypeByName(scenes[0][0].name))
+    for _schema, data in scenes:
+        robots = [e for e in Scene.FromString(data).entities if e.id.startswith('robot_')]
+        assert [e.id for e in robots] == ['robot_0', 'robot_1', 'robot_2']
+        assert all(abs(e.cylinders[0].pose.position.x) < 0.5 for e in robots)
+    # scripts/ros2 bag play replays the ROS topics and passes over the Foxglove ones.
+    info = subprocess.run(helpers.python_argv('-m', 'swarm_bringup.ros2cli', 'bag', 'info',
+                                              str(out / 'bag')),
+                          env=_env(ros_env), capture_output=True, text=True, timeout=120)
+    assert info.returncode == 0 and '/live/scene' in info.stdout, info.stderr

@@ -155,3 +155,57 @@ def test_the_in_process_engine_feeds_the_live_view_through_its_hook(tmp_path) ->
             assert len(e.lines[0].points) == 2 * 9            # one IR ray per sensor
             phases |= {kv.value for kv in e.metadata if kv.key == 'phase'}
     assert phases and phases <= set(live.PHASE_COLOURS), phases
+
+
+def _decoder(schema):
+    """The protobuf class of a recorded schema, from the schema alone."""
+    from google.protobuf import descriptor_pb2, descriptor_pool, message_factory
+    pool = descriptor_pool.DescriptorPool()
+    for fd in descriptor_pb2.FileDescriptorSet.FromString(schema.data).file:
+        pool.Add(fd)
+    return message_factory.GetMessageClass(pool.FindMessageTypeByName(schema.name))
+
+
+def test_the_live_recording_joins_the_bag_in_time_order(tmp_path) -> None:
+    """merge_into_bag: the bag keeps its ROS messages and gains the live channels, in
+    log-time order, and the scene decodes from the bag's schema alone."""
+    import time
+
+    from mcap.reader import make_reader
+    from mcap.writer import Writer
+    bag = tmp_path / 'bag'
+    bag.mkdir()
+    t0 = time.time_ns()
+    with open(bag / 'bag_0.mcap', 'wb') as f:          # a rosbag2-style bag, one topic
+        w = Writer(f)
+        w.start(profile='ros2', library='test')
+        sid = w.register_schema('std_msgs/msg/String', 'ros2msg', b'string data')
+        cid = w.register_channel('/chatter', 'cdr', sid, {'offered_qos_profiles': ''})
+        for i in range(5):
+            w.add_message(cid, t0 + i * 200_000_000, bytes([i]), t0 + i * 200_000_000, i)
+        w.finish()
+    v = live.LiveView(['robot_0', 'robot_1'], 1.0, 0.06, [0.0, 1.0], 0.1, port=0,
+                      scene_hz=0.0, record=tmp_path / 'live.mcap')
+    try:
+        for i in range(3):
+            v.poses(0.1 * i, np.array([[0.1 * i, 0.0, 0.0], [0.0, -0.1, 1.0]]))
+            v.swarm(0.1 * i, i, 0.5)
+    finally:
+        v.close()
+    assert live.merge_into_bag(tmp_path / 'live.mcap', bag) == 3 * 3   # scene, tf, swarm
+    with open(bag / 'bag_0.mcap', 'rb') as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == 'ros2'
+        msgs = list(reader.iter_messages())
+    topics = [c.topic for _s, c, _m in msgs]
+    assert topics.count('/chatter') == 5 and topics.count('/live/scene') == 3
+    times = [m.log_time for _s, _c, m in msgs]
+    assert times == sorted(times)
+    assert [m.data for _s, c, m in msgs if c.topic == '/chatter'] == [bytes([i]) for i in range(5)]
+    scenes = [(s, m) for s, c, m in msgs if c.topic == '/live/scene']
+    Scene = _decoder(scenes[0][0])
+    xs = []
+    for _s, m in scenes:
+        robot = [e for e in Scene.FromString(m.data).entities if e.id == 'robot_0'][0]
+        xs.append(round(robot.cylinders[0].pose.position.x, 9))
+    assert xs == [0.0, 0.1, 0.2]

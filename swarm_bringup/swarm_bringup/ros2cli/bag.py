@@ -523,6 +523,8 @@ def cmd_play(args: argparse.Namespace) -> int:
         for t in info.topics:
             if chosen is not None and t.name not in chosen:
                 continue
+            if '/msg/' not in t.type:      # the live view's Foxglove channels: not ROS
+                continue
             msg_type = import_message_type(t.type)
             qos = QoSProfile(depth=10)
             try:
