@@ -302,6 +302,12 @@ def write_csv(results: list[dict[str, Any]], path: Path) -> None:
     atomic_write_text(path, buf.getvalue())
 
 
+def line_key(configs: list[dict[str, Any]], lines: str | None) -> str:
+    """The key whose values are the lines of ``panels`` (the spec's ``lines``, else the last)."""
+    keys = list(dict.fromkeys(k for c in configs for k in c))
+    return lines if lines in keys else keys[-1] if keys else ''
+
+
 def panels(configs: list[dict[str, Any]], lines: str | None) -> dict[str, dict[str, dict]]:
     """Small multiples: panel label -> line label -> configuration.
 
@@ -311,30 +317,173 @@ def panels(configs: list[dict[str, Any]], lines: str | None) -> dict[str, dict[s
     keys = list(dict.fromkeys(k for c in configs for k in c))
     if len(configs) <= 8 or not keys:
         return {'': {label(c): c for c in configs}}
-    by = lines if lines in keys else keys[-1]
+    by = line_key(configs, lines)
     out: dict[str, dict[str, dict]] = {}
     for c in configs:
         rest = {k: v for k, v in c.items() if k != by}
-        out.setdefault(label(rest), {})[str(c.get(by))] = c
+        out.setdefault(label(rest) if rest else '', {})[str(c.get(by))] = c
     return out
 
 
-def _grid(plt, count: int, width: float, height: float):
-    cols = min(count, 4)
-    rows = math.ceil(count / cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(width * cols, height * rows), dpi=100,
-                             squeeze=False)
-    for ax in axes.flat[count:]:
-        ax.set_visible(False)
-    return fig, axes.flat
+#: Which way each metric is better (the one place; every figure's metric axis says it):
+#: 'higher', 'lower', 'zero' (closer to 0), or None (descriptive: neither is better).
+BETTER: dict[str, str | None] = {
+    # fitness F of the robot tasks (final tests, in-run estimate, re-test)
+    'final_mean': 'higher', 'final_batch_mean': 'higher', 'best_estimate': 'higher',
+    'selected_retest_mean': 'higher',
+    # the estimate's fall after a transfer
+    'transfer_drop': 'lower',
+    # the functions engine minimises
+    'true_value': 'lower', 'estimate': 'lower', 'overestimation': 'zero',
+    # convergence speed
+    'iterations_to_80pct': 'lower',
+    # descriptive: diversity, neighbourhoods, budgets and times of the run
+    **{m: None for m in (*POPULATION_METRICS, 'diversity_euclidean_early',
+                         'diversity_euclidean_final', 'diversity_entropic_early',
+                         'diversity_entropic_final', 'mean_neighbours', 'iterations',
+                         'evaluations', 'sim_time_s', 'wall_time_s')},
+}
+#: What some metrics are, for the axes (the others are named by their key).
+METRIC_TEXT = {'final_mean': 'final-test fitness F', 'final_batch_mean':
+               'final-test fitness F (batch engine)', 'best_estimate':
+               'in-run best estimate of F', 'selected_retest_mean': 're-test fitness F of the choice',
+               'true_value': 'true value of the best', 'iterations_to_80pct':
+               'iterations to 80 % of the final level'}
+_BETTER_TEXT = {'higher': 'higher is better', 'lower': 'lower is better',
+                'zero': 'closer to 0 is better', None: 'descriptive: neither is better'}
+#: What the learning curves show, per engine: the metric they are a curve of.
+CURVE_OF = {'functions': ('true_value', 'true value of the best'),
+            'robots': ('best_estimate', 'best personal-best estimate F')}
+#: Values spanning more than this factor get a log axis (and the label says so).
+LOG_SPAN = 100.0
 
 
-def plot_curves(results: list[dict[str, Any]], path: Path, title: str,
-                functions: bool = False, lines: str | None = None) -> None:
+def axis_label(metric: str, what: str | None = None, log: bool = False) -> str:
+    """A metric axis' label: what it is, which way is better, and a log scale if any."""
+    what = what or (f'{METRIC_TEXT[metric]}: {metric}' if metric in METRIC_TEXT else metric)
+    return f"{what} ({_BETTER_TEXT[BETTER[metric]]}{', log scale' if log else ''})"
+
+
+def _needs_log(values: list[np.ndarray]) -> bool:
+    v = np.concatenate([np.ravel(x) for x in values]) if values else np.array([])
+    v = v[np.isfinite(v)]
+    return bool(v.size) and bool((v > 0).all()) and float(v.max() / v.min()) > LOG_SPAN
+
+
+def _mean_band(y: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean over the runs (rows) and its 95 % t confidence band (none for one run)."""
+    mean = y.mean(axis=0)
+    if len(y) < 2:
+        return mean, mean, mean
+    half = stats.t.ppf(0.975, len(y) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(y))
+    return mean, mean - half, mean + half
+
+
+def _limits(arrays: list[np.ndarray], log: bool,
+            means: list[np.ndarray] | None = None) -> tuple[float, float]:
+    """y limits holding ``arrays``; with ``means``, bands reach at most half the means'
+    span beyond them (a band of very few runs runs off the panel, the lines stay legible)."""
+    v = np.concatenate([np.ravel(a) for a in arrays])
+    v = v[np.isfinite(v)]
+    low, high = float(v.min()), float(v.max())
+    if means is not None and not log:
+        m = np.concatenate([np.ravel(a) for a in means])
+        m = m[np.isfinite(m)]
+        lo, hi = float(m.min()), float(m.max())
+        low, high = max(low, lo - 0.5 * (hi - lo)), min(high, hi + 0.5 * (hi - lo))
+    if log:
+        return low / 1.15, high * 1.15
+    pad = 0.05 * (high - low) or 0.05 * abs(high) or 0.05
+    return low - pad, high + pad
+
+
+def facets_figure(rows: list[tuple[str, dict[str, tuple[np.ndarray, np.ndarray]]]],
+                  title: str, what: str, y_label: str, x_label: str, log: bool | None = None):
+    """Small multiples of curves: one panel per (row, line), each with its mean and its
+    95 % band, the row's other lines in grey behind it; the panels of a row share one y
+    scale (they are the ones compared). ``rows``: (row label, {line: (x, runs x points)});
+    a single row wraps over up to 4 columns (one scale for all, no row label).
+    ``y_label``: for ``axis_label``'s text, with the log scale added when used."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     from matplotlib.ticker import MaxNLocator
+    wrap = len(rows) == 1            # one row (no other key): a grid, no row label
+    width = min(4, len(rows[0][1])) if wrap else max(len(lines) for _r, lines in rows)
+    places: list[tuple[int, int, str, str]] = []         # (grid row, col, row label, line)
+    for r, (row, lines) in enumerate(rows):
+        for c, line in enumerate(lines):
+            places.append((c // width, c % width, row, line) if wrap else (r, c, row, line))
+    height = max(p[0] for p in places) + 1
+    if log is None:
+        log = _needs_log([y for _r, lines in rows for _x, y in lines.values()])
+    fig, axes = plt.subplots(height, width, figsize=(2.9 * width + 0.8, 2.0 * height + 1.0),
+                             dpi=100, squeeze=False, sharex=True, layout='constrained')
+    used = set()
+    lines_of = {row: list(lines) for row, lines in rows}
+    bands: dict[str, list[np.ndarray]] = {}
+    centres: dict[str, list[np.ndarray]] = {}
+    stats_of: dict[tuple[str, str], tuple] = {}
+    for row, lines in rows:
+        for line, (x, y) in lines.items():
+            mean, low, high = _mean_band(y)
+            stats_of[row, line] = (x, mean, low, high, len(y))
+            bands.setdefault(row, []).extend([low, high])
+            centres.setdefault(row, []).append(mean)
+    counts = set()
+    for gr, gc, row, line in places:
+        ax = axes[gr][gc]
+        used.add((gr, gc))
+        for other in lines_of[row]:              # the row's other lines, for comparison
+            if other != line:
+                ax.plot(stats_of[row, other][0], stats_of[row, other][1], color='0.78', lw=0.8)
+        x, mean, low, high, n = stats_of[row, line]
+        counts.add(n)
+        ax.fill_between(x, low, high, color='C0', alpha=0.25, lw=0)
+        ax.plot(x, mean, color='C0', lw=1.4)
+        ax.set_title(f'{line} (n={n})', fontsize=8)
+        if log:
+            ax.set_yscale('log')
+        ax.set_ylim(*_limits(bands[row], log, centres[row]))
+        ax.xaxis.set_major_locator(MaxNLocator(integer=True, nbins=5))
+        ax.tick_params(labelsize=7)
+        ax.grid(alpha=0.3)
+        if not wrap and gc == len(lines_of[row]) - 1 and len(rows) > 1:
+            ax.text(1.04, 0.5, _short(row), transform=ax.transAxes, rotation=-90,
+                    va='center', ha='left', fontsize=7, multialignment='center')
+    for gr in range(height):
+        for gc in range(width):
+            if (gr, gc) not in used:
+                axes[gr][gc].set_visible(False)
+            elif (gr + 1, gc) not in used:        # the lowest of its column: x ticks
+                axes[gr][gc].xaxis.set_tick_params(labelbottom=True)
+    grey = "the other panels' means" if wrap else "the other lines of the panel's row"
+    n_text = f'n = {counts.pop()} runs each' if len(counts) == 1 else 'n runs per panel'
+    fig.suptitle(f'{title}\n{what}: mean with its 95 % confidence band ({n_text}); '
+                 f'grey: {grey}', fontsize=10)
+    fig.supxlabel(x_label, fontsize=9)
+    y_label = y_label[:-1] + ', log scale)' if log and y_label.endswith(')') else y_label
+    fig.supylabel(_fit(y_label, 2.0 * height + 1.0), fontsize=9)
+    return fig
+
+
+def _fit(text: str, inches: float) -> str:
+    """An axis label wrapped to fit along ``inches`` (9 pt: about 11 characters an inch)."""
+    import textwrap
+    return textwrap.fill(text, max(20, int(11 * inches)), break_on_hyphens=False)
+
+
+def _short(text: str, width: int = 24) -> str:
+    """A row label that fits beside a panel: keys without their section, wrapped."""
+    import re
+    import textwrap
+    return textwrap.fill(re.sub(r'[\w]+\.(?=[\w.]*=)', '', text), width)
+
+
+def curves_figure(results: list[dict[str, Any]], title: str, functions: bool = False,
+                  lines: str | None = None):
+    """The learning curves as small multiples (``facets_figure``): rows are the spec's
+    panels (``panels``), columns its lines."""
     curves: dict[str, list[list[float]]] = {}
     xs: dict[str, list[float]] = {}
     configs: dict[str, dict] = {}
@@ -345,67 +494,78 @@ def plot_curves(results: list[dict[str, Any]], path: Path, title: str,
             curves.setdefault(name, []).append([c['best'] for c in r['curve']])
             xs.setdefault(name, [c.get('evaluations_per_particle', c['iteration'] + 1)
                                  for c in r['curve']])
-    layout = panels(list(configs.values()), lines)
-    single = len(layout) == 1
-    fig, axes = _grid(plt, len(layout), 7.0 if single else 4.2, 4.6 if single else 3.2)
-    for ax, (panel, members) in zip(axes, layout.items()):
+    rows = []
+    for panel, members in panels(list(configs.values()), lines).items():
+        row = {}
         for line_name, config in members.items():
             name = label(config)
-            runs = curves[name]
-            length = min(len(c) for c in runs)
-            y = np.array([c[:length] for c in runs])
-            mean = y.mean(axis=0)
-            it = np.asarray(xs[name][:length]) if functions else np.arange(1, length + 1)
-            shown = line_name if not single else name
-            line, = ax.plot(it, mean, label=f'{shown} (n={len(runs)})')
-            if len(runs) > 1:
-                half = stats.t.ppf(0.975, len(runs) - 1) * y.std(axis=0, ddof=1) / math.sqrt(len(runs))
-                ax.fill_between(it, mean - half, mean + half, alpha=0.2, color=line.get_color())
-        ax.xaxis.set_major_locator(MaxNLocator(integer=True))
-        if functions:      # equal budgets: compare at equal evaluations, values span decades
-            ax.set_yscale('log')
-        ax.set_title(panel or title, fontsize=8 if panel else 10)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=6 if not single else 7,
-                  loc='upper right' if functions else 'lower right')
-    x_label, y_label = (('evaluations per particle', 'true value of the best (lower is better)')
-                        if functions else ('iteration', 'best personal-best estimate'))
-    if single:
-        axes[0].set_xlabel(x_label)
-        axes[0].set_ylabel(y_label)
-    else:
-        fig.supxlabel(x_label)
-        fig.supylabel(y_label)
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
+            length = min(len(c) for c in curves[name])
+            y = np.array([c[:length] for c in curves[name]])
+            x = np.asarray(xs[name][:length]) if functions else np.arange(1, length + 1)
+            row[line_name] = (x, y)
+        rows.append((panel, row))
+    metric, what = CURVE_OF['functions' if functions else 'robots']
+    return facets_figure(rows, title, f'{what} per {"evaluation" if functions else "iteration"}',
+                         axis_label(metric, what),
+                         'evaluations per particle' if functions else 'iteration')
+
+
+def plot_curves(results: list[dict[str, Any]], path: Path, title: str,
+                functions: bool = False, lines: str | None = None) -> None:
+    _save(curves_figure(results, title, functions, lines), path)
+
+
+def _save(fig, path: Path) -> None:
+    import matplotlib.pyplot as plt
     fig.savefig(path)
     plt.close(fig)
 
 
-def plot_box(data: dict[str, np.ndarray], configs: dict[str, dict], path: Path, metric: str,
-             title: str, lines: str | None = None) -> None:
+def box_figure(data: dict[str, np.ndarray], configs: dict[str, dict], metric: str, title: str,
+               lines: str | None = None):
+    """Box plots of ``metric`` per configuration, one panel per spec panel, all panels
+    on one y scale (log only when the values span more than LOG_SPAN, and then said)."""
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
     layout = panels([configs[name] for name in data], lines)
-    single = len(layout) == 1
+    cols = min(len(layout), 4)
+    rows = math.ceil(len(layout) / cols)
     widest = max(len(m) for m in layout.values())
-    fig, axes = _grid(plt, len(layout), max(4.0, 0.9 * widest + 1.5) if not single
-                      else max(5, 1.2 * len(data) + 2), 3.4 if not single else 4.2)
-    for ax, (panel, members) in zip(axes, layout.items()):
-        names = list(members)
-        ax.boxplot([data[label(c)] for c in members.values()])
-        ax.set_xticks(range(1, len(names) + 1), names, rotation=20, ha='right', fontsize=7)
-        ax.set_title(panel or title, fontsize=8 if panel else 10)
+    log = _needs_log(list(data.values()))
+    fig, axes = plt.subplots(rows, cols, figsize=(max(3.2, 0.75 * widest + 1.2) * cols + 0.8,
+                                                  3.0 * rows + 1.0),
+                             dpi=100, squeeze=False, sharey=True, layout='constrained')
+    flat = list(axes.flat)
+    sizes = set()
+    for ax, (panel, members) in zip(flat, layout.items()):
+        values = [data[label(c)] for c in members.values()]
+        sizes |= {v.size for v in values}
+        ax.boxplot(values)
+        long = max(len(n) for n in members) > 8
+        ax.set_xticks(range(1, len(members) + 1),
+                      [f'{n}\nn={v.size}' for n, v in zip(members, values)],
+                      rotation=30 if long else 0, ha='right' if long else 'center', fontsize=7)
+        if panel:
+            ax.set_title(panel, fontsize=8)
+        if log:
+            ax.set_yscale('log')
+        ax.tick_params(axis='y', labelsize=7)
         ax.grid(alpha=0.3, axis='y')
-        if single:
-            ax.set_ylabel(metric)
-    if not single:
-        fig.supylabel(metric)
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    for ax in flat[len(layout):]:
+        ax.set_visible(False)
+    n_text = f'n = {sizes.pop()} runs each' if len(sizes) == 1 else 'n under each box'
+    fig.suptitle(f'{title}\n{metric} per configuration: median, quartiles, whiskers to '
+                 f'1.5 IQR ({n_text})', fontsize=10)
+    fig.supylabel(_fit(axis_label(metric, log=log), 3.0 * rows + 1.0), fontsize=9)
+    if len(layout) > 1:
+        fig.supxlabel(line_key([configs[name] for name in data], lines), fontsize=9)
+    return fig
+
+
+def plot_box(data: dict[str, np.ndarray], configs: dict[str, dict], path: Path, metric: str,
+             title: str, lines: str | None = None) -> None:
+    _save(box_figure(data, configs, metric, title, lines), path)
 
 
 def diversity_curves(results: list[dict[str, Any]],
@@ -422,40 +582,29 @@ def diversity_curves(results: list[dict[str, Any]],
     return found
 
 
+def diversity_figure(curves: dict[str, list[np.ndarray]], configs: dict[str, dict],
+                     title: str, lines: str | None = None):
+    """Like Pugh 2009 Figs. 8, 10, 11 as small multiples: mean normalised diversity per
+    iteration with its 95 % band, per spec panel a row of Euclidean and one of entropic."""
+    rows = []
+    for panel, members in panels([configs[name] for name in curves], lines).items():
+        for k, kind in enumerate(('Euclidean', 'entropic')):
+            row = {}
+            for line_name, config in members.items():
+                runs = curves[label(config)]
+                length = min(len(x) for x in runs)
+                y = np.array([x[:length, k] for x in runs])
+                row[line_name if panel else label(config)] = (np.arange(1, length + 1), y)
+            rows.append((f'{kind}: {panel}' if panel else kind, row))
+    return facets_figure(rows, title, 'diversity per iteration',
+                         axis_label('pop_diversity_euclidean_final',
+                                    'diversity / its value at the first iteration'),
+                         'iteration', log=False)
+
+
 def plot_diversity(curves: dict[str, list[np.ndarray]], configs: dict[str, dict], path: Path,
                    title: str, lines: str | None = None) -> None:
-    """Like Pugh 2009 Figs. 8, 10, 11: mean normalised diversity per iteration, with a
-    95 % band; Euclidean in the top row of panels, entropic below."""
-    import matplotlib
-    matplotlib.use('Agg')
-    import matplotlib.pyplot as plt
-    layout = panels([configs[name] for name in curves], lines)
-    cols = len(layout)
-    fig, axes = plt.subplots(2, cols, figsize=(max(7.0, 4.2 * cols), 6.4), dpi=100, squeeze=False)
-    for c, (panel, members) in enumerate(layout.items()):
-        for line_name, config in members.items():
-            runs = curves[label(config)]
-            length = min(len(x) for x in runs)
-            y = np.array([x[:length] for x in runs])             # (runs, iterations, 2)
-            it = np.arange(1, length + 1)
-            for row, name in enumerate(('Euclidean', 'entropic')):
-                ax = axes[row][c]
-                mean = y[:, :, row].mean(axis=0)
-                line, = ax.plot(it, mean, label=f'{line_name if panel else label(config)} '
-                                f'(n={len(runs)})')
-                if len(runs) > 1:
-                    half = (stats.t.ppf(0.975, len(runs) - 1) * y[:, :, row].std(axis=0, ddof=1)
-                            / math.sqrt(len(runs)))
-                    ax.fill_between(it, mean - half, mean + half, alpha=0.15, color=line.get_color())
-                ax.set_title(f'{name} diversity' + (f': {panel}' if panel else ''), fontsize=8)
-                ax.grid(alpha=0.3)
-        axes[0][c].legend(fontsize=6)
-    fig.supxlabel('iteration')
-    fig.supylabel('diversity / diversity at the first iteration')
-    fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    _save(diversity_figure(curves, configs, title, lines), path)
 
 
 def _fmt(x: Any, digits: int = 3) -> str:
