@@ -26,12 +26,13 @@ logs are a few messages per iteration. Nothing is encoded while no client is con
 and nothing is recorded (``has_sinks``).
 
 ``record`` also writes every channel into an MCAP file (foxglove's own writer), which
-Foxglove replays with the same layout.
+Foxglove replays with the same layout; ``merge_into_bag`` puts such a recording into a
+run's rosbag2 bag (``run_swarm.sh --record --live``).
 
 Feeds: ``live_node`` (the ros engine: a separate process reading the topics and the run
-folder's records), ``RecordTail`` (any engine: the series from ``robot_<k>.jsonl``);
-the in-process and batch engines can call ``poses``/``evaluation``/``iteration``/``log``
-directly.
+folder's records), ``RecordTail`` (any engine, any process: the series from
+``robot_<k>.jsonl``), ``EngineFeed`` (``run_swarm.sh --engine inprocess|batch --live``:
+the engine's per-step hook, its records and progress lines, in its own process).
 """
 from __future__ import annotations
 

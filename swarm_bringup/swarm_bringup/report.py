@@ -18,15 +18,19 @@ anything is written. It writes:
   Holm-corrected over the pairs, with the Vargha-Delaney effect size A12; on a
   reproduction folder (its spec has claims) also the verdict table (scripts/reproduce);
 * ``learning_curves.png``: best personal-best estimate per iteration (functions engine:
-  true value of the best per evaluation spent), mean over the seeds with its 95 %
-  confidence band, one line per configuration (kept as it is when the runs hold no
-  curves);
+  true value of the best per evaluation spent), as small multiples: one panel per
+  configuration with the mean over the seeds and its 95 % confidence band, the other
+  configurations of its row in grey, one y scale per row (kept as it is when the runs
+  hold no curves);
 * ``diversity.png`` (robot engines): the population members' Euclidean and entropic
   diversity per iteration (the particles' current positions, the GA's individuals),
   normalised by the first iteration's (Pugh 2009 Sec. 6, Figs. 8-11);
   ``pbest_diversity.png``: the same of the shared personal bests;
 * ``final_boxplot.png``: box plots of the metric per configuration (as Fan et al.'s
-  Figs. 3-11).
+  Figs. 3-11), every panel on one y scale.
+
+Every metric axis says which way is better (``BETTER``); an axis is logarithmic only
+when its values span more than ``LOG_SPAN`` and its label then says so.
 
 Metrics (per run): ``final_mean`` (the final test of the swarm's best, reference
 physics), ``final_batch_mean`` (the batch engine's own final test), ``best_estimate``
