@@ -42,7 +42,7 @@ def _bad_inputs(tmp: Path) -> list[tuple[list[str], int, str]]:
         (['--config', str(SMOKE), '--out', str(held)], 2, f'--resume {held}'),
         (['--deploy', str(tmp / 'none.yaml'), '--out', out], 2, 'no such file'),
         (['--domain-id', 'x', '--out', out], 2, 'ROS_DOMAIN_ID'),
-        (['--in-process', '--live', '--out', out], 2, '--live serves the DDS topics'),
+        (['--in-process', '--live', '0', '--out', out], 2, '--live 0: expected a port 1-65535'),
     ]
 
 
