@@ -114,7 +114,7 @@ def parser() -> argparse.ArgumentParser:
     ap.add_argument('--live', nargs='?', type=int, const=live.DEFAULT_PORT, metavar='PORT',
                     help=f'serve the run to Foxglove on ws://HOST:PORT (default port '
                          f'{live.DEFAULT_PORT}; layout viz/foxglove_layout.json, '
-                         'docs/live-view.md); needs --engine ros')
+                         'docs/live-view.md)')
     ap.add_argument('--live-host', default=live.DEFAULT_HOST, metavar='HOST',
                     help=f'listen address of --live (default {live.DEFAULT_HOST})')
     ap.add_argument('--force', action='store_true',
@@ -170,9 +170,6 @@ def _check_arguments(a: argparse.Namespace) -> None:
     if a.record is not None and a.engine != 'ros':
         raise Refused('--record records the DDS topics; it needs --engine ros')
     if a.live is not None:
-        if a.engine != 'ros':
-            raise Refused('--live serves the DDS topics of a run; it needs --engine ros '
-                          '(in-process and batch runs: the swarm_bringup.live API)')
         _check_port(a.live_host, a.live)
     if a.engine == 'batch' and (a.resume or a.deploy):
         raise Refused('the batch engine runs whole experiments; --resume and --deploy need '
@@ -342,6 +339,7 @@ class Supervisor:
         self.learners: dict[subprocess.Popen, str] = {}  # -> robot name
         self.recorder: Optional[subprocess.Popen] = None
         self.bag: Optional[Path] = None
+        self.live_record: Optional[Path] = None     # --live --record: goes into the bag
         self.exits = p.out / 'exit_codes.txt'
         self.shm_record = p.out / '.shm_files'
         self.t0 = time.monotonic()
@@ -408,7 +406,8 @@ class Supervisor:
         if self.plan.facts['WORLD'] != 'sim':
             argv += ['--source', 'topics']        # no sim bridge publishes /swarm/markers
         if a.record is not None:
-            argv += ['--record', str(self.out / 'live.mcap')]
+            self.live_record = self.out / 'live.mcap'
+            argv += ['--record', str(self.live_record)]
         log = self.logs / 'live.log'
         proc = self._start(argv, log)
         deadline = time.monotonic() + 30.0
@@ -418,6 +417,20 @@ class Supervisor:
             time.sleep(0.1)
         self.say(f'live view pid {proc.pid}: ws://{a.live_host}:{a.live} '
                  '(Foxglove; layout viz/foxglove_layout.json)')
+
+    def _live_into_bag(self) -> None:
+        """--live --record: the live channels join the bag (Foxglove replays it with the
+        layout); the live node's own recording goes once they are in."""
+        rec, self.live_record = self.live_record, None
+        if rec is None or self.bag is None or not rec.is_file():
+            return
+        try:
+            n = live.merge_into_bag(rec, self.bag)
+        except (OSError, ValueError) as exc:
+            self.say(f'run_swarm.sh: the live channels stay in {rec}: {exc}', err=True)
+            return
+        rec.unlink()
+        self.say(f'bag: {n} live-view messages (/live/*) added to {self.bag}')
 
     def start(self) -> None:
         self._domain()
@@ -562,6 +575,7 @@ class Supervisor:
                      f'scripts/ros2 bag info {self.bag})')
             self.recorder = None
         stop_pids(self.started, shm_record=self.shm_record)
+        self._live_into_bag()
         shm.clean(self.shm_record)
         self.shm_record.unlink(missing_ok=True)
         if self.claimed is not None:
@@ -630,7 +644,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if p.engine != 'ros':
         if p.args.resume:
             run.mark_resume(p.out, p.exp['robots'])
-        return run.main([p.engine, str(p.out)] + (['--resume'] if p.args.resume else []))
+        live_args = ([] if p.args.live is None else
+                     ['--live', str(p.args.live), '--live-host', p.args.live_host])
+        return run.main([p.engine, str(p.out)] + (['--resume'] if p.args.resume else [])
+                        + live_args)
     return supervise(p)
 
 
