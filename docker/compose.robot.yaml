@@ -7,10 +7,12 @@
 # of the swarm shares one ROS domain on the LAN. Per host, e.g.:
 #   ROBOT_NAME=robot_2 BACKEND=epuck ROBOT_PORT=/dev/rfcomm2 \
 #     docker compose -f docker/compose.robot.yaml up
-# RUN_DIR holds the prepared run (params/learner.yaml and keys.txt, the swarm's per-robot
-# keys (mode 0600, keep it secret), made once with
+# RUN_DIR holds the prepared run (params/learner.yaml and keys/, one key file per process,
+# mode 0600, keep them secret), made once with
 #   docker compose -f docker/compose.robot.yaml --profile prepare run --rm prepare
-# and copied to every host) and receives records and checkpoints; CALIB_DIR holds
+# and copied to the hosts: a robot host needs params/ and only its own two key files,
+# keys/robot_<k>.keys and keys/bridge_robot_<k>.keys; the tracking host keys/tracker.keys)
+# and receives records and checkpoints; CALIB_DIR holds
 # <robot>.yaml calibration files from `calibrate`. On the tracking host, start the pose
 # adapter with `--profile tracker` (it turns per-robot PoseStamped into /tracking/poses;
 # edit its topic_pattern for your tracker).
@@ -61,7 +63,7 @@ services:
       ros2 run hw_bridge hw_bridge --ros-args -r __ns:=/${ROBOT_NAME:-robot_0}
       -p backend:=${BACKEND:-epuck} -p port:=/dev/robot -p baud:=${BAUD:-115200}
       -p calibration:=/calib/${ROBOT_NAME:-robot_0}.yaml -p firmware:=${FIRMWARE:-3.0}
-      -p keys_file:=/runs/current/keys.txt
+      -p keys_file:=/runs/current/keys/bridge_${ROBOT_NAME:-robot_0}.keys
 
   learner:
     <<: *ros
@@ -70,6 +72,7 @@ services:
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/${ROBOT_NAME:-robot_0}
       --params-file /runs/current/params/learner.yaml -p resume:=auto
+      -p keys_file:=/runs/current/keys/${ROBOT_NAME:-robot_0}.keys
 
   ros_robot:
     <<: *ros
@@ -78,7 +81,7 @@ services:
     command: >-
       ros2 run hw_bridge ros_robot --ros-args -r __ns:=/${ROBOT_NAME:-robot_0}
       -p backend:=ros -p driver:=${DRIVER:-epuck_ros2} -p namespace:=${DRIVER_NS:-/}
-      -p keys_file:=/runs/current/keys.txt
+      -p keys_file:=/runs/current/keys/bridge_${ROBOT_NAME:-robot_0}.keys
 
   learner_ros:
     <<: *ros
@@ -88,6 +91,7 @@ services:
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/${ROBOT_NAME:-robot_0}
       --params-file /runs/current/params/learner.yaml -p resume:=auto
+      -p keys_file:=/runs/current/keys/${ROBOT_NAME:-robot_0}.keys
 
   tracking:
     <<: *ros
@@ -96,3 +100,4 @@ services:
     command: >-
       ros2 run hw_bridge pose_adapter --ros-args -p num_robots:=${ROBOTS:-4}
       -p topic_pattern:=/vrpn_mocap/{robot}/pose
+      -p keys_file:=/runs/current/keys/tracker.keys

@@ -66,25 +66,25 @@ services:
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/robot_0
       --params-file /runs/current/params/learner.yaml -p resume:=auto
-      -p use_sim_time:=true
+      -p keys_file:=/runs/current/keys/robot_0.keys -p use_sim_time:=true
   robot_1:
     <<: *learner
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/robot_1
       --params-file /runs/current/params/learner.yaml -p resume:=auto
-      -p use_sim_time:=true
+      -p keys_file:=/runs/current/keys/robot_1.keys -p use_sim_time:=true
   robot_2:
     <<: *learner
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/robot_2
       --params-file /runs/current/params/learner.yaml -p resume:=auto
-      -p use_sim_time:=true
+      -p keys_file:=/runs/current/keys/robot_2.keys -p use_sim_time:=true
   robot_3:
     <<: *learner
     command: >-
       ros2 run swarm_pso_node learner --ros-args -r __ns:=/robot_3
       --params-file /runs/current/params/learner.yaml -p resume:=auto
-      -p use_sim_time:=true
+      -p keys_file:=/runs/current/keys/robot_3.keys -p use_sim_time:=true
 
 networks:
   swarm: {}

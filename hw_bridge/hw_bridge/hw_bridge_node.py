@@ -74,7 +74,7 @@ from swarm_pso_node.ros import qos
 from .learner_side import ConfigError  # noqa: F401 (re-exported: the bridge's config error)
 from .learner_side import (LearnerWatch, accept_command, declare_common,
                            declare_learner_timeout, floats as _floats, ints as _ints,
-                           proximity, robot_key, robot_name, string as _string)
+                           proximity, robot_keys, robot_name, string as _string)
 from .protocol import (BACKENDS, Backend, CalibrationError, IrCalibration, SerialLink,
                        load_calibration, make_backend)
 from .protocol.link import LinkConfigError, LinkWorker, RobotLink
@@ -99,6 +99,7 @@ class BridgeConfig:
     auth: bool = True
     keys_file: str = ''
     learner_timeout_s: float = 0.0
+    max_clock_skew_s: float = 30.0
 
 
 class HardwareBridge(Node):
@@ -125,7 +126,8 @@ class HardwareBridge(Node):
             self.backend = self._make_backend(self.calibration.units_per_mps)
         self._check_consistency()
         self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0)
-        self.key = robot_key(self.cfg.auth, self.cfg.keys_file, self.cfg.robot_name)
+        self.key, status_check = robot_keys(self.cfg.auth, self.cfg.keys_file,
+                                            self.cfg.robot_name, self.cfg.max_clock_skew_s)
         self.step = 0
         self._last_log = 0.0
         self._logged_counters: dict[str, int] = {}
@@ -139,7 +141,8 @@ class HardwareBridge(Node):
         self.pub = self.create_publisher(Proximity, qos.PROXIMITY, SENSOR_QOS)
         self.status_pub = self.create_publisher(String, qos.HW_STATUS, STATUS_QOS)
         self.create_subscription(TwistStamped, qos.CMD_VEL, self._on_cmd, COMMAND_QOS)
-        self.learner = LearnerWatch(self, self.cfg.robot_name, self.cfg.learner_timeout_s)
+        self.learner = LearnerWatch(self, self.cfg.robot_name, self.cfg.learner_timeout_s,
+                                    status_check, self.counters)
         self.create_timer(self.cfg.control_period, self._tick)
         self.create_timer(1.0, self._publish_status)
         self.worker.start()
@@ -207,7 +210,7 @@ class HardwareBridge(Node):
             profile=str(p['profile']).strip() or p['backend'],
             firmware=self._firmware_text(p['firmware']), max_units=int(p['max_units']),
             robot_name=name, auth=bool(p['auth']), keys_file=str(p['keys_file']).strip(),
-            learner_timeout_s=learner_timeout_s)
+            learner_timeout_s=learner_timeout_s, max_clock_skew_s=float(p['max_clock_skew_s']))
 
     def _log(self, level: str, text: str) -> None:
         # One call site per severity: rclpy refuses two severities from one line.

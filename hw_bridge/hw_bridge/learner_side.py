@@ -3,11 +3,13 @@
 
 Both speak the same contract to the learner (``/robot_k/proximity`` out, authenticated
 ``/robot_k/cmd_vel`` in) with the same parameters for it: ``control_period`` and ``auth``
-(the experiment's keys, with the schema's meaning and range), ``watchdog_s``,
-``robot_name`` and ``keys_file``. A command is accepted only when it is finite, within
-full speed (``command_valid``) and, with ``auth``, tagged under the robot's key
-(``swarm_pso_node/auth.py``); otherwise it is counted in ``rejected_cmds`` or
-``unauthenticated_cmds``.
+and ``max_clock_skew_s`` (the experiment's keys, with the schema's meaning and range),
+``watchdog_s``, ``robot_name`` and ``keys_file`` (its own key file,
+``keys/bridge_robot_<k>.keys``: robot k's link key and public key only). A command is
+accepted only when it is finite, within full speed (``command_valid``) and, with
+``auth``, tagged under the robot's link key (``swarm_pso_node/auth.py``); otherwise it is
+counted in ``rejected_cmds`` or ``unauthenticated_cmds``. The learner's ``done`` ends the
+bridge only from a status signed by that learner (else counted in ``status_rejected``).
 """
 from __future__ import annotations
 
@@ -22,14 +24,15 @@ from swarm_pso_node import auth
 from swarm_pso_node.learning.drive import command_valid
 from swarm_pso_node.learning.experiment import PARAMETERS
 from swarm_pso_node.learning.robot_profile import RobotProfile
-from swarm_pso_node.ros.cdr import stamp_of
+from swarm_pso_node.ros.cdr import stamp_of, verified_status
 from swarm_pso_node.ros import qos
 from swarm_pso_node.ros.params import descriptor_fields
 from swarm_pso_node.ros.qos import STATUS_QOS
 
 _SCHEMA_PERIOD = PARAMETERS['arena']['control_period']
 _SCHEMA_AUTH = PARAMETERS['']['auth']
-COMMON = ('control_period', 'watchdog_s', 'robot_name', 'auth', 'keys_file')
+_SCHEMA_SKEW = PARAMETERS['']['max_clock_skew_s']
+COMMON = ('control_period', 'watchdog_s', 'robot_name', 'auth', 'keys_file', 'max_clock_skew_s')
 
 
 class ConfigError(ValueError):
@@ -64,7 +67,11 @@ def declare_common(node: Node) -> dict:
     d('auth', _SCHEMA_AUTH.default, ParameterDescriptor(
         type=ParameterType.PARAMETER_BOOL, read_only=True,
         **descriptor_fields(_SCHEMA_AUTH)))
-    d('keys_file', '', string('per-robot keys (swarm_pso_node/auth.py format, mode 0600)'))
+    d('keys_file', '', string("this bridge's own key file (keys/bridge_<robot>.keys of the run "
+                              'folder, swarm_pso_node/keyring.py format, mode 0600)'))
+    d('max_clock_skew_s', _SCHEMA_SKEW.default, ParameterDescriptor(
+        type=ParameterType.PARAMETER_DOUBLE, read_only=True,
+        **descriptor_fields(_SCHEMA_SKEW)))
     return {name: node.get_parameter(name).value for name in COMMON}
 
 
@@ -76,21 +83,20 @@ def robot_name(node: Node, value: object) -> str:
     return name
 
 
-def robot_key(auth_on: bool, keys_file: str, robot: str) -> Optional[bytes]:
-    """The robot's command key (None without auth); ConfigError if it cannot be had."""
-    if not auth_on:
-        return None
-    if not keys_file:
-        raise ConfigError('auth is on but no keys_file is given (the launcher writes '
-                          'keys.txt into the run folder); set keys_file, or '
-                          'auth:=false to accept unauthenticated commands')
+def robot_keys(auth_on: bool, keys_file: str, robot: str, max_clock_skew_s: float
+               ) -> tuple[Optional[bytes], Optional[auth.Verifier]]:
+    """The robot's link key (its commands) and the checker of its learner's signed status,
+    from this bridge's own key file (owner ``bridge_<robot>``); (None, None) without
+    auth. ConfigError (one line) for another process's file or a missing key."""
     try:
-        keys = auth.load_keys_file(keys_file)
+        ring = auth.load_own(keys_file, f'bridge_{robot}', auth_on)
+        if ring is None:
+            return None, None
+        auth.need(ring, links=(robot,), public=(robot,))
     except auth.KeysError as exc:
         raise ConfigError(str(exc)) from None
-    if robot not in keys:
-        raise ConfigError(f'keys file {keys_file}: no key for {robot}')
-    return keys[robot]
+    return ring.link(robot), auth.status_verifier(ring, (robot,),
+                                                  auth.max_ahead_ns(max_clock_skew_s))
 
 
 def accept_command(msg, profile: RobotProfile, key: Optional[bytes],
@@ -127,13 +133,24 @@ class LearnerWatch:
     for its bridges to end by themselves, so a learner restarted after a crash can still
     finish its run (docs/architecture.md section 12)."""
 
-    def __init__(self, node: Node, robot: str, timeout_s: float) -> None:
+    def __init__(self, node: Node, robot: str, timeout_s: float,
+                 verifier: Optional[auth.Verifier] = None,
+                 counters: Optional[dict] = None) -> None:
         self.node, self.robot, self.timeout_s = node, robot, timeout_s
+        self.verifier = verifier        # auth on: only a signed status is believed
+        self.counters = counters if counters is not None else {}
+        self.counters.setdefault('status_rejected', 0)
         self.done = False
         self._seen = time.monotonic()          # last time a learner was on the graph
-        node.create_subscription(LearnerStatus, qos.STATUS, self._on_status, STATUS_QOS)
+        node.create_subscription(LearnerStatus, qos.STATUS, self._on_status, STATUS_QOS,
+                                 raw=verifier is not None)
 
-    def _on_status(self, msg: LearnerStatus) -> None:
+    def _on_status(self, msg) -> None:
+        if self.verifier is not None:
+            msg = verified_status(self.verifier, self.robot, msg)
+            if msg is None:
+                self.counters['status_rejected'] += 1
+                return
         if msg.phase == 'done' and not self.done:
             self.node.get_logger().info(f'{self.robot}: learner done; stopping')
         self.done = msg.phase == 'done'
@@ -160,3 +177,4 @@ def declare_learner_timeout(node: Node) -> float:
         description='exit 0 when no learner published cmd_vel for this long, s '
                     '(0: never; it always exits 0 once its learner reports done)',
         floating_point_range=floats(0.0, 86400.0))).value)
+

@@ -4,7 +4,7 @@ Run one per robot, in the robot's learner namespace, naming the driver's preset 
 namespace::
 
     ros_robot --ros-args -r __ns:=/robot_0 -p driver:=epuck_ros2 -p namespace:=/epuck0 \\
-        -p keys_file:=RUN/keys.txt
+        -p keys_file:=RUN/keys/bridge_robot_0.keys
 
 Learner side: the same topics, parameters and authentication as the serial hw_bridge
 (``learner_side.py``): publishes ``proximity`` once per ``control_period`` (activations in
@@ -60,7 +60,7 @@ from swarm_pso_node.ros import qos
 
 from . import ros_driver as rd
 from .learner_side import (ConfigError, LearnerWatch, accept_command, declare_common,
-                           declare_learner_timeout, proximity, robot_key, robot_name, string)
+                           declare_learner_timeout, proximity, robot_keys, robot_name, string)
 from .pose_adapter_node import yaw_from_quaternion
 from .protocol import CalibrationError
 
@@ -159,13 +159,15 @@ class RosRobot(Node):
         if self.startup_timeout_s <= 0:
             raise ConfigError('startup_timeout_s must be > 0')
         self.robot = robot_name(self, common['robot_name'])
-        self.learner = LearnerWatch(self, self.robot, declare_learner_timeout(self))
-        self.key = robot_key(bool(common['auth']), str(common['keys_file']).strip(),
-                             self.robot)
+        self.key, status_check = robot_keys(bool(common['auth']),
+                                            str(common['keys_file']).strip(), self.robot,
+                                            float(common['max_clock_skew_s']))
 
         self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0,
                              invalid_readings=0, frame_mismatches=0, stale_readings=0,
                              watchdog_stops=0)
+        self.learner = LearnerWatch(self, self.robot, declare_learner_timeout(self),
+                                    status_check, self.counters)
         self.last_error = ''
         self._warned: set[str] = set()
         self.step = 0

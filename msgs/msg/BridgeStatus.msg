@@ -10,4 +10,5 @@ string[] stale_robots        # robots no longer waited for until they answer aga
 uint64 timeouts
 uint64 invalid_commands      # cmd_vel messages rejected: malformed, non-finite or out of range
 uint64 unauthenticated_commands  # cmd_vel messages whose frame_id tag does not verify under the robot's key
+uint64 status_rejected       # learner statuses dropped: unsigned, wrongly signed, replayed or far ahead (auth)
 uint64 departed              # robots no longer waited for because their learner left

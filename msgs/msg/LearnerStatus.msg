@@ -17,4 +17,8 @@ uint64 pbest_superseded      # /swarm/pbest messages replaced by a newer one of 
 uint64 pbest_unauthenticated # /swarm/pbest messages without a tag (or from a sender without a key)
 uint64 pbest_bad_tag         # /swarm/pbest messages whose tag does not verify (tampered, wrong key)
 uint64 pbest_replayed        # /swarm/pbest messages whose seq is not above the sender's last one
+uint64 pbest_ahead           # /swarm/pbest messages whose seq is more than max_clock_skew_s ahead of this clock
 string[] flood_senders       # claimed senders of more than 10 /swarm/pbest messages in one control step
+# Last, so that the signature is the message's last 64 bytes (ros/cdr.py sign_status):
+uint64 seq                   # learner's wall clock (ns), strictly increasing: replays and far-ahead seqs are dropped
+uint8[64] auth               # learner's Ed25519 signature of the serialised message without these 64 bytes (all 0: unsigned)

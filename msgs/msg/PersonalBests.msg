@@ -1,8 +1,8 @@
 # Broadcast on /swarm/pbest by every learner after each evaluation round.
 std_msgs/Header header
 string robot
-uint64 seq                   # strictly increasing per sender (swarm_pso_node/auth.py): replays are dropped
-uint8[32] auth               # HMAC-SHA256 of the serialised message without these 32 bytes, sender's key (all 0: unsigned)
+uint64 seq                   # sender's wall clock (ns), strictly increasing (swarm_pso_node/auth.py): replays and far-ahead seqs are dropped
+uint8[64] auth               # sender's Ed25519 signature of the serialised message without these 64 bytes (all 0: unsigned)
 uint32 robot_index
 uint32 epoch                 # incarnation: increases when a learner restarts from its checkpoint
 uint32 iteration

@@ -49,7 +49,8 @@ step s + 1. Rules (the "why" is in the code):
   (a learner restarted during a pause answers and is live before the swarm resumes).
 * End of the run (``lockstep.py``): a robot has work left while its learner answers,
   whatever its phase (learning, final-pool re-test, final test). A learner that is done
-  (``done`` on ``/robot_<k>/status``, logged) answers once more with a stop and leaves;
+  (``done`` on ``/robot_<k>/status``, logged; with ``auth`` only from a status signed by
+  that learner, others are dropped and counted in ``status_rejected``) answers once more with a stop and leaves;
   its robot is parked: wheels stopped, body and readings kept. Once some learner has
   finished or left and no robot is live any more, the bridge exits 0 (``"end":
   "learners_done"`` in its summary line); a stale robot still on the graph holds that
@@ -70,8 +71,8 @@ from the received bytes (codecs: ``swarm_pso_node/ros/cdr.py``; measured here: +
 RTF at 4-10 robots over message objects). Parameters are read once: runtime changes are rejected.
 
 Commands are accepted only from the robot's own learner (``auth``, default on): with the
-run's ``keys_file`` a cmd_vel must carry in ``header.frame_id`` the tag of its stamp and
-twist under the robot's key (``swarm_pso_node/auth.py``); others are dropped and counted
+bridge's own ``keys_file`` (keys/bridge.keys) a cmd_vel must carry in ``header.frame_id``
+the tag of its stamp and twist under the robot's link key (``swarm_pso_node/auth.py``); others are dropped and counted
 (``unauthenticated_commands``). Non-finite or out-of-range twists (wheel speeds beyond
 full speed) are dropped too (``invalid_commands``), never clipped into a full-speed command.
 
@@ -156,7 +157,9 @@ class SimBridge(Node):
             arena_cfg = cfg.arena_config()
             arena_cfg.validate()
             self.arena = Arena(arena_cfg)
-            self._keys = cfg.command_keys()
+            ring = cfg.keyring()                  # its own key file (owner bridge)
+            self._keys = cfg.command_keys(ring)
+            self._status_check = cfg.status_verifier(ring)
         except (ValueError, FileNotFoundError, OSError) as exc:
             raise ConfigError(str(exc)) from None
         self.profile = self.arena.profile
@@ -231,7 +234,8 @@ class SimBridge(Node):
         # The learners' status (a few messages per iteration) says who is done: polled
         # with the services, off the hot path.
         for k, name in enumerate(self.names):
-            sub = self.create_subscription(LearnerStatus, f'{name}/{qos.STATUS}', noop, STATUS_QOS)
+            sub = self.create_subscription(LearnerStatus, f'{name}/{qos.STATUS}', noop, STATUS_QOS,
+                                           raw=self._status_check is not None)
             self.srv_loop.add(sub, partial(self._on_status, k))
 
     def _prebuild_messages(self) -> None:
@@ -340,9 +344,20 @@ class SimBridge(Node):
             self._wheels[k] = twist_to_wheels(linear, angular, self._max_speed,
                                               self._wheel_base)
 
-    def _on_status(self, k: int, msg: LearnerStatus) -> None:
+    def _on_status(self, k: int, msg: LearnerStatus | bytes) -> None:
+        if self._status_check is not None:
+            # auth on: only a status signed by robot k's learner can park robot k.
+            msg = cdr.verified_status(self._status_check, self.names[k], msg)
+            if msg is None:
+                self._status_dirty = True         # status_rejected changed
+                return
         # Finished (parked) or not: only the phase counts.
         self.sched.finish(k, msg.phase == 'done')
+
+    @property
+    def status_rejected(self) -> int:
+        """Learner statuses dropped: unsigned, wrongly signed, replayed or far ahead."""
+        return self._status_check.rejected() if self._status_check is not None else 0
 
     # ------------------------------------------------------------------ services
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
@@ -463,6 +478,7 @@ class SimBridge(Node):
         m.timeouts = self.timeouts
         m.invalid_commands = self.invalid_commands
         m.unauthenticated_commands = self.unauthenticated_commands
+        m.status_rejected = self.status_rejected
         m.departed = self.departed
         self.status_pub.publish(m)
         self._status_dirty = False
@@ -584,6 +600,7 @@ class SimBridge(Node):
             'timeouts': self.timeouts,
             'invalid_commands': self.invalid_commands,
             'unauthenticated_commands': self.unauthenticated_commands,
+            'status_rejected': self.status_rejected,
             'departed': self.departed,
             'raw_transport': self.cfg.raw_transport,
             # Where a step's wall time goes: physics + rays, filling and publishing the

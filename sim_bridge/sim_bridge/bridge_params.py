@@ -21,7 +21,7 @@ _NAME_RE = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
 
 # The experiment keys the bridge is configured by.
 EXPERIMENT_KEYS: tuple[str, ...] = (
-    'robots', 'seed', 'auth',
+    'robots', 'seed', 'auth', 'max_clock_skew_s',
     'arena.profile', 'arena.side', 'arena.control_period', 'arena.substeps',
     'arena.sensor_noise', 'arena.wheel_slip', 'arena.heterogeneity',
     'arena.heterogeneity_sigma', 'arena.scatter_s',
@@ -42,7 +42,8 @@ OWN: dict[str, tuple[Any, str, Optional[tuple[float, float]]]] = {
     'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "
                        "(written by the launcher); those robots are not waited for ('': none)",
                    None),
-    'keys_file': ('', 'per-robot keys (swarm_pso_node/auth.py format, mode 0600)', None),
+    'keys_file': ('', "the bridge's own key file (keys/bridge.keys of the run folder, "
+                      'swarm_pso_node/keyring.py format, mode 0600)', None),
 }
 
 
@@ -111,6 +112,7 @@ class BridgeConfig:
     exits_file: str = ''
     auth: bool = True
     keys_file: str = ''
+    max_clock_skew_s: float = 30.0
 
     @property
     def period_ns(self) -> int:
@@ -137,25 +139,32 @@ class BridgeConfig:
             max_sim_time=v['max_sim_time'], publish_rab=v['publish_rab'],
             raw_transport=v['raw_transport'], start_paused=v['bridge.start_paused'],
             scatter_s=v['arena.scatter_s'], exits_file=v['exits_file'], auth=v['auth'],
-            keys_file=v['keys_file'])
+            keys_file=v['keys_file'], max_clock_skew_s=v['max_clock_skew_s'])
 
-    def command_keys(self) -> Optional[list[bytes]]:
-        """Each robot's key (in ``robot_names`` order) to check its commands with; None
-        with ``auth`` off. ValueError (one line) when a key cannot be had."""
-        if not self.auth:
-            return None
-        if not self.keys_file:
-            raise ValueError('auth is on but no keys_file is given (the launcher writes '
-                             'keys.txt into the run folder); set keys_file, or '
-                             'auth:=false to accept unauthenticated commands')
+    def keyring(self) -> Optional[auth.Keyring]:
+        """The bridge's own keys (owner ``bridge``: every robot's link key and public key);
+        None with ``auth`` off. ValueError (one line) for another process's file or a
+        missing key."""
         try:
-            keys = auth.load_keys_file(self.keys_file)
+            ring = auth.load_own(self.keys_file, 'bridge', self.auth)
+            if ring is not None:
+                auth.need(ring, links=self.robot_names, public=self.robot_names)
         except auth.KeysError as exc:
             raise ValueError(str(exc)) from None
-        missing = [n for n in self.robot_names if n not in keys]
-        if missing:
-            raise ValueError(f'keys file {self.keys_file}: no key for {", ".join(missing[:3])}')
-        return [keys[n] for n in self.robot_names]
+        return ring
+
+    def command_keys(self, ring: Optional[auth.Keyring] = None) -> Optional[list[bytes]]:
+        """Each robot's link key (in ``robot_names`` order) to check its commands with;
+        None with ``auth`` off. ValueError (one line) when a key cannot be had."""
+        ring = ring if ring is not None else self.keyring()
+        return None if ring is None else [ring.link(n) for n in self.robot_names]
+
+    def status_verifier(self, ring: Optional[auth.Keyring]) -> Optional[auth.Verifier]:
+        """The checker of the learners' signed status (their public keys); None: auth off."""
+        if ring is None:
+            return None
+        return auth.status_verifier(ring, self.robot_names,
+                                    auth.max_ahead_ns(self.max_clock_skew_s))
 
     def arena_config(self) -> Any:
         """The arena of these parameters, by the one experiment-to-arena adapter."""

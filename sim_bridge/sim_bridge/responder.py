@@ -62,7 +62,8 @@ class Responder(Node):
                 ParameterDescriptor(description='answer from raw CDR bytes')).value
             keys_file = self.declare_parameter(
                 'keys_file', '', ParameterDescriptor(
-                    description="sign commands with this robot's key ('': unsigned)")).value
+                    description="sign commands with this robot's link key, from its "
+                                "learner's key file keys/<robot>.keys ('': unsigned)")).value
         except ParameterException as exc:
             raise ValueError(str(exc)) from None
         if self.behaviour not in BEHAVIOURS:
@@ -77,7 +78,9 @@ class Responder(Node):
         self._front = np.clip(np.cos(bearings), 0.0, None) ** 4
 
         robot = self.get_namespace().strip('/') or 'robot'
-        self.key = auth.load_keys_file(keys_file)[robot] if keys_file else None
+        # It stands in for robot <k>'s learner, so it takes that learner's key file.
+        ring = auth.load_own(keys_file, robot) if keys_file else None
+        self.key = ring.link(robot) if ring is not None else None
         self.cmd = TwistStamped()
         self.cmd.header.frame_id = f'{robot}/base_link'
         self.frame = self.cmd.header.frame_id

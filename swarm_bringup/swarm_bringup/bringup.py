@@ -27,6 +27,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Optional, Sequence
 
+from swarm_pso_node import keyring
+
 LEARNER_RESTART = 'on-failure:5'     # exit 2 (corrupt checkpoint, bad parameter) would
 BRIDGE_RESTART = 'on-failure'        # fail again and again; a bridge reconnects/restarts
 
@@ -63,8 +65,14 @@ class Process:
                 *self.ros_arguments()]
 
 
+def keys_file(run_dir: str, owner: str) -> str:
+    """The key file of one process (run.py writes them; each process gets only its own)."""
+    return str(keyring.path_for(run_dir, owner))
+
+
 def learner(run_dir: str, robot: str, sim: bool, deploy: Optional[str] = None) -> Process:
-    params = [('resume', 'auto')]
+    # Its own key file (unused with auth off): learner.yaml is every learner's.
+    params = [('resume', 'auto'), ('keys_file', keys_file(run_dir, robot))]
     if sim:
         params.append(('use_sim_time', 'true'))
     if deploy:
@@ -91,9 +99,12 @@ def hw_bridge(robot: str, params: Sequence[tuple[str, str]], name: str = '') -> 
                    f'/{robot}', (), tuple(params), BRIDGE_RESTART)
 
 
-def tracker(robots: str, topic_pattern: str) -> Process:
-    return Process('tracker', 'tracking', 'hw_bridge', 'pose_adapter', '', (),
-                   (('num_robots', robots), ('topic_pattern', topic_pattern)), BRIDGE_RESTART)
+def tracker(robots: str, topic_pattern: str, run_dir: str = '') -> Process:
+    params = (('num_robots', robots), ('topic_pattern', topic_pattern))
+    if run_dir:                # the pose source's key file (track keys only)
+        params += (('keys_file', keys_file(run_dir, 'tracker')),)
+    return Process('tracker', 'tracking', 'hw_bridge', 'pose_adapter', '', (), params,
+                   BRIDGE_RESTART)
 
 
 def sim_swarm(run_dir: str, robots: int, exits_file: Optional[str] = None,
@@ -112,8 +123,9 @@ def hardware_swarm(run_dir: str, bridges: Sequence[tuple[str, Sequence[tuple[str
 
 def robot_host(run_dir: str, robot: str, bridge_params: Sequence[tuple[str, str]]
                ) -> list[Process]:
-    """One robot host: its hw_bridge and its learner."""
-    return [hw_bridge(robot, bridge_params, name='hw_bridge'), learner(run_dir, robot, False)]
+    """One robot host: its hw_bridge (with its own key file) and its learner."""
+    params = tuple(bridge_params) + (('keys_file', keys_file(run_dir, f'bridge_{robot}')),)
+    return [hw_bridge(robot, params, name='hw_bridge'), learner(run_dir, robot, False)]
 
 
 # --------------------------------------------------------------------------------------
@@ -169,10 +181,12 @@ _ROBOT_HEADER = """\
 # of the swarm shares one ROS domain on the LAN. Per host, e.g.:
 #   ROBOT_NAME=robot_2 BACKEND=epuck ROBOT_PORT=/dev/rfcomm2 \\
 #     docker compose -f docker/compose.robot.yaml up
-# RUN_DIR holds the prepared run (params/learner.yaml and keys.txt, the swarm's per-robot
-# keys (mode 0600, keep it secret), made once with
+# RUN_DIR holds the prepared run (params/learner.yaml and keys/, one key file per process,
+# mode 0600, keep them secret), made once with
 #   docker compose -f docker/compose.robot.yaml --profile prepare run --rm prepare
-# and copied to every host) and receives records and checkpoints; CALIB_DIR holds
+# and copied to the hosts: a robot host needs params/ and only its own two key files,
+# keys/robot_<k>.keys and keys/bridge_robot_<k>.keys; the tracking host keys/tracker.keys)
+# and receives records and checkpoints; CALIB_DIR holds
 # <robot>.yaml calibration files from `calibrate`. On the tracking host, start the pose
 # adapter with `--profile tracker` (it turns per-robot PoseStamped into /tracking/poses;
 # edit its topic_pattern for your tracker).
@@ -251,20 +265,18 @@ def compose_sim() -> str:
 ROBOT_BRIDGE_PARAMS = (('backend', '${BACKEND:-epuck}'), ('port', '/dev/robot'),
                        ('baud', '${BAUD:-115200}'),
                        ('calibration', '/calib/${ROBOT_NAME:-robot_0}.yaml'),
-                       ('firmware', '${FIRMWARE:-3.0}'),
-                       ('keys_file', f'{CONTAINER_RUN_DIR}/keys.txt'))
+                       ('firmware', '${FIRMWARE:-3.0}'))
 
 
 ROBOT_ROS_PARAMS = (('backend', 'ros'), ('driver', '${DRIVER:-epuck_ros2}'),
-                    ('namespace', '${DRIVER_NS:-/}'),
-                    ('keys_file', f'{CONTAINER_RUN_DIR}/keys.txt'))
+                    ('namespace', '${DRIVER_NS:-/}'))
 
 
 def compose_robot() -> str:
     bridge, learner_p = robot_host(CONTAINER_RUN_DIR, '${ROBOT_NAME:-robot_0}',
                                    ROBOT_BRIDGE_PARAMS)
     adapter, _ = robot_host(CONTAINER_RUN_DIR, '${ROBOT_NAME:-robot_0}', ROBOT_ROS_PARAMS)
-    track = tracker('${ROBOTS:-4}', '/vrpn_mocap/{robot}/pose')
+    track = tracker('${ROBOTS:-4}', '/vrpn_mocap/{robot}/pose', CONTAINER_RUN_DIR)
     out = [_ROBOT_HEADER + 'name: swarm-robot', '', 'x-ros: &ros',
            '  image: swarm-learning:jazzy', '  build:', '    context: ..',
            '    dockerfile: docker/Dockerfile', '  network_mode: host', '  environment:',
@@ -302,8 +314,9 @@ COMPOSE = {'sim': (compose_sim, 'docker/compose.yaml'),
 def run_processes(run_dir: str, robots: int, world: str = 'sim',
                   robots_file: Optional[str] = None, deploy: Optional[str] = None,
                   exits_file: Optional[str] = None, start_paused: bool = False,
-                  auth: str = 'true', keys_file: str = '') -> list[Process]:
-    """The processes of one run on this machine (the launcher's), bridges first.
+                  auth: str = 'true', max_clock_skew_s: str = '') -> list[Process]:
+    """The processes of one run on this machine (the launcher's), bridges first; with
+    ``auth`` each robot's hw_bridge gets its own key file, keys/bridge_robot_<k>.keys.
     ValueError (one line) for a missing or bad robots file."""
     if world == 'sim':
         return sim_swarm(run_dir, robots, exits_file, start_paused, deploy)
@@ -312,11 +325,14 @@ def run_processes(run_dir: str, robots: int, world: str = 'sim',
     from hw_bridge.robots_file import load_robots   # the robots file's one reader
     entries = load_robots(robots_file, robots)
     # A hw_bridge reads no params file: the run's key settings go on its command line.
-    keys = [('auth', auth)] + ([('keys_file', keys_file)] if keys_file else [])
+    keys = [('auth', auth)] + ([('max_clock_skew_s', max_clock_skew_s)]
+                               if max_clock_skew_s else [])
     # The launcher waits for its robot bridges to end by themselves (a restarted learner
     # may still use one): each gives up on a learner gone this long.
     keys.append(('learner_timeout_s', HW_LEARNER_TIMEOUT_S))
-    bridges = [(e['name'], [(k, str(v)) for k, v in e.items() if k != 'name'] + keys)
+    bridges = [(e['name'], [(k, str(v)) for k, v in e.items() if k != 'name'] + keys
+                + ([('keys_file', keys_file(run_dir, f"bridge_{e['name']}"))]
+                   if auth == 'true' else []))
                for e in entries]
     return hardware_swarm(run_dir, bridges, deploy)
 
@@ -325,7 +341,7 @@ def _cmd_shell(args: argparse.Namespace) -> int:
     try:
         procs = run_processes(args.run_dir, args.robots, args.world, args.robots_file,
                               args.deploy, args.exits_file, args.start_paused, args.auth,
-                              args.keys_file)
+                              args.max_clock_skew_s)
     except ValueError as exc:
         print(f'bringup: {exc}', file=sys.stderr)
         return 2
@@ -362,7 +378,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument('--start-paused', action='store_true', help='start the sim bridge paused')
     p.add_argument('--auth', choices=['true', 'false'], default='true',
                    help="hardware: the hw_bridges' auth (the run's, from prepare)")
-    p.add_argument('--keys-file', default='', help="hardware: the run's keys file")
+    p.add_argument('--max-clock-skew-s', default='',
+                   help="hardware: the hw_bridges' max_clock_skew_s (the run's, from prepare)")
     p.set_defaults(func=_cmd_shell)
     p = sub.add_parser('compose', help='a compose file, generated')
     p.add_argument('variant', choices=sorted(COMPOSE))

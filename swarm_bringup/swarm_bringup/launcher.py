@@ -256,7 +256,7 @@ def plan(argv: Sequence[str]) -> Plan:
                 str(out), exp['robots'], exp['world'], a.robots_file,
                 str(Path(a.deploy).absolute()) if a.deploy else None, str(exits),
                 a.record is not None and exp['world'] == 'sim', 'true' if exp['auth'] else 'false',
-                str(out / 'keys.txt') if exp['auth'] else '')
+                str(exp['max_clock_skew_s']))
         except ValueError as exc:
             raise Refused(str(exc)) from None
         extra = [what for what, on in (('the recorder', a.record is not None),

@@ -8,8 +8,10 @@ compose files (``prepare``), the chaos suite's multi-host runs and by hand (``co
     python -m swarm_bringup.run inprocess|batch DIR
 
 It only writes and reads files (it never imports rclpy). ``prepare`` writes the run's
-per-robot keys (``keys.txt``, kept when present so that a resumed node keeps its key)
-for the ros engine with ``auth`` on.
+key files for the ros engine with ``auth`` on: one per process, ``keys/<owner>.keys``
+(swarm_pso_node/keyring.py: a learner's holds its own keys and the others' public keys
+only), kept when present so that a resumed node keeps its keys, all made anew when robots
+were added.
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from typing import Any, Callable
 
 import yaml
 
-from swarm_pso_node import auth
+from swarm_pso_node import keyring
 from swarm_pso_node.learning import experiment, plugins
 from swarm_pso_node.learning.results import (CheckpointError, atomic_write_text, read_records,
                                              records_complete)
@@ -75,13 +77,16 @@ def write(exp: dict[str, Any], out: Path, engine: str = 'ros',
     learner['optimiser'] = exp['optimiser']
     learner['faults'] = exp['faults']
     learner['output_dir'] = str(out.resolve())
-    keys_file = _keys(out, exp) if engine == 'ros' else ''
+    keys = _keys(out, exp) if engine == 'ros' else {}
     learner['auth'] = exp['auth']
-    learner['keys_file'] = keys_file
+    learner['max_clock_skew_s'] = exp['max_clock_skew_s']
+    # No keys_file here: every learner reads this file, so each gets ITS key file on its
+    # command line (bringup.learner).
     _write_params(params / 'learner.yaml', '/**', _flatten(learner))
     # The bridge takes its experiment keys under their own names (unset ones left out).
     bridge = bridge_params.params_from_experiment(
-        exp, publish_rab=plugins.needs_range_and_bearing(exp['learning']['task']), keys_file=keys_file)
+        exp, publish_rab=plugins.needs_range_and_bearing(exp['learning']['task']),
+        keys_file=keys.get('bridge', ''))
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if resume and Path(resume).resolve() != out.resolve():
         _copy_run_state(Path(resume), out, exp['robots'])
@@ -89,7 +94,9 @@ def write(exp: dict[str, Any], out: Path, engine: str = 'ros',
             'ITERATIONS': exp['learning']['iterations'], 'DIMENSION': cfg.dimension,
             'PARTICLES': cfg.optimiser.particles_total,
             'ALGORITHM': exp['optimiser']['algorithm'],
-            'AUTH': 'true' if exp['auth'] else 'false', 'KEYS_FILE': keys_file}
+            'AUTH': 'true' if exp['auth'] else 'false',
+            'KEYS_DIR': str(keyring.keys_dir(out).resolve()) if keys else '',
+            'OPERATOR_KEYS': keys.get('operator', '')}
 
 
 def prepare(args: argparse.Namespace) -> int:
@@ -101,21 +108,25 @@ def prepare(args: argparse.Namespace) -> int:
     return 0
 
 
-def _keys(out: Path, exp: dict[str, Any]) -> str:
-    """The run's keys file (made now if missing); '' when auth is off."""
+def _keys(out: Path, exp: dict[str, Any]) -> dict[str, str]:
+    """The run's key files, owner -> path ({} when auth is off): kept when every owner of
+    these robots has a usable file (a resumed node keeps its keys), all made anew when
+    robots were added or a file is missing (a new robot's public key must reach every
+    other file). ValueError (one line) for an unusable existing file."""
     if not exp['auth']:
-        return ''
-    path = out / 'keys.txt'
-    if path.is_file():
+        return {}
+    owners = keyring.owners(exp['robots'])
+    paths = {o: keyring.path_for(out, o) for o in owners}
+    if all(p.is_file() for p in paths.values()):
         try:
-            auth.load_keys_file(path, exp['robots'])
-            return str(path.resolve())
-        except auth.KeysError as exc:
-            if 'no key for' not in str(exc):
-                raise ValueError(str(exc)) from None
-    # New, or more robots than before: every robot gets a (new) key.
-    auth.write_keys_file(path, auth.generate_keys(exp['robots']))
-    return str(path.resolve())
+            rings = {o: keyring.load(p, o) for o, p in paths.items()}
+        except keyring.KeysError as exc:
+            raise ValueError(str(exc)) from None
+        if set(rings['bridge'].links) == set(keyring.robot_names(exp['robots'])):
+            return {o: str(p.resolve()) for o, p in paths.items()}
+    # New, or other robots than before: every process gets new keys.
+    written = keyring.write_all(out, keyring.generate(exp['robots']))
+    return {o: str(p.resolve()) for o, p in written.items()}
 
 
 def _copy_run_state(src: Path, out: Path, robots: int) -> None:
@@ -283,7 +294,7 @@ def collect_run(out: Path, wall: float = float('nan'), exit_codes: Path | None =
     if bridge is not None:
         extra['bridge'] = {k: bridge.get(k) for k in ('steps', 'timeouts', 'invalid_commands',
                                                        'unauthenticated_commands',
-                                                       'departed', 'rtf')}
+                                                       'status_rejected', 'departed', 'rtf')}
     summary = collect(out, robots_failed=failed, wall_time_s=wall,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])), extra=extra)
     print_summary(summary, out)
@@ -339,9 +350,11 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     rejected = sum(r.get('messages_rejected', 0) for r in per_robot)
     kinds = {k: sum(r.get(k, 0) for r in per_robot) for k in (
         'pbest_rejected', 'pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed',
+        'pbest_ahead',
         'readings_rejected', 'poses_rejected', 'own_name_rejected')}
     bridge = summary.get('bridge') or {}
-    cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands')}
+    cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands',
+                                            'status_rejected')}
     if rejected or flood or any(cmds.values()):
         detail = ', '.join(f'{v} {k}' for k, v in kinds.items() if v)
         print(f'rejected inputs: {rejected}' + (f' ({detail})' if detail else '')

@@ -1,107 +1,90 @@
-"""Per-robot message authentication (ROS-free: stdlib only; the nodes only call it).
+"""Message authentication of the learners (ROS-free; the nodes only call it).
 
 There is no DDS Security in the PyPI wheels (docs/architecture.md section 2), so the
-learners and bridges authenticate what matters themselves, with one secret key per
-robot (HMAC-SHA256, Python's ``hmac``):
+learners and bridges authenticate what matters themselves, with the per-process key files
+of ``keyring.py`` (one file per process, holding only what that process needs):
 
-* ``/swarm/pbest``: each message carries ``seq`` (strictly increasing per sender) and
-  ``auth`` (32 bytes), HMAC(key of the sender, serialised message without the ``auth``
-  bytes). A receiver drops and counts messages without a tag, with a tag that does not
-  verify under the claimed sender's key (tampered, or signed with another key), and with
-  a ``seq`` not above the last one it accepted from that sender (replayed).
+* ``/swarm/pbest`` and a learner's status (``/robot_<k>/status``): each message carries
+  ``seq`` (the sender's wall clock in ns, strictly increasing) and ``auth``, the sender's
+  Ed25519 signature (64 bytes, ``keyring.sign``) of a label (``b'pbest'``, ``b'status'``:
+  a signature made for one kind never verifies as the other) and the serialised message
+  without the ``auth`` bytes. Receivers hold only the senders' PUBLIC keys, so a learner
+  that holds its own key file can speak for itself only. A receiver drops and counts
+  messages without a signature (or from a sender without a public key), with a signature
+  that does not verify under the claimed sender's public key (tampered, or signed by
+  someone else), with a ``seq`` not above the last one it accepted from that sender
+  (replayed), and with a ``seq`` more than ``max_clock_skew_s`` ahead of its own clock
+  (``ahead``: ``keyring.SeqWindow``; such a seq does not advance the window, so a forged
+  seq near 2**63 cannot silence the real sender).
 * ``/robot_<k>/cmd_vel``: the standard TwistStamped, with ``header.frame_id`` =
-  ``robot_<k>/base_link#<32 hex>``, the first 16 bytes of HMAC(key of robot k, stamp
+  ``robot_<k>/base_link#<32 hex>``, the first 16 bytes of HMAC(link key of robot k, stamp
   (8 CDR bytes) + linear.x + angular.z (little-endian doubles)). The bridge of robot k
-  accepts only commands that verify under robot k's key. A copy of the learner's own
+  accepts only commands that verify under robot k's link key. A copy of the learner's own
   command for the same stamp is harmless (the bridge takes one answer per step).
 
-Keys file (written by the launcher into the run folder, mode 0600; give it to every
-robot host): one line per robot, ``robot_<k> <64 hex digits>``; ``#`` starts a comment.
-Every learner needs every key (it verifies every sender), so the file keeps outsiders
-out; a robot that holds it can still lie about its fitness, which the final-pool
+A robot that holds its own key can still lie about its fitness, which the final-pool
 confirmation handles (learning/learner.py).
 """
 from __future__ import annotations
 
 import hmac
-import re
-import secrets
-import stat
 import struct
 import time
-from pathlib import Path
+from typing import Callable, Mapping, Optional
 
-from .learning import atomic
+from . import keyring
+from .keyring import KeysError, Keyring  # noqa: F401  (re-exported for the loaders)
 
-KEY_BYTES = 32
-TAG_BYTES = 32             # /swarm/pbest: the full HMAC-SHA256
+KEY_BYTES = keyring.KEY_BYTES
+TAG_BYTES = keyring.SIGNATURE_BYTES      # /swarm/pbest and status: an Ed25519 signature
 CMD_TAG_BYTES = 16         # cmd_vel: truncated (128 bits) to keep frame_id short
 CMD_TAG_SEP = '#'
 NO_TAG = b'\x00' * TAG_BYTES
-_LINE = re.compile(r'(robot_\d+)\s+([0-9a-fA-F]{%d})' % (2 * KEY_BYTES))
+PBEST, STATUS = b'pbest', b'status'      # signature labels
 _TWO_D = struct.Struct('<dd')
 
 
-class KeysError(ValueError):
-    """An unusable keys file (one line, names the file)."""
+def load_own(path: str, owner: str, auth_on: bool = True) -> Optional[Keyring]:
+    """The keys of ``owner`` from its own key file (None with auth off). KeysError (one
+    line, naming the file) when it is missing, malformed, readable by others or another
+    process's file; ``need_*`` of the caller check that the keys it uses are there."""
+    if not auth_on:
+        return None
+    if not path:
+        raise KeysError(f'auth is on but no keys_file is given (the launcher writes '
+                        f'keys/{owner}{keyring.SUFFIX} into the run folder); set keys_file, '
+                        f'or auth:=false to run unauthenticated')
+    return keyring.load(path, owner)
 
 
-def generate_keys(robots: int) -> dict[str, bytes]:
-    return {f'robot_{k}': secrets.token_bytes(KEY_BYTES) for k in range(robots)}
+def need(ring: Keyring, links: tuple = (), public: tuple = (), signing: bool = False) -> None:
+    """KeysError (one line) unless ``ring`` holds these keys (checked at start-up, not at
+    the first message)."""
+    for name in links:
+        ring.link(name)
+    for name in public:
+        ring.public_key(name)
+    if signing:
+        ring.signing_key()
 
 
-def write_keys_file(path: str | Path, keys: dict[str, bytes]) -> Path:
-    """Write ``keys`` with mode 0600 from the start (never readable by others, not even
-    briefly), replacing any file there atomically."""
-    path = Path(path)
-    text = ('# swarm-learning per-robot keys: robot_<k> <hex key>. Keep secret (mode 0600).\n'
-            + ''.join(f'{name} {key.hex()}\n' for name, key in
-                      sorted(keys.items(), key=lambda kv: int(kv[0].split('_')[1]))))
-    atomic.write_text(path, text, mode=0o600)
-    return path
+def max_ahead_ns(max_clock_skew_s: float) -> int:
+    return int(round(float(max_clock_skew_s) * 1e9))
 
 
-def load_keys_file(path: str | Path, robots: int | None = None) -> dict[str, bytes]:
-    """The keys in ``path``; KeysError if it is unreadable, malformed, readable by group
-    or others, or lacks a key of robot_0 .. robot_{robots-1}."""
-    path = Path(path)
-    try:
-        mode = path.stat().st_mode
-        text = path.read_text()
-    except OSError as exc:
-        raise KeysError(f'keys file {path}: {exc.strerror or exc}') from None
-    if mode & (stat.S_IRWXG | stat.S_IRWXO):
-        raise KeysError(f'keys file {path}: readable by others (mode {stat.S_IMODE(mode):o}); '
-                        f'chmod 600 {path}')
-    keys: dict[str, bytes] = {}
-    for n, line in enumerate(text.splitlines(), 1):
-        line = line.split('#', 1)[0].strip()
-        if not line:
-            continue
-        m = _LINE.fullmatch(line)
-        if m is None:
-            raise KeysError(f'keys file {path}, line {n}: expected robot_<k> and '
-                            f'{2 * KEY_BYTES} hex digits')
-        keys[m.group(1)] = bytes.fromhex(m.group(2))
-    if robots is not None:
-        missing = [f'robot_{k}' for k in range(robots) if f'robot_{k}' not in keys]
-        if missing:
-            raise KeysError(f'keys file {path}: no key for {", ".join(missing[:3])}'
-                            + (' ...' if len(missing) > 3 else ''))
-    return keys
+def _signed_bytes(label: bytes, data: bytes, tag_at: int) -> bytes:
+    return label + b'\x00' + bytes(data[:tag_at]) + bytes(data[tag_at + TAG_BYTES:])
 
 
-def _tag(key: bytes, data: bytes) -> bytes:
-    return hmac.digest(key, data, 'sha256')
-
-
-# ------------------------------------------------------------------ /swarm/pbest
+# ------------------------------------------------------------------ signatures
 class Signer:
-    """Signs one sender's messages; ``seq`` grows strictly, across restarts too (it starts
-    from the wall clock in ns, so a restarted learner is never taken for a replay)."""
+    """Signs one sender's messages with its Ed25519 key; ``seq`` grows strictly, across
+    restarts too (it starts from the wall clock in ns, so a restarted learner is never
+    taken for a replay)."""
 
-    def __init__(self, key: bytes) -> None:
-        self.key = key
+    def __init__(self, signing_key: bytes, label: bytes = PBEST) -> None:
+        self.key = bytes(signing_key)
+        self.label = label
         self.last_seq = 0
 
     def next_seq(self) -> int:
@@ -109,40 +92,51 @@ class Signer:
         return self.last_seq
 
     def tag(self, data: bytes, tag_at: int) -> bytes:
-        """HMAC of serialised ``data`` without its ``auth`` bytes at ``tag_at``."""
-        return _tag(self.key, data[:tag_at] + data[tag_at + TAG_BYTES:])
+        """Signature of serialised ``data`` without its ``auth`` bytes at ``tag_at``."""
+        return keyring.sign(self.key, _signed_bytes(self.label, data, tag_at))
 
 
-_COUNTER = {'unauthenticated': 'unauthenticated', 'bad tag': 'bad_tag', 'replayed': 'replayed'}
+_COUNTER = {'unauthenticated': 'unauthenticated', 'bad tag': 'bad_tag', 'replayed': 'replayed',
+            'ahead': 'ahead'}
 
 
 class Verifier:
-    """Checks ``/swarm/pbest`` messages against the claimed sender's key; counts drops."""
+    """Checks one kind of signed message (``label``) against the claimed sender's public
+    key and a replay window; counts drops (``counts()``, keys ``<prefix>_<why>``)."""
 
-    def __init__(self, keys: dict[str, bytes]) -> None:
-        self.keys = dict(keys)
-        self.last_seq: dict[str, int] = {}
-        self.unauthenticated = 0     # no tag, or a sender without a key
-        self.bad_tag = 0             # tampered, or signed with another key
+    def __init__(self, public: Mapping[str, bytes], max_ahead: int,
+                 clock: Callable[[], int] = time.time_ns, label: bytes = PBEST,
+                 prefix: str = 'pbest') -> None:
+        self.public = dict(public)
+        self.window = keyring.SeqWindow(max_ahead, clock)
+        self.label, self.prefix = label, prefix
+        self.unauthenticated = 0     # no signature, or a sender without a public key
+        self.bad_tag = 0             # tampered, or signed by someone else
         self.replayed = 0            # seq not above the last accepted one of the sender
+        self.ahead = 0               # seq too far ahead of this clock (window not advanced)
 
     def check(self, sender: str, seq: int, data: bytes, tag_at: int,
               count: bool = True) -> str | None:
-        """None if ``data`` (a serialised message claiming ``sender``, tag at ``tag_at``)
-        is authentic and new (then its seq is remembered); otherwise why it was dropped,
-        counted unless ``count`` is false (a second copy of what another reader counts).
-        ``tag_at`` < 0: the message could not be laid out (big-endian), so unauthenticated."""
+        """None if ``data`` (a serialised message claiming ``sender``, signature at
+        ``tag_at``) is authentic and new (then its seq is remembered); otherwise why it was
+        dropped, counted unless ``count`` is false (a second copy of what another reader
+        counts). ``tag_at`` < 0: the message could not be laid out (big-endian), so
+        unauthenticated. Cheap checks (presence, seq) come before the signature's."""
         tag = bytes(data[tag_at:tag_at + TAG_BYTES]) if tag_at >= 0 else NO_TAG
-        key = self.keys.get(sender)
-        if key is None or len(tag) != TAG_BYTES or tag == NO_TAG:
+        public = self.public.get(sender)
+        w = self.window
+        if public is None or len(tag) != TAG_BYTES or tag == NO_TAG:
             why = 'unauthenticated'
-        elif not hmac.compare_digest(tag, _tag(key, data[:tag_at] + data[tag_at + TAG_BYTES:])):
+        elif seq <= w.last.get(sender, 0):
+            why = 'replayed'         # whoever signed it, it cannot be accepted
+        elif seq > w.clock() + w.max_ahead_ns:
+            why = 'ahead'
+        elif not keyring.verify(public, tag, _signed_bytes(self.label, data, tag_at)):
             why = 'bad tag'
-        elif seq <= self.last_seq.get(sender, 0):
-            why = 'replayed'
         else:
-            self.last_seq[sender] = seq
-            return None
+            why = w.check(sender, seq)
+            if why is None:
+                return None
         if count:
             self.count(why)
         return why
@@ -153,8 +147,25 @@ class Verifier:
         setattr(self, attr, getattr(self, attr) + 1)
 
     def counts(self) -> dict[str, int]:
-        return {'pbest_unauthenticated': self.unauthenticated, 'pbest_bad_tag': self.bad_tag,
-                'pbest_replayed': self.replayed}
+        p = self.prefix
+        return {f'{p}_unauthenticated': self.unauthenticated, f'{p}_bad_tag': self.bad_tag,
+                f'{p}_replayed': self.replayed, f'{p}_ahead': self.ahead}
+
+    def rejected(self) -> int:
+        return self.unauthenticated + self.bad_tag + self.replayed + self.ahead
+
+
+COUNT_KEYS = tuple(Verifier({}, 0).counts())         # pbest_unauthenticated, ...
+
+
+def status_verifier(ring: Keyring, robots, max_ahead: int,
+                    clock: Callable[[], int] = time.time_ns) -> Verifier:
+    """The verifier of these robots' status messages (their public keys from ``ring``)."""
+    return Verifier({r: ring.public_key(r) for r in robots}, max_ahead, clock, STATUS, 'status')
+
+
+def _tag(key: bytes, data: bytes) -> bytes:
+    return hmac.digest(key, data, 'sha256')
 
 
 # ------------------------------------------------------------------ cmd_vel

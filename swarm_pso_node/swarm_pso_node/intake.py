@@ -6,9 +6,9 @@ brings the writers' last messages and what the hot reader lost). ``Intake`` deci
 from raw bytes and their header alone, what to do with each message:
 
 * its own messages echoed by DDS are ignored; others under its name are counted;
-* malformed headers, impossible senders and (with keys) unauthenticated, wrongly keyed
-  or replayed messages are dropped and counted, and the verdict is remembered for the
-  same bytes (a flood repeats itself), so a repeat costs no parsing or HMAC;
+* malformed headers, impossible senders and (with keys) unsigned, wrongly signed,
+  replayed or far-ahead messages are dropped and counted, and the verdict is remembered for the
+  same bytes (a flood repeats itself), so a repeat costs no parsing or signature check;
 * of each sender only the newest message waits for the next control step (a flood
   costs one deserialisation per sender and step), and senders of many messages per
   step are reported as flood senders;
@@ -126,8 +126,8 @@ class Intake:
         return [data for _key, data in pending.values()], new_floods
 
     def counts(self) -> dict:
-        a = self.verifier.counts() if self.verifier is not None else dict.fromkeys(
-            ('pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed'), 0)
+        a = (self.verifier.counts() if self.verifier is not None
+             else dict.fromkeys(auth.COUNT_KEYS, 0))
         return {**a, 'own_name_rejected': self.own_name_rejected,
                 'pbest_superseded': self.superseded,
                 'flood_senders': sorted(self.flood_senders), 'catch_ups': self.catch_ups}

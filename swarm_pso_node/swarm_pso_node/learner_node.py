@@ -33,10 +33,11 @@ from rclpy.serialization import deserialize_message, serialize_message
 from swarm_msgs.msg import (BridgeStatus, LearnerStatus, PersonalBests, Proximity, RangeBearing,
                              TrackedPoses)
 
+from . import auth
 from .intake import Intake
 from .ros import cdr
 from .ros.cdr import (CdrError, TwistStampedTemplate, parse_pbest_header, parse_proximity,
-                      sign_pbest, stamp_of, stamp_seconds)
+                      sign_pbest, sign_status, stamp_of, stamp_seconds)
 from .ros.convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learner_setup import (LEARNER_KEYS, NODE_PARAMS, ConfigError, OutputError, RobotFiles,
                             configure, keys)
@@ -78,7 +79,7 @@ class Learner(Node):
             if s.deploy is None:
                 self.files.start_or_resume(own['resume'])
         k = keys(s.exp, own['keys_file'], self.robot)
-        self.signer, self.verifier = k.signer, k.verifier
+        self.signer, self.verifier, self.status_signer = k.signer, k.verifier, k.status_signer
         self.intake = Intake(self.index, s.exp['robots'], parse_pbest_header, self.verifier,
                              joined=s.deploy is not None)
 
@@ -313,11 +314,11 @@ class Learner(Node):
     def rejections(self) -> dict:
         c = self.intake.counts()
         pbest = self.learner.rejected + self.intake.rejected
-        auth_drops = c['pbest_unauthenticated'] + c['pbest_bad_tag'] + c['pbest_replayed']
+        auth_drops = sum(c[k] for k in auth.COUNT_KEYS)
         return {'messages_rejected': pbest + self.readings_rejected + self.poses_rejected
                 + c['own_name_rejected'] + auth_drops,
                 'pbest_rejected': pbest,
-                **{k: c[k] for k in ('pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed')},
+                **{k: c[k] for k in auth.COUNT_KEYS},
                 'readings_rejected': self.readings_rejected,
                 'poses_rejected': self.poses_rejected,
                 **{k: c[k] for k in ('own_name_rejected', 'pbest_superseded', 'flood_senders',
@@ -370,8 +371,13 @@ class Learner(Node):
         s.pbest_unauthenticated = r['pbest_unauthenticated']
         s.pbest_bad_tag = r['pbest_bad_tag']
         s.pbest_replayed = r['pbest_replayed']
+        s.pbest_ahead = r['pbest_ahead']
         s.flood_senders = r['flood_senders']
-        self.status_pub.publish(s)
+        if self.status_signer is not None:
+            # Signed (seq, auth last): the bridges trust `done` only from a verified status.
+            self.status_pub.publish(sign_status(bytes(serialize_message(s)), self.status_signer))
+        else:
+            self.status_pub.publish(s)
         self._published_phase = lr.phase
         self._next_status = time.monotonic() + STATUS_PERIOD_S
 

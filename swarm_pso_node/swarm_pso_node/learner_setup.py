@@ -24,7 +24,7 @@ from .learning.results import (CheckpointError, RecordWriter, load_checkpoint, l
 from .learning.robot_profile import RobotProfile, load_profile
 
 # Sections of the experiment table a learner needs (the rest belongs to the bridge).
-LEARNER_KEYS = {'': ('robots', 'seed', 'auth'), 'arena': ('profile', 'control_period', 'scatter_s'),
+LEARNER_KEYS = {'': ('robots', 'seed', 'auth', 'max_clock_skew_s'), 'arena': ('profile', 'control_period', 'scatter_s'),
                 'controller': None, 'learning': None, 'optimiser': None, 'faults': None}
 
 NODE_PARAMS = {
@@ -38,8 +38,9 @@ NODE_PARAMS = {
     'bridge_timeout_s': experiment.Param(30.0, 'wall s without readings or /bridge/status after '
                                          'which the learner stops its wheels and exits with '
                                          'code 3 (0: wait forever)', 0.0, 86400.0),
-    'keys_file': experiment.Param('', 'per-robot keys (auth.py format, mode 0600); needed '
-                                  'unless auth is false'),
+    'keys_file': experiment.Param('', "this robot's own key file (keys/robot_<k>.keys of the run "
+                                  'folder, keyring.py format, mode 0600); needed unless auth '
+                                  'is false'),
     'deploy_controller': experiment.Param('', "best_controller.yaml to run without learning ('' = learn)"),
     'exit_when_done': experiment.Param(True, 'exit 0 after the final test'),
 }
@@ -75,9 +76,10 @@ class Setup:
 
 @dataclass
 class Keys:
-    key: Optional[bytes]                      # this robot's key (auth on)
-    signer: Optional[auth.Signer]
-    verifier: Optional[auth.Verifier]
+    key: Optional[bytes]                      # this robot's link key (its commands, readings)
+    signer: Optional[auth.Signer]             # its /swarm/pbest signer (Ed25519)
+    verifier: Optional[auth.Verifier]         # the other robots' /swarm/pbest (public keys)
+    status_signer: Optional[auth.Signer] = None
 
 
 def robot_index(index: int, robots: int, namespace: str) -> int:
@@ -123,18 +125,20 @@ def configure(exp_raw: dict[str, Any], own: dict[str, Any], namespace: str,
 
 
 def keys(exp: dict[str, Any], keys_file: str, robot: str) -> Keys:
-    """The robot's key, signer and verifier; all None with auth off (ConfigError)."""
+    """The robot's link key, signers and verifier from ITS key file (keyring.py); all None
+    with auth off. ConfigError (one line) for another process's file or a missing key."""
     if not exp['auth']:
         return Keys(None, None, None)
-    if not keys_file:
-        raise ConfigError('auth is on but no keys_file is given (the launcher writes '
-                          "keys.txt into the run folder); set keys_file, or auth:=false "
-                          'to run unauthenticated')
+    others = [f'robot_{k}' for k in range(exp['robots']) if f'robot_{k}' != robot]
     try:
-        table = auth.load_keys_file(keys_file, exp['robots'])
+        ring = auth.load_own(keys_file, robot)
+        auth.need(ring, links=(robot,), public=others, signing=True)
     except auth.KeysError as exc:
         raise ConfigError(str(exc)) from None
-    return Keys(table[robot], auth.Signer(table[robot]), auth.Verifier(table))
+    ahead = auth.max_ahead_ns(exp['max_clock_skew_s'])
+    return Keys(ring.link(robot), auth.Signer(ring.signing_key(), auth.PBEST),
+                auth.Verifier({r: ring.public_key(r) for r in others}, ahead),
+                auth.Signer(ring.signing_key(), auth.STATUS))
 
 
 class RobotFiles:

@@ -1,18 +1,20 @@
-"""Per-robot authentication (swarm_pso_node/auth.py): keys file, /swarm/pbest tags and
-sequence numbers, wheel-command tags. ROS-free: messages here are plain byte strings."""
+"""Message authentication (swarm_pso_node/auth.py): per-process key files as the loaders
+use them, Ed25519-signed /swarm/pbest and status with seq windows, wheel-command tags.
+ROS-free: messages here are plain byte strings."""
 from __future__ import annotations
 
 import os
-import stat
 import struct
 
 import pytest
 
-from swarm_pso_node import auth
+from swarm_pso_node import auth, keyring
+
+SKEW = auth.max_ahead_ns(30.0)
 
 
 def _msg(body: bytes, tag_at: int = 8) -> bytes:
-    """A stand-in serialised message: 8 bytes, 32 tag bytes at tag_at, then the body."""
+    """A stand-in serialised message: 8 bytes, 64 signature bytes at tag_at, the body."""
     return b'H' * tag_at + auth.NO_TAG + body
 
 
@@ -22,35 +24,38 @@ def _signed(signer: auth.Signer, body: bytes, tag_at: int = 8) -> bytes:
     return bytes(data)
 
 
-def test_keys_file_round_trip_with_mode_0600(tmp_path):
-    keys = auth.generate_keys(5)
-    assert len(set(keys.values())) == 5 and all(len(k) == auth.KEY_BYTES for k in keys.values())
-    path = auth.write_keys_file(tmp_path / 'keys.txt', keys)
-    assert stat.S_IMODE(path.stat().st_mode) == 0o600
-    assert auth.load_keys_file(path, robots=5) == keys
-    assert not [p for p in tmp_path.iterdir() if p.name != 'keys.txt']     # no temp left
+@pytest.fixture(scope='module')
+def rings():
+    return keyring.generate(3)
 
 
-def test_keys_file_errors_are_one_line(tmp_path):
-    path = auth.write_keys_file(tmp_path / 'keys.txt', auth.generate_keys(2))
-    with pytest.raises(auth.KeysError, match='no key for robot_2'):
-        auth.load_keys_file(path, robots=3)
-    os.chmod(path, 0o644)
+def _verifier(rings, receiver='robot_0', **kw):
+    pub = rings[receiver].public
+    return auth.Verifier({r: pub[r] for r in keyring.robot_names(3) if r != receiver}, SKEW, **kw)
+
+
+def test_load_own_takes_only_the_owners_file(tmp_path, rings):
+    paths = keyring.write_all(tmp_path, rings)
+    ring = auth.load_own(str(paths['robot_1']), 'robot_1')
+    auth.need(ring, links=('robot_1',), public=('robot_0', 'robot_2'), signing=True)
+    assert auth.load_own('', 'robot_1', auth_on=False) is None
+    with pytest.raises(auth.KeysError, match='holds the keys of robot_0, not of robot_1'):
+        auth.load_own(str(paths['robot_0']), 'robot_1')       # another learner's file
+    with pytest.raises(auth.KeysError, match='no keys_file is given.*keys/robot_1.keys'):
+        auth.load_own('', 'robot_1')
+    with pytest.raises(auth.KeysError, match='no link key for robot_0'):
+        auth.need(ring, links=('robot_0',))                    # a learner has only its own
+    hw = auth.load_own(str(paths['bridge_robot_1']), 'bridge_robot_1')
+    with pytest.raises(auth.KeysError, match='no signing key'):
+        auth.need(hw, signing=True)
+    os.chmod(paths['robot_2'], 0o640)
     with pytest.raises(auth.KeysError, match='readable by others'):
-        auth.load_keys_file(path)
-    bad = tmp_path / 'bad.txt'
-    bad.write_text('robot_0 abcd\n')
-    os.chmod(bad, 0o600)
-    with pytest.raises(auth.KeysError, match='line 1'):
-        auth.load_keys_file(bad)
-    with pytest.raises(auth.KeysError, match='missing.txt'):
-        auth.load_keys_file(tmp_path / 'missing.txt')
+        auth.load_own(str(paths['robot_2']), 'robot_2')
 
 
-def test_authentic_messages_pass_and_every_forgery_is_dropped_and_counted():
-    keys = auth.generate_keys(3)
-    v = auth.Verifier(keys)
-    s1 = auth.Signer(keys['robot_1'])
+def test_authentic_messages_pass_and_every_forgery_is_dropped_and_counted(rings):
+    v = _verifier(rings)
+    s1 = auth.Signer(rings['robot_1'].signing_key())
     good = _signed(s1, b'payload-1')
     seq = s1.next_seq()
     assert v.check('robot_1', seq, good, 8) is None
@@ -59,28 +64,72 @@ def test_authentic_messages_pass_and_every_forgery_is_dropped_and_counted():
     assert v.check('robot_1', s1.next_seq(), _msg(b'payload-1'), 8) == 'unauthenticated'
     tampered = good[:-1] + b'2'
     assert v.check('robot_1', s1.next_seq(), tampered, 8) == 'bad tag'
-    # Signed with robot_2's key but claiming robot_1: wrongly keyed.
-    s2 = auth.Signer(keys['robot_2'])
+    # Signed with robot_2's key but claiming robot_1: wrongly signed.
+    s2 = auth.Signer(rings['robot_2'].signing_key())
     assert v.check('robot_1', s1.next_seq(), _signed(s2, b'x'), 8) == 'bad tag'
     assert v.check('robot_7', 1, _signed(s2, b'x'), 8) == 'unauthenticated'   # no key
     assert v.check('robot_1', s1.next_seq(), good, -1) == 'unauthenticated'   # no layout
-    assert v.counts() == {'pbest_unauthenticated': 3, 'pbest_bad_tag': 2, 'pbest_replayed': 2}
+    assert v.counts() == {'pbest_unauthenticated': 3, 'pbest_bad_tag': 2, 'pbest_replayed': 2,
+                          'pbest_ahead': 0}
+    assert v.rejected() == 7
     # A real newer message still passes after all of that.
     assert v.check('robot_1', s1.next_seq(), _signed(s1, b'payload-2'), 8) is None
 
 
-def test_the_tag_covers_the_bytes_on_both_sides_of_it():
-    key = auth.generate_keys(1)['robot_0']
-    s = auth.Signer(key)
+def test_a_learner_cannot_sign_as_another_robot(rings):
+    """robot_1's file holds its own signing key and the others' PUBLIC keys only: whatever
+    it signs verifies as robot_1 and never as robot_0 or robot_2."""
+    insider = rings['robot_1']
+    assert insider.signing is not None and set(insider.links) == {'robot_1'}
+    assert all(insider.public[r] != insider.signing for r in insider.public)
+    forger = auth.Signer(insider.signing_key())
+    v = _verifier(rings, receiver='robot_2')
+    forged = _signed(forger, b'I am robot_0')
+    assert v.check('robot_0', forger.next_seq(), forged, 8) == 'bad tag'
+    # A public key is no signing key: "signing" with it gives nothing that verifies.
+    fake = auth.Signer(insider.public['robot_0'])
+    assert v.check('robot_0', fake.next_seq(), _signed(fake, b'x'), 8) == 'bad tag'
+    v1 = _verifier(rings, receiver='robot_0')
+    assert v1.check('robot_1', forger.next_seq(), forged, 8) is None   # it speaks for itself
+
+
+def test_a_far_ahead_seq_cannot_silence_a_sender(rings):
+    now = [10**18]
+    v = _verifier(rings, clock=lambda: now[0])
+    s1 = auth.Signer(rings['robot_1'].signing_key())
+    far = _signed(s1, b'forged future')
+    assert v.check('robot_1', 2**63 - 1, far, 8) == 'ahead'            # even signed right
+    assert v.check('robot_1', now[0] + SKEW + 1, far, 8) == 'ahead'
+    assert v.counts()['pbest_ahead'] == 2
+    # The window did not move: the real sender's next message (its clock) is accepted.
+    assert v.check('robot_1', now[0], _signed(s1, b'real'), 8) is None
+    assert v.check('robot_1', now[0] + SKEW, _signed(s1, b'skewed'), 8) is None  # within skew
+
+
+def test_signatures_are_bound_to_their_kind(rings):
+    """A status signature never verifies as /swarm/pbest (and back): labels differ."""
+    key = rings['robot_1'].signing_key()
+    status = _signed(auth.Signer(key, auth.STATUS), b'done')
+    v = _verifier(rings)
+    assert v.check('robot_1', 5, status, 8) == 'bad tag'
+    sv = auth.status_verifier(rings['bridge'], keyring.robot_names(3), SKEW)
+    assert sv.check('robot_1', 5, status, 8) is None
+    assert sv.check('robot_1', 6, _signed(auth.Signer(key), b'done'), 8) == 'bad tag'
+    assert set(sv.counts()) == {'status_unauthenticated', 'status_bad_tag',
+                                'status_replayed', 'status_ahead'}
+
+
+def test_the_signature_covers_the_bytes_on_both_sides_of_it(rings):
+    s = auth.Signer(rings['robot_1'].signing_key())
     data = _signed(s, b'tail', tag_at=12)
-    v = auth.Verifier({'robot_0': key})
+    v = _verifier(rings)
     head_changed = b'X' + data[1:]
-    assert v.check('robot_0', 1, head_changed, 12) == 'bad tag'
-    assert v.check('robot_0', 2, data, 12) is None
+    assert v.check('robot_1', 1, head_changed, 12) == 'bad tag'
+    assert v.check('robot_1', 2, data, 12) is None
 
 
-def test_sequence_numbers_grow_across_signers_of_one_robot():
-    key = auth.generate_keys(1)['robot_0']
+def test_sequence_numbers_grow_across_signers_of_one_robot(rings):
+    key = rings['robot_0'].signing_key()
     first = auth.Signer(key)
     seqs = [first.next_seq() for _ in range(100)]
     assert seqs == sorted(set(seqs))
@@ -88,16 +137,16 @@ def test_sequence_numbers_grow_across_signers_of_one_robot():
     assert restarted.next_seq() > seqs[-1]
 
 
-def test_command_tags_bind_key_stamp_and_twist():
-    keys = auth.generate_keys(2)
+def test_command_tags_bind_key_stamp_and_twist(rings):
+    k0, k1 = rings['robot_0'].link('robot_0'), rings['robot_1'].link('robot_1')
     stamp = struct.pack('<iI', 12, 128_000_000)
-    tag = auth.command_tag(keys['robot_0'], stamp, 0.1, -0.5)
+    tag = auth.command_tag(k0, stamp, 0.1, -0.5)
     frame = f'robot_0/base_link{auth.CMD_TAG_SEP}{tag}'
-    assert auth.command_ok(keys['robot_0'], frame, stamp, 0.1, -0.5)
-    assert auth.command_ok(keys['robot_0'], frame.encode(), stamp, 0.1, -0.5)
-    assert not auth.command_ok(keys['robot_1'], frame, stamp, 0.1, -0.5)     # other key
-    assert not auth.command_ok(keys['robot_0'], frame, stamp, 0.1, 1e308)    # other twist
+    assert auth.command_ok(k0, frame, stamp, 0.1, -0.5)
+    assert auth.command_ok(k0, frame.encode(), stamp, 0.1, -0.5)
+    assert not auth.command_ok(k1, frame, stamp, 0.1, -0.5)     # other key
+    assert not auth.command_ok(k0, frame, stamp, 0.1, 1e308)    # other twist
     other = struct.pack('<iI', 12, 256_000_000)
-    assert not auth.command_ok(keys['robot_0'], frame, other, 0.1, -0.5)     # other step
-    assert not auth.command_ok(keys['robot_0'], 'robot_0/base_link', stamp, 0.1, -0.5)
-    assert not auth.command_ok(keys['robot_0'], frame[:-1], stamp, 0.1, -0.5)
+    assert not auth.command_ok(k0, frame, other, 0.1, -0.5)     # other step
+    assert not auth.command_ok(k0, 'robot_0/base_link', stamp, 0.1, -0.5)
+    assert not auth.command_ok(k0, frame[:-1], stamp, 0.1, -0.5)

@@ -45,7 +45,7 @@ def test_params_file_holds_the_experiment_keys_under_their_own_names(tmp_path) -
     assert 'arena.sensor_noise' not in params and 'arena_side' not in params
     own = set(params) - set(bridge_params.EXPERIMENT_KEYS)
     assert own <= set(bridge_params.OWN), own
-    assert params['keys_file'].endswith('keys.txt') and params['publish_rab'] is False
+    assert params['keys_file'].endswith('keys/bridge.keys') and params['publish_rab'] is False
 
 
 def test_a_set_optional_key_is_written(tmp_path) -> None:

@@ -9,7 +9,7 @@ import pytest
 
 from sim_bridge import bridge_params
 from sim_bridge.lockstep import FreeRun, Lockstep, RunClock, make_scheduler
-from swarm_pso_node import auth
+from swarm_pso_node import keyring
 
 
 def _cfg(**over) -> bridge_params.BridgeConfig:
@@ -32,17 +32,24 @@ def test_robot_names_default_and_checked() -> None:
 
 def test_command_keys_in_robot_order_or_a_one_line_error(tmp_path) -> None:
     assert _cfg(auth=False).command_keys() is None
+    assert _cfg(auth=False).status_verifier(None) is None
     with pytest.raises(ValueError, match='no keys_file'):
         _cfg(auth=True, keys_file='').command_keys()
-    keys = auth.generate_keys(2)
-    path = auth.write_keys_file(tmp_path / 'keys.txt', keys)
-    assert _cfg(auth=True, keys_file=str(path)).command_keys() == [keys['robot_0'],
-                                                                   keys['robot_1']]
-    with pytest.raises(ValueError, match='no key for robot_9'):
-        _cfg(auth=True, keys_file=str(path), robot_names=('robot_0', 'robot_9')).command_keys()
-    path.chmod(0o644)
-    with pytest.raises(ValueError):                  # readable by others: refused
-        _cfg(auth=True, keys_file=str(path)).command_keys()
+    rings = keyring.generate(2)
+    paths = keyring.write_all(tmp_path, rings)
+    cfg = _cfg(auth=True, keys_file=str(paths['bridge']))
+    assert cfg.command_keys() == [rings['robot_0'].link('robot_0'),
+                                  rings['robot_1'].link('robot_1')]
+    assert set(cfg.status_verifier(cfg.keyring()).public) == {'robot_0', 'robot_1'}
+    with pytest.raises(ValueError, match='no link key for robot_9'):
+        _cfg(auth=True, keys_file=str(paths['bridge']),
+             robot_names=('robot_0', 'robot_9')).command_keys()
+    # A learner's file (or any other process's) is refused: the bridge takes its own only.
+    with pytest.raises(ValueError, match='holds the keys of robot_0, not of bridge'):
+        _cfg(auth=True, keys_file=str(paths['robot_0'])).command_keys()
+    paths['bridge'].chmod(0o644)
+    with pytest.raises(ValueError, match='readable by others'):
+        cfg.command_keys()
 
 
 def test_make_scheduler_by_mode() -> None:

@@ -8,14 +8,22 @@ from __future__ import annotations
 
 import json
 import struct
+import time
 
 import pytest
 
-from swarm_pso_node import auth
+from swarm_pso_node import auth, keyring
 from swarm_pso_node.intake import CATCH_UP_STEPS, FLOOD_PER_STEP, Intake
 from swarm_pso_node.ros.cdr import CdrError
 
-KEYS = auth.generate_keys(3)
+RINGS = keyring.generate(3)
+KEYS = {r: RINGS[r].signing_key() for r in keyring.robot_names(3)}     # signing keys
+
+
+def verifier_of_robot_0() -> auth.Verifier:
+    """What robot_0 holds: the others' public keys."""
+    pub = RINGS['robot_0'].public
+    return auth.Verifier({r: pub[r] for r in ('robot_1', 'robot_2')}, auth.max_ahead_ns(30))
 
 
 def msg(idx: int, iteration: int = 0, rnd: int = 0, final: bool = False, epoch: int = 0,
@@ -102,7 +110,7 @@ def test_a_flood_is_reported_once_and_counted_per_step():
 
 
 def test_authentication_drops_forgeries_before_they_displace_anything():
-    verifier = auth.Verifier(KEYS)
+    verifier = verifier_of_robot_0()
     it, parser = intake(verifier)
     good = msg(1, iteration=0, seq=10, key=KEYS['robot_1'])
     forged = msg(1, iteration=5, seq=11, key=KEYS['robot_2'])   # newer, wrong key
@@ -114,6 +122,23 @@ def test_authentication_drops_forgeries_before_they_displace_anything():
     c = it.counts()
     assert (c['pbest_bad_tag'], c['pbest_unauthenticated'], c['pbest_replayed']) == (2, 1, 1)
     assert parser.calls == 4                      # the second forged copy: from memory
+
+
+def test_an_insider_far_ahead_cannot_silence_the_others():
+    """robot_1 (an insider with its own key file) signs as robot_2, and as itself, with a
+    seq near 2**63: dropped and counted, and robot_2's real messages are still taken."""
+    it, _ = intake(verifier_of_robot_0())
+    as_2 = msg(2, iteration=9, seq=2**63 - 5, key=KEYS['robot_1'])
+    own_far = msg(1, iteration=9, seq=2**63 - 5, key=KEYS['robot_1'])
+    as_2_now = msg(2, iteration=9, seq=time.time_ns(), key=KEYS['robot_1'])
+    for data in (as_2, own_far, as_2_now):
+        it.hot(data)
+    assert it.step()[0] == []
+    c = it.counts()
+    assert (c['pbest_ahead'], c['pbest_bad_tag']) == (2, 1), c
+    real = msg(2, iteration=1, seq=time.time_ns(), key=KEYS['robot_2'])
+    it.hot(real)
+    assert it.step()[0] == [real]
 
 
 def test_twins_of_the_two_readers_count_once():

@@ -93,11 +93,11 @@ def test_atomic_write_error_names_the_path(tmp_path):
 
 def test_keys_file_write_error_names_the_keys_file(tmp_path):
 
-    from swarm_pso_node import auth
+    from swarm_pso_node import keyring
     with helpers.ReadOnlyDir(tmp_path / 'ro') as ro:
         with pytest.raises(OSError) as err:
-            auth.write_keys_file(ro / 'keys.txt', auth.generate_keys(2))
-        assert err.value.filename == str(ro / 'keys.txt')
+            keyring.write(ro / 'robot_0.keys', keyring.generate(2)['robot_0'])
+        assert err.value.filename == str(ro / 'robot_0.keys')
 
 
 def test_summary_shows_restarts_rejections_and_completeness(tmp_path):

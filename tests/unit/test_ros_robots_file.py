@@ -27,12 +27,14 @@ def _write(tmp_path, doc) -> str:
 def test_ros_entries_start_the_adapter_and_serial_ones_the_bridge(tmp_path, capsys):
     path = _write(tmp_path, ROBOTS)
     assert bringup.main(['shell', '--run-dir', '/r', '--robots', '3', '--world', 'hardware',
-                         '--robots-file', path, '--keys-file', '/r/keys.txt']) == 0
+                         '--robots-file', path, '--max-clock-skew-s', '5.0']) == 0
     lines = capsys.readouterr().out.splitlines()
     assert lines[0].split()[:4] == ['hw_bridge', 'hw_bridge_robot_0', 'hw_bridge', 'ros_robot']
     args = [set(line.split()[4:]) for line in lines]
     assert {'__ns:=/robot_0', 'backend:=ros', 'driver:=epuck_ros2', 'namespace:=/epuck0',
-            'auth:=true', 'keys_file:=/r/keys.txt'} <= args[0]
+            'auth:=true', 'max_clock_skew_s:=5.0', 'keys_file:=/r/keys/bridge_robot_0.keys'
+            } <= args[0]
+    assert 'keys_file:=/r/keys/bridge_robot_2.keys' in args[2]      # each its own file
     assert {'cmd_vel_type:=TwistStamped', 'odom_pose:=True', 'odom_origin_x:=0.5'} <= args[1]
     assert lines[2].split()[:4] == ['hw_bridge', 'hw_bridge_robot_2', 'hw_bridge', 'hw_bridge']
     assert 'port' not in lines[0] and 'port:=/dev/rfcomm0' in lines[2]

@@ -119,9 +119,13 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'seed': Param(1, 'run seed; every robot and the arena derive their generators from it', 0, 2**31 - 1),
         'world': Param('sim', 'sim: PyBullet bridge; hardware: one hw_bridge per robot',
                        choices=('sim', 'hardware')),
-        'auth': Param(True, 'ros engine: authenticate /swarm/pbest and cmd_vel with per-robot keys '
-                      '(the launcher writes keys.txt into the run folder; swarm_pso_node/auth.py); '
-                      'false (auth: off) only when asked for'),
+        'auth': Param(True, 'ros engine: authenticate /swarm/pbest, status and cmd_vel with '
+                      'per-process keys (the launcher writes keys/<owner>.keys into the run '
+                      'folder; swarm_pso_node/keyring.py, auth.py); false (auth: off) only when '
+                      'asked for'),
+        'max_clock_skew_s': Param(30.0, 'auth: the clock skew allowed between hosts (s); a signed '
+                                  'seq (the sender\'s wall clock) further ahead of the '
+                                  "receiver's clock is dropped and counted (*_ahead)", 0.001, 3600.0),
     },
     'arena': {
         'profile': Param('khepera3', 'robot profile name or YAML path'),

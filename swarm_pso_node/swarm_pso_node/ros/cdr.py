@@ -32,7 +32,7 @@ import numpy as np
 from geometry_msgs.msg import TwistStamped
 from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
-from swarm_msgs.msg import PersonalBests, Proximity, RobotPose2D, TrackedPoses
+from swarm_msgs.msg import LearnerStatus, PersonalBests, Proximity, RobotPose2D, TrackedPoses
 
 from .. import auth
 
@@ -61,7 +61,7 @@ LAYOUTS: dict[str, tuple[tuple[str, str], ...]] = {
                                    ('float64', 'theta')),
     'swarm_msgs/msg/TrackedPoses': (('std_msgs/Header', 'header'), ('RobotPose2D[]', 'poses')),
     'swarm_msgs/msg/PersonalBests': (('std_msgs/Header', 'header'), ('string', 'robot'),
-                                     ('uint64', 'seq'), ('uint8[32]', 'auth'),
+                                     ('uint64', 'seq'), ('uint8[64]', 'auth'),
                                      ('uint32', 'robot_index'), ('uint32', 'epoch'),
                                      ('uint32', 'iteration'), ('uint32', 'round'),
                                      ('bool', 'final')),
@@ -391,7 +391,7 @@ class TwistStampedTemplate:
 # -------------------------------------------------------------------------- PersonalBests
 def parse_pbest_header(data: bytes) -> tuple[str, int, int, int, int, bool, int, int]:
     """(robot, robot_index, epoch, iteration, round, final, seq, tag_at) of a serialised
-    PersonalBests; ``tag_at`` is the offset of the 32 ``auth`` bytes (-1: a big-endian
+    PersonalBests; ``tag_at`` is the offset of the 64 ``auth`` bytes (-1: a big-endian
     message, or no verified codec: it cannot be checked and so is never authentic).
 
     Reads only the fixed fields before the candidates (a few microseconds), so a flood of
@@ -429,6 +429,49 @@ def sign_pbest(data: bytes, signer: auth.Signer) -> bytes:
     return bytes(buf)
 
 
+# -------------------------------------------------------------------------- LearnerStatus
+def parse_status_tail(data: bytes) -> tuple[int, int]:
+    """(seq, tag_at) of a serialised LearnerStatus: ``seq`` and ``auth`` are its last
+    fields (LearnerStatus.msg), so the signature is the last 64 bytes and seq the 8
+    before (uint8[64] needs no alignment, so no padding follows seq). ``tag_at`` -1: not
+    little-endian CDR (never authentic). CdrError for a buffer too short to hold them."""
+    if len(data) < 4 + 8 + auth.TAG_BYTES:
+        raise CdrError('truncated LearnerStatus')
+    tag_at = len(data) - auth.TAG_BYTES
+    if bytes(data[:4]) != CDR_LE:
+        return 0, -1
+    (seq,) = _U64.unpack_from(data, tag_at - 8)
+    return seq, tag_at
+
+
+def sign_status(data: bytes, signer: auth.Signer) -> bytes:
+    """``data`` (a serialised LearnerStatus, little-endian, ``auth`` zero) with the next
+    ``seq`` of ``signer`` (label b'status') and its signature filled in."""
+    _, tag_at = parse_status_tail(data)
+    if tag_at < 0:
+        raise CdrError('only little-endian CDR can be signed')
+    buf = bytearray(data)
+    _U64.pack_into(buf, tag_at - 8, signer.next_seq())
+    buf[tag_at:] = signer.tag(bytes(buf), tag_at)
+    return bytes(buf)
+
+
+def verified_status(verifier: auth.Verifier, robot: str, data: bytes) -> Any:
+    """The LearnerStatus in ``data`` (serialised) if it is signed by ``robot``'s learner,
+    new, and claims that robot; None otherwise (counted in ``verifier``)."""
+    try:
+        seq, tag_at = parse_status_tail(data)
+    except CdrError:
+        seq, tag_at = 0, -1
+    if verifier.check(robot, seq, data, tag_at) is not None:
+        return None
+    msg = _generic(data, LearnerStatus)
+    if msg.robot != robot:               # signed, but for another robot's topic
+        verifier.count('bad tag')
+        return None
+    return msg
+
+
 # ----------------------------------------------------------------- start-up verification
 def _check_proximity() -> None:
     rng = np.random.default_rng(7)
@@ -460,9 +503,9 @@ def _check_proximity() -> None:
 
 
 def _check_twist() -> None:
-    keys = auth.generate_keys(1)
+    key0 = bytes(range(auth.KEY_BYTES))
     for frame, key in (('robot_3/base_link', None), ('a', None), ('', None),
-                       ('robot_0/base_link', keys['robot_0'])):
+                       ('robot_0/base_link', key0)):
         stamp = stamp_bytes(7, 128_000_000)
         tpl = TwistStampedTemplate(frame, key)
         data = tpl.set(stamp, 0.125, -2.5)
@@ -506,12 +549,12 @@ def _check_pbest() -> None:
         msg = PersonalBests(robot=robot, robot_index=2, epoch=3, iteration=41, round=5,
                             final=True, seq=2**50 + 1)
         msg.header.frame_id = frame
-        msg.auth = list(range(32))
+        msg.auth = list(range(64))
         msg.candidates = [Candidate(particle=1, born=0, position=[0.5] * 4, count=2)]
         data = bytes(serialize_message(msg))
         head = parse_pbest_header(data)
         if head[:7] != (robot, 2, 3, 41, 5, True, 2**50 + 1) or \
-                data[head[7]:head[7] + 32] != bytes(range(32)):
+                data[head[7]:head[7] + 64] != bytes(range(64)):
             raise AssertionError('parsed PersonalBests header differs from rclpy')
 
 
