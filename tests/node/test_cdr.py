@@ -64,7 +64,8 @@ def test_parse_twist_stamped_matches_deserialize(frame):
 def test_signed_twist_template_carries_a_tag_the_bridge_accepts():
     from swarm_pso_node import auth
     from swarm_pso_node.ros.cdr import parse_twist_stamped
-    keys = auth.generate_keys(2)
+    from swarm_pso_node import keyring
+    keys = {r: ring.links[r] for r, ring in keyring.generate(2).items() if r.startswith('robot')}
     tpl = TwistStampedTemplate('robot_1/base_link', keys['robot_1'])
     stamp = struct.pack('<iI', 9, 256_000_000)
     data = tpl.set(stamp, 0.0625, -3.0)
@@ -93,7 +94,7 @@ def test_parse_pbest_header_matches_deserialize(robot, frame):
     head = parse_pbest_header(data)
     assert head[:7] == (robot, msg.robot_index, 2, 41, 3, True, 0)
     tag_at = head[7]
-    assert data[tag_at:tag_at + 32] == bytes(32)
+    assert data[tag_at:tag_at + 64] == bytes(64)
     with pytest.raises((ValueError, struct.error)):
         parse_pbest_header(data[:14])
 
@@ -103,31 +104,62 @@ def test_signed_pbest_has_seq_and_tag_where_rclpy_puts_them():
     tag verifies over exactly the other bytes."""
     from swarm_msgs.msg import Candidate, PersonalBests
 
-    from swarm_pso_node import auth
+    from swarm_pso_node import auth, keyring
     from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest
-    keys = auth.generate_keys(3)
-    signer = auth.Signer(keys['robot_2'])
+    rings = keyring.generate(3)
+    signer = auth.Signer(rings['robot_2'].signing_key())
+
+    def verifier() -> auth.Verifier:           # what robot_0 holds: public keys
+        return auth.Verifier({'robot_2': rings['robot_0'].public_key('robot_2')},
+                             auth.max_ahead_ns(30))
     for robot_name in ('robot_2', 'robot_123'):      # two alignments of the seq field
         msg = PersonalBests(robot=robot_name, robot_index=2, epoch=1, iteration=5, round=0)
         msg.candidates = [Candidate(particle=4, born=3, position=[0.25] * 24, count=2,
                                     mean=0.5, m2=0.01, is_pbest=True)]
         signed = sign_pbest(bytes(serialize_message(msg)), signer)
         back = deserialize_message(signed, PersonalBests)
-        assert back.seq == signer.last_seq and bytes(back.auth) != bytes(32)
+        assert back.seq == signer.last_seq and bytes(back.auth) != bytes(64)
         assert list(back.candidates[0].position) == [0.25] * 24 and back.iteration == 5
         *_, seq, tag_at = parse_pbest_header(signed)
-        assert seq == back.seq and bytes(back.auth) == signed[tag_at:tag_at + 32]
-        v = auth.Verifier(keys)
+        assert seq == back.seq and bytes(back.auth) == signed[tag_at:tag_at + 64]
+        v = verifier()
         assert v.check('robot_2', seq, signed, tag_at) is None
         # Serialised again by rclpy, the header parses to the same seq and tag place. (Its
         # bytes need not verify: rclpy's serialiser leaves alignment padding as it finds
         # it in memory, seen as 2 differing bytes in about 1 of 25 re-serialisations.)
         again = bytes(serialize_message(back))
         assert parse_pbest_header(again)[6:] == (seq, tag_at)
-        assert again[tag_at:tag_at + 32] == signed[tag_at:tag_at + 32]
+        assert again[tag_at:tag_at + 64] == signed[tag_at:tag_at + 64]
         changed = bytearray(signed)
         changed[-8] ^= 1                                  # a bit of the last candidate's m2
-        assert auth.Verifier(keys).check('robot_2', seq, bytes(changed), tag_at) == 'bad tag'
+        assert verifier().check('robot_2', seq, bytes(changed), tag_at) == 'bad tag'
+
+
+def test_signed_status_has_seq_and_signature_last():
+    """sign_status fills the LAST fields of LearnerStatus (seq, auth[64]) where rclpy
+    reads them; verified_status gives the message back only if robot k signed it for k."""
+    from swarm_msgs.msg import LearnerStatus
+
+    from swarm_pso_node import auth, keyring
+    from swarm_pso_node.ros.cdr import parse_status_tail, sign_status, verified_status
+    rings = keyring.generate(3)
+    signer = auth.Signer(rings['robot_1'].signing_key(), auth.STATUS)
+    for robot, phase in (('robot_1', 'done'), ('robot_1', 'evaluating'), ('robot_0', 'done')):
+        msg = LearnerStatus(robot=robot, phase=phase, epoch=2, neighbours=['robot_0'],
+                            best_fitness=float('nan'), flood_senders=['x'] * (len(phase) % 3))
+        signed = sign_status(bytes(serialize_message(msg)), signer)
+        back = deserialize_message(signed, LearnerStatus)
+        seq, tag_at = parse_status_tail(signed)
+        assert back.seq == seq == signer.last_seq and bytes(back.auth) == signed[tag_at:]
+        assert back.phase == phase and len(signed) - tag_at == 64
+        v = auth.status_verifier(rings['bridge'], ['robot_0', 'robot_1'], auth.max_ahead_ns(30))
+        got = verified_status(v, 'robot_1', signed)
+        assert (got is not None) == (robot == 'robot_1'), robot   # robot_0's name: refused
+        assert verified_status(v, 'robot_0', signed) is None       # robot_1 cannot sign as 0
+        assert verified_status(v, 'robot_1', bytes(serialize_message(msg))) is None  # unsigned
+        assert verified_status(v, 'robot_1', b'\x00\x01') is None                  # garbage
+        c = v.counts()
+        assert c['status_bad_tag'] >= 1 and c['status_unauthenticated'] == 2, c
 
 
 # ------------------------------------------------------------- encoders of the bridge
@@ -261,7 +293,7 @@ def test_a_codec_that_disagrees_with_rclpy_falls_back_with_one_warning(monkeypat
 def test_generic_fallback_of_every_encoder_matches_the_fast_one(monkeypatch):
     from swarm_pso_node import auth
     from swarm_pso_node.ros import cdr
-    key = auth.generate_keys(1)['robot_0']
+    key = bytes(range(auth.KEY_BYTES))
     stamp = cdr.stamp_bytes(3, 256_000_000)
     poses = np.array([[0.1, 0.2, 0.3], [0.4, 0.5, 0.6]])
     fast = (cdr.TwistStampedTemplate('robot_0/base_link', key).set(stamp, 0.5, -1.0),

@@ -16,8 +16,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests, Proximity
 
-from swarm_pso_node import auth
-from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest
+from swarm_pso_node import auth, keyring
+from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest, verified_status
 from swarm_pso_node.learner_node import Learner
 from swarm_pso_node.ros.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS
 
@@ -47,6 +47,9 @@ class FakeBridge:
         self.node.create_subscription(PersonalBests, '/swarm/pbest', self.pbest_raw.append,
                                       PBEST_SUB_QOS, raw=True)
         self.node.create_subscription(LearnerStatus, '/robot_0/status', self.status.append, STATUS_QOS)
+        self.status_raw: list[bytes] = []     # as received (signed with auth on)
+        self.node.create_subscription(LearnerStatus, '/robot_0/status', self.status_raw.append,
+                                      STATUS_QOS, raw=True)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
 
@@ -84,10 +87,12 @@ class FakeBridge:
 
 def start_learner(context, out: Path, settings: dict) -> tuple[Learner, threading.Thread]:
     """robot_0's learner with SHORT and ``settings``, running in a thread; keys_file
-    'write': a keys file for two robots is written into ``out`` first."""
+    'write': the key files of two robots are written into ``out``/keys first, and the
+    learner gets robot_0's."""
     settings = {**SHORT, **settings}
     if settings.get('keys_file') == 'write':
-        settings['keys_file'] = str(auth.write_keys_file(out / 'keys.txt', auth.generate_keys(2)))
+        paths = keyring.write_all(out, keyring.generate(2))
+        settings['keys_file'] = str(paths['robot_0'])
     overrides = [Parameter(k, value=v) for k, v in settings.items()]
     overrides.append(Parameter('output_dir', value=str(out)))
     node = Learner(context=context, namespace='/robot_0', parameter_overrides=overrides)
@@ -195,9 +200,8 @@ def test_catch_up_reader_brings_what_the_hot_reader_cannot(rclpy_context, tmp_pa
     is open until the first wait is over and again when a wait runs long. Twins of one
     message (both readers) and history are not counted as replays or supersessions."""
     from rclpy.serialization import serialize_message
-    keys = auth.generate_keys(2)
-    auth.write_keys_file(tmp_path / 'keys.txt', keys)
-    signer = auth.Signer(keys['robot_1'])
+    paths = keyring.write_all(tmp_path, keyring.generate(2))
+    signer = auth.Signer(keyring.load(paths['robot_1']).signing_key())
 
     def robot_1(iteration: int, final: bool) -> bytes:
         msg = PersonalBests(robot='robot_1', robot_index=1, iteration=iteration, round=0,
@@ -210,7 +214,7 @@ def test_catch_up_reader_brings_what_the_hot_reader_cannot(rclpy_context, tmp_pa
     bridge = FakeBridge(rclpy_context)
     bridge.pbest_pub.publish(robot_1(0, False))          # before the learner exists
     node, thread = start_learner(rclpy_context, tmp_path, {
-        'auth': True, 'keys_file': str(tmp_path / 'keys.txt'),
+        'auth': True, 'keys_file': str(paths['robot_0']),
         'learning.barrier_timeout_s': 8.0})
     try:
         assert node.catch_up_sub is not None and node.intake.catch_ups == 1
@@ -255,13 +259,24 @@ def test_catch_up_reader_brings_what_the_hot_reader_cannot(rclpy_context, tmp_pa
     (['-p', 'learning.eval_s:=abc'], 'expected float'),
     (['-p', 'arena.profile:=/nonexistent.yaml'], 'arena.profile'),
     (['-p', 'auth:=true'], 'no keys_file is given'),
-    (['-p', 'keys_file:=/nonexistent/keys.txt'], 'keys file /nonexistent/keys.txt'),
+    (['-p', 'keys_file:=/nonexistent/robot_0.keys'], 'key file /nonexistent/robot_0.keys'),
 ])
 def test_bad_parameters_exit_2_with_a_clear_message(ros_process, args, text):
     proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0', *args])
     assert proc.proc.wait(timeout=30) == 2
     out = proc.output()
     assert text in out and 'Traceback' not in out
+
+
+def test_another_processs_key_file_is_refused(ros_process, tmp_path):
+    """A learner takes only its own key file: robot_1's (or the bridge's) is refused."""
+    paths = keyring.write_all(tmp_path, keyring.generate(2))
+    for owner in ('robot_1', 'bridge'):
+        proc = ros_process([str(LEARNER), '--ros-args', '-r', '__ns:=/robot_0', '-p', 'robots:=2',
+                            '-p', f'keys_file:={paths[owner]}'])
+        assert proc.proc.wait(timeout=30) == 2
+        out = proc.output()
+        assert f'holds the keys of {owner}, not of robot_0' in out and 'Traceback' not in out
 
 
 def test_sigterm_and_sigint_exit_0(ros_process):
@@ -391,16 +406,17 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     from rclpy.serialization import serialize_message
     started_ns = time.time_ns()      # seq is wall-clock ns: what this learner signs is later
     node, thread, out = learner
-    keys = auth.load_keys_file(out / 'keys.txt')
+    rings = {o: keyring.load(keyring.path_for(out, o), o) for o in ('robot_1', 'bridge')}
+    link = rings['bridge'].links
     bridge = FakeBridge(rclpy_context)
     # Both directions matched (the learner's publisher too: what it signs is read below).
     assert bridge.spin_until(lambda: bridge.learner_hears_pbest()
                              and bridge.node.count_publishers('/swarm/pbest') > 1, 30)
     cmd = bridge.step(0)
     stamp = struct.pack('<iI', cmd.header.stamp.sec, cmd.header.stamp.nanosec)
-    assert auth.command_ok(keys['robot_0'], cmd.header.frame_id, stamp, cmd.twist.linear.x,
+    assert auth.command_ok(link['robot_0'], cmd.header.frame_id, stamp, cmd.twist.linear.x,
                            cmd.twist.angular.z)
-    assert not auth.command_ok(keys['robot_1'], cmd.header.frame_id, stamp,
+    assert not auth.command_ok(link['robot_1'], cmd.header.frame_id, stamp,
                                cmd.twist.linear.x, cmd.twist.angular.z)
 
     msg = PersonalBests(robot='robot_1', robot_index=1, iteration=0, round=0)
@@ -408,25 +424,40 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     c.position = [0.0] * 24
     msg.candidates = [c]
     raw = bytes(serialize_message(msg))
-    good = sign_pbest(raw, auth.Signer(keys['robot_1']))
-    wrong_key = sign_pbest(raw, auth.Signer(keys['robot_0']))
-    # Unsigned, wrong key, ok, replay; then each forgery again (repeats of a dropped
-    # message are dropped from memory, without a second check: counted all the same).
-    for data in (raw, wrong_key, good, good, wrong_key, good, wrong_key):
+    robot_1 = auth.Signer(rings['robot_1'].signing_key())
+    good = sign_pbest(raw, robot_1)
+    # Not robot_1's signing key (the bridge's: nobody but robot_1 holds robot_1's).
+    wrong_key = sign_pbest(raw, auth.Signer(keyring.generate(1)['robot_0'].signing_key()))
+    # robot_1 itself (an insider) with a seq near 2**63: dropped, the window stays.
+    far = auth.Signer(rings['robot_1'].signing_key())
+    far.last_seq = 2**63 - 100
+    ahead = sign_pbest(raw, far)
+    # Unsigned, wrong key, ok, replay, far ahead; then each forgery again (repeats of a
+    # dropped message are dropped from memory, without a second check: counted all the same).
+    for data in (raw, wrong_key, good, good, ahead, wrong_key, good, wrong_key):
         bridge.pbest_pub.publish(data)
 
     # (Unsigned messages of earlier tests' publishers in this domain may come on top.)
     def counted() -> bool:
         return (node.verifier.unauthenticated >= 1 and node.verifier.bad_tag == 3
-                and node.verifier.replayed == 2)
+                and node.verifier.replayed == 2 and node.verifier.ahead == 1)
     assert bridge.spin_until(counted, 10), node.verifier.counts()
+    later = sign_pbest(raw, robot_1)            # robot_1's next message: still heard
+    bridge.pbest_pub.publish(later)
+    assert bridge.spin_until(
+        lambda: node.verifier.window.last.get('robot_1') == parse_pbest_header(later)[6], 10)
     for k in range(1, 4):
         bridge.step(k)
     assert 1 in node.learner.latest                     # the authentic one was used
     assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].pbest_replayed == 2, 5)
     st = bridge.status[-1]
-    assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 3
-    assert st.messages_rejected >= st.pbest_unauthenticated + 5
+    assert st.pbest_unauthenticated >= 1 and st.pbest_bad_tag == 3 and st.pbest_ahead == 1
+    assert st.messages_rejected >= st.pbest_unauthenticated + 6
+    # Its status is signed: it verifies under robot_0's public key (the bridge's file),
+    # as received, and never as robot_1's.
+    sv = auth.status_verifier(rings['bridge'], ['robot_0', 'robot_1'], auth.max_ahead_ns(30))
+    mine = [raw for raw in bridge.status_raw if verified_status(sv, 'robot_0', raw) is not None]
+    assert mine and all(verified_status(sv, 'robot_1', raw) is None for raw in mine)
 
     # What the learner itself sends arrives as it was signed and verifies under its key,
     # with growing seq. Other robot_0 publishers in this domain (learner processes of
@@ -442,7 +473,7 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     bridge.spin_until(lambda: len(signed()) >= 2, 10)     # late deliveries under load
     sent = signed()
     assert len(sent) >= 2, 'the learner shared nothing signed'
-    v = auth.Verifier(keys)
+    v = auth.Verifier({'robot_0': rings['robot_1'].public_key('robot_0')}, auth.max_ahead_ns(30))
     for data in sent:
         robot, *_, seq, tag_at = parse_pbest_header(data)
         assert robot == 'robot_0' and seq >= started_ns
