@@ -260,15 +260,16 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
     forged, unsigned and out-of-range commands are dropped and counted on /bridge/status."""
     from geometry_msgs.msg import TwistStamped
 
-    from swarm_pso_node import auth
+    from swarm_pso_node import auth, keyring
     from swarm_pso_node.ros.qos import COMMAND_QOS
-    keys = auth.generate_keys(2)
-    keys_file = auth.write_keys_file(tmp_path / 'keys.txt', keys)
+    rings = keyring.generate(2)
+    paths = keyring.write_all(tmp_path, rings)
+    keys = rings['bridge'].links
     bridge, responder = start
-    responder(0, f'keys_file:={keys_file}')
+    responder(0, f"keys_file:={paths['robot_0']}")   # robot_0's learner's own file
     responder(1)                                      # unsigned: never accepted
     proc = bridge('robots:=2', 'bridge.startup_timeout:=5.0', 'bridge.step_timeout:=0.3',
-                  'bridge.max_misses:=2', 'auth:=true', f'keys_file:={keys_file}')
+                  'bridge.max_misses:=2', 'auth:=true', f"keys_file:={paths['bridge']}")
     proc.wait_for_output(r'start: 1/2 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
     forger = observer.node.create_publisher(TwistStamped, '/robot_0/cmd_vel', COMMAND_QOS)

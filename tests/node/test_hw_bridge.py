@@ -34,7 +34,7 @@ from swarm_msgs.msg import Proximity  # noqa: E402
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
 
 from hw_bridge.fake_robot import FakeRobot  # noqa: E402
-from swarm_pso_node import auth  # noqa: E402
+from swarm_pso_node import auth, keyring  # noqa: E402
 
 EXE = str(Path(get_package_prefix('hw_bridge')) / 'lib' / 'hw_bridge' / 'hw_bridge')
 NS = '/robot_7'
@@ -50,6 +50,7 @@ class Rig:
     executor: SingleThreadedExecutor
     cmd_pub: object
     key: bytes
+    rings: dict = field(default_factory=dict)      # the run's keys (for forgeries)
     readings: list = field(default_factory=list)
     statuses: list = field(default_factory=list)
 
@@ -89,8 +90,9 @@ def rig(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('hw_bridge')
     fake = FakeRobot('epuck', ir_values=IR, link_path=str(tmp / 'epuck0'))
     fake.start()
-    keys = auth.generate_keys(8)
-    keys_file = auth.write_keys_file(tmp / 'keys.txt', keys)
+    rings = keyring.generate(8)
+    keys_file = keyring.write_all(tmp, rings)['bridge_robot_7']   # its own file only
+    keys = {r: ring.links[r] for r, ring in rings.items() if r.startswith('robot_')}
     proc = helpers.RosProcess(_bridge_argv(fake.port, '-p', f'keys_file:={keys_file}'),
                               helpers.ros_subprocess_env(os.environ), tmp / 'bridge.log')
     context = Context()
@@ -100,7 +102,8 @@ def rig(tmp_path_factory):
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     r = Rig(fake, proc, node, executor,
-            node.create_publisher(TwistStamped, f'{NS}/cmd_vel', COMMAND_QOS), keys['robot_7'])
+            node.create_publisher(TwistStamped, f'{NS}/cmd_vel', COMMAND_QOS), keys['robot_7'],
+            rings)
     node.create_subscription(Proximity, f'{NS}/proximity', r.readings.append, SENSOR_QOS)
     node.create_subscription(String, f'{NS}/hw_status', r.statuses.append, STATUS_QOS)
     try:
@@ -160,7 +163,7 @@ def test_only_the_robots_own_commands_drive_the_motors(rig: Rig) -> None:
     """Unsigned, wrongly keyed and out-of-range commands never move a wheel; counted."""
     before = dict(rig.status()['counters']) if rig.statuses else {}
     rig.fake.reset_records()
-    other = auth.generate_keys(1)['robot_0']
+    other = keyring.generate(1)['robot_0'].link('robot_0')
     end = time.monotonic() + 1.5
     while time.monotonic() < end:
         rig.send(0.064, key=None)
@@ -298,6 +301,31 @@ def test_services_and_sigint_answered_while_the_serial_link_hangs(tmp_path, ros_
             executor.shutdown()
             node.destroy_node()
             context.try_shutdown()
+
+
+def test_a_forged_done_does_not_end_the_bridge(rig: Rig) -> None:
+    """Only a status signed by robot_7's learner can end its bridge: an unsigned `done`,
+    one signed by another robot (an insider with robot_6's file) and one of robot_7's key
+    with a seq near 2**63 are dropped and counted (status_rejected); it keeps running."""
+    from rclpy.serialization import serialize_message
+    from swarm_msgs.msg import LearnerStatus
+    from swarm_pso_node.ros.cdr import sign_status
+    pub = rig.node.create_publisher(LearnerStatus, f'{NS}/status', STATUS_QOS)
+    assert rig.spin_until(lambda: pub.get_subscription_count() > 0, 10)
+    done = bytes(serialize_message(LearnerStatus(robot='robot_7', phase='done')))
+    far = auth.Signer(rig.rings['robot_7'].signing_key(), auth.STATUS)
+    far.last_seq = 2**63 - 100
+    forged = (done, sign_status(done, auth.Signer(rig.rings['robot_6'].signing_key(), auth.STATUS)),
+              sign_status(done, far))
+    for data in forged:                     # one at a time: the status QoS keeps the last
+        before = rig.status()['counters']['status_rejected']
+        pub.publish(data)
+        assert rig.spin_until(
+            lambda: rig.status()['counters']['status_rejected'] == before + 1, 10), rig.status()
+    assert rig.proc.proc.poll() is None, rig.proc.output()
+    n = len(rig.readings)
+    assert rig.spin_until(lambda: len(rig.readings) >= n + 3)
+    pub.destroy()
 
 
 @pytest.mark.parametrize('params, message', [

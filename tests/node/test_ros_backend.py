@@ -34,7 +34,7 @@ from std_msgs.msg import String  # noqa: E402
 from swarm_msgs.msg import Proximity  # noqa: E402
 
 from hw_bridge import ros_driver as rd  # noqa: E402
-from swarm_pso_node import auth  # noqa: E402
+from swarm_pso_node import auth, keyring  # noqa: E402
 from swarm_pso_node.learning.robot_profile import load_profile  # noqa: E402
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
 
@@ -98,8 +98,9 @@ def _argv(ns: str, *extra: str) -> list[str]:
 @pytest.fixture(scope='module')
 def rig(tmp_path_factory):
     tmp = tmp_path_factory.mktemp('ros_robot')
-    keys = auth.generate_keys(9)
-    keys_file = auth.write_keys_file(tmp / 'keys.txt', keys)
+    rings = keyring.generate(9)
+    keys_file = keyring.write_all(tmp, rings)['bridge_robot_7']   # its own file only
+    keys = {r: ring.links[r] for r, ring in rings.items() if r.startswith('robot_')}
     context = Context()
     rclpy.init(context=context, domain_id=int(os.environ['ROS_DOMAIN_ID']),
                signal_handler_options=SignalHandlerOptions.NO)
