@@ -121,18 +121,17 @@ class Verifier:
         ``tag_at``) is authentic and new (then its seq is remembered); otherwise why it was
         dropped, counted unless ``count`` is false (a second copy of what another reader
         counts). ``tag_at`` < 0: the message could not be laid out (big-endian), so
-        unauthenticated. Cheap checks (presence, seq) come before the signature's."""
+        unauthenticated. A seq too far ahead is dropped before the signature is checked
+        (cheap, and it cannot be accepted whoever signed it)."""
         tag = bytes(data[tag_at:tag_at + TAG_BYTES]) if tag_at >= 0 else NO_TAG
         public = self.public.get(sender)
         w = self.window
         if public is None or len(tag) != TAG_BYTES or tag == NO_TAG:
             why = 'unauthenticated'
-        elif seq <= w.last.get(sender, 0):
-            why = 'replayed'         # whoever signed it, it cannot be accepted
         elif seq > w.clock() + w.max_ahead_ns:
-            why = 'ahead'
+            why = 'ahead'            # whoever signed it, it cannot be accepted: unchecked
         elif not keyring.verify(public, tag, _signed_bytes(self.label, data, tag_at)):
-            why = 'bad tag'
+            why = 'bad tag'          # before the replay check: a forgery is named one
         else:
             why = w.check(sender, seq)
             if why is None:
