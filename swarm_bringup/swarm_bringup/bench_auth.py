@@ -1,18 +1,23 @@
 """Benchmark row ``auth``: the cost of authentication per message (swarm_pso_node/auth.py).
 
-    python -m swarm_bringup.bench_auth [--quick] [--json FILE] [--robots 4] [--particles 6]
+    python -m swarm_bringup.bench_auth [--quick] [--json FILE] [--particles 6]
 
 Per message kind, microseconds of CPU per message in this process, what the learner and
 the bridge do on their hot paths:
 
 * ``pbest_sign``: ``cdr.sign_pbest`` of a serialised /swarm/pbest message (next seq,
-  HMAC-SHA256, patch), for a message of ``--particles`` personal bests of the Table II
-  dimension (24);
+  Ed25519 signature, patch), for a message of ``--particles`` personal bests of the Table
+  II dimension (24);
 * ``pbest_verify``: ``cdr.parse_pbest_header`` + ``auth.Verifier.check`` of such a
-  message (what intake does before anything else);
-* ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys);
-* ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's key minus the same without
-  (the tag alone), ``cmd_verify``: ``auth.command_ok`` on the bridge;
+  message with the sender's public key (what intake does before anything else);
+* ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys),
+  ``pbest_reject_ahead``: for one with a seq near 2**63 (dropped before the signature);
+* ``pbest_hmac_sign`` / ``pbest_hmac_verify``: HMAC-SHA256 of the same bytes, what the
+  first round's shared-key tags cost (for the comparison, in the same process);
+* ``status_sign`` / ``status_verify``: serialising + ``cdr.sign_status`` of a learner's
+  status, and ``cdr.verified_status`` of it on a bridge (a few per iteration);
+* ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's link key minus the same
+  without (the tag alone), ``cmd_verify``: ``auth.command_ok`` on the bridge;
 * ``bridge_cmd`` / ``bridge_cmd_noauth``: the sim bridge's whole handler of one received
   command (``SimBridge._on_cmd_raw``: parse, range check, tag check, bookkeeping) in a
   real bridge node (4 robots, no DDS traffic), with and without keys.
@@ -22,6 +27,7 @@ Numbers are medians over repeats; the machine is shared, so compare within one r
 from __future__ import annotations
 
 import argparse
+import hmac
 import json
 import os
 import random
@@ -33,10 +39,11 @@ from pathlib import Path
 from typing import Any, Callable
 
 from rclpy.serialization import serialize_message
-from swarm_msgs.msg import Candidate, PersonalBests
+from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests
 
-from swarm_pso_node import auth
-from swarm_pso_node.ros.cdr import TwistStampedTemplate, parse_pbest_header, sign_pbest
+from swarm_pso_node import auth, keyring
+from swarm_pso_node.ros.cdr import (TwistStampedTemplate, parse_pbest_header, sign_pbest,
+                                    sign_status, verified_status)
 from swarm_bringup.free_domain import REGISTRY, claim
 
 
@@ -58,8 +65,10 @@ def message(particles: int, dim: int = 24) -> bytes:
 
 
 def bench(particles: int, n: int, repeats: int) -> list[dict[str, Any]]:
-    keys = auth.generate_keys(4)
-    signer = auth.Signer(keys['robot_1'])
+    rings = keyring.generate(4)
+    skew = auth.max_ahead_ns(30.0)
+    signer = auth.Signer(rings['robot_1'].signing_key())
+    public = {r: rings['robot_0'].public_key(r) for r in ('robot_1', 'robot_2', 'robot_3')}
     raw = message(particles)
     signed = [sign_pbest(raw, signer) for _ in range(n)]
     rows = []
@@ -72,39 +81,75 @@ def bench(particles: int, n: int, repeats: int) -> list[dict[str, Any]]:
 
     row('pbest_sign', _per_call_us(lambda i: sign_pbest(raw, signer), n, repeats), len(raw))
 
-    verifier = [auth.Verifier(keys)]
+    verifier = [auth.Verifier(public, skew)]
 
     def verify(i: int) -> None:
         head = parse_pbest_header(signed[i])
         assert verifier[0].check('robot_1', head[6], signed[i], head[7]) is None
     times = []
     for _ in range(repeats):
-        verifier[0] = auth.Verifier(keys)     # fresh: every seq is new, none is a replay
+        verifier[0] = auth.Verifier(public, skew)   # fresh: every seq is new, none a replay
         times.append(_per_call_us(verify, n, 1))
     row('pbest_verify', statistics.median(times), len(raw))
-    v = auth.Verifier(keys)
+    v = auth.Verifier(public, skew)
     row('pbest_reject_unsigned',
         _per_call_us(lambda i: v.check('robot_1', 1, raw, parse_pbest_header(raw)[7]), n,
                      repeats), len(raw))
+    far = auth.Signer(rings['robot_1'].signing_key())
+    far.last_seq = 2**63 - 10 * n * repeats
+    ahead = sign_pbest(raw, far)
 
+    def reject_ahead(i: int) -> None:
+        head = parse_pbest_header(ahead)
+        assert v.check('robot_1', head[6], ahead, head[7]) == 'ahead'
+    row('pbest_reject_ahead', _per_call_us(reject_ahead, n, repeats), len(raw))
+    tag_at = parse_pbest_header(signed[0])[7]
+    hkey = rings['robot_1'].link('robot_1')
+    body = signed[0][:tag_at] + signed[0][tag_at + auth.TAG_BYTES:]
+    row('pbest_hmac_sign', _per_call_us(lambda i: hmac.digest(hkey, body, 'sha256'), n, repeats),
+        len(raw))
+    mac = hmac.digest(hkey, body, 'sha256')
+    row('pbest_hmac_verify', _per_call_us(
+        lambda i: hmac.compare_digest(mac, hmac.digest(hkey, signed[i][:tag_at]
+                                                       + signed[i][tag_at + auth.TAG_BYTES:],
+                                                       'sha256')), n, repeats), len(raw))
+
+    status = LearnerStatus(robot='robot_1', phase='evaluating', algorithm='pso_nr',
+                           neighbours=['robot_0', 'robot_2'], best_fitness=0.4)
+    st_signer = auth.Signer(rings['robot_1'].signing_key(), auth.STATUS)
+    row('status_sign', _per_call_us(
+        lambda i: sign_status(bytes(serialize_message(status)), st_signer), n, repeats),
+        len(serialize_message(status)))
+    statuses = [sign_status(bytes(serialize_message(status)), st_signer) for _ in range(n)]
+    sv = [auth.status_verifier(rings['bridge'], ['robot_1'], skew)]
+
+    def verify_status(i: int) -> None:
+        assert verified_status(sv[0], 'robot_1', statuses[i]) is not None
+    times = []
+    for _ in range(repeats):
+        sv[0] = auth.status_verifier(rings['bridge'], ['robot_1'], skew)
+        times.append(_per_call_us(verify_status, n, 1))
+    row('status_verify', statistics.median(times), len(statuses[0]))
+
+    key = rings['robot_1'].link('robot_1')
     plain = TwistStampedTemplate('robot_1/base_link')
-    tagged = TwistStampedTemplate('robot_1/base_link', keys['robot_1'])
+    tagged = TwistStampedTemplate('robot_1/base_link', key)
     stamps = [struct.pack('<iI', i // 8, (i % 8) * 128_000_000) for i in range(n)]
     t_plain = _per_call_us(lambda i: plain.set(stamps[i], 0.05, 0.3), n, repeats)
     t_tagged = _per_call_us(lambda i: tagged.set(stamps[i], 0.05, 0.3), n, repeats)
     row('cmd_sign', t_tagged - t_plain, len(tagged.buf))
     frames = [tagged.set(stamps[i], 0.05, 0.3)[16:16 + len('robot_1/base_link#') + 32]
               for i in range(n)]
-    key = keys['robot_1']
     row('cmd_verify', _per_call_us(lambda i: auth.command_ok(key, frames[i], stamps[i], 0.05, 0.3),
                                    n, repeats), len(tagged.buf))
     for with_auth in (True, False):
-        us = _bridge_cmd_us(keys, n, repeats, with_auth)
+        us = _bridge_cmd_us(rings, n, repeats, with_auth)
         row('bridge_cmd' + ('' if with_auth else '_noauth'), us, len(tagged.buf))
     return rows
 
 
-def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool) -> float:
+def _bridge_cmd_us(rings: dict[str, keyring.Keyring], n: int, repeats: int,
+                   with_auth: bool) -> float:
     """Microseconds per ``SimBridge._on_cmd_raw`` call for a robot's valid command."""
     import tempfile
 
@@ -114,7 +159,7 @@ def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool
 
     from sim_bridge.bridge_node import SimBridge
     with tempfile.TemporaryDirectory() as tmp:
-        path = auth.write_keys_file(Path(tmp) / 'keys.txt', keys)
+        path = keyring.write_all(tmp, rings)['bridge']          # the bridge's own file
         ctx = Context()
         args = ['--ros-args', '-p', 'robots:=4', '-p', f'auth:={str(with_auth).lower()}',
                 '-p', f'keys_file:={path}', '-p', 'bridge.start_paused:=true']
@@ -125,7 +170,8 @@ def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool
                    signal_handler_options=SignalHandlerOptions.NO)
         try:
             bridge = SimBridge(context=ctx)
-            tpl = TwistStampedTemplate('robot_1/base_link', keys['robot_1'] if with_auth else None)
+            tpl = TwistStampedTemplate('robot_1/base_link',
+                                       rings['robot_1'].link('robot_1') if with_auth else None)
             stamp = bridge._stamp
             data = [tpl.set(stamp, 0.01 * (i % 5), 0.1) for i in range(n)]
             us = _per_call_us(lambda i: bridge._on_cmd_raw(1, data[i]), n, repeats)

@@ -108,11 +108,13 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
     side = max(1.0, round(math.sqrt(robots / ROBOTS_PER_M2), 2))
     procs: list[subprocess.Popen] = []
     files = []
-    keys_args: list[str] = []
+    paths: dict = {}
     if auth:
-        from swarm_pso_node import auth as keys
-        path = keys.write_keys_file(logs / 'keys.txt', keys.generate_keys(robots))
-        keys_args = ['-p', f'keys_file:={path}']
+        from swarm_pso_node import keyring
+        paths = keyring.write_all(logs, keyring.generate(robots))   # one file per process
+
+    def keys_args(owner: str) -> list[str]:
+        return ['-p', f'keys_file:={paths[owner]}'] if paths else []
     try:
         for k in range(robots):
             log = open(logs / f'responder_{k}.log', 'wb')
@@ -120,7 +122,7 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
             procs.append(subprocess.Popen(
                 [sys.executable, '-m', 'sim_bridge.responder', '--ros-args',
                  '-r', f'__ns:=/robot_{k}', '-p', f'raw_transport:={str(raw).lower()}',
-                 *keys_args],
+                 *keys_args(f'robot_{k}')],
                 env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
         err = open(logs / 'bridge.log', 'wb')
         out_path = logs / 'bridge.out'
@@ -131,7 +133,7 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
                               '-p', f'arena.side:={side}', '-p', f'max_sim_time:={sim_s}',
                               '-p', f'bridge.startup_timeout:={startup_timeout}',
                               '-p', f'raw_transport:={str(raw).lower()}',
-                              '-p', f'auth:={str(auth).lower()}', *keys_args],
+                              '-p', f'auth:={str(auth).lower()}', *keys_args('bridge')],
             env=env, stdout=out, stderr=err, stdin=subprocess.DEVNULL)
         procs.append(bridge)
         summary = _wait_for_summary(bridge, out_path, startup_timeout + 60.0 + sim_s)
