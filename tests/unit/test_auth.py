@@ -150,3 +150,14 @@ def test_command_tags_bind_key_stamp_and_twist(rings):
     assert not auth.command_ok(k0, frame, other, 0.1, -0.5)     # other step
     assert not auth.command_ok(k0, 'robot_0/base_link', stamp, 0.1, -0.5)
     assert not auth.command_ok(k0, frame[:-1], stamp, 0.1, -0.5)
+
+
+def test_max_clock_skew_is_one_validated_experiment_key():
+    from swarm_pso_node.learning import experiment
+    from swarm_pso_node.learning.schema import PARAMETERS
+    assert PARAMETERS['']['max_clock_skew_s'].default == 30.0
+    assert experiment.load(None, ['max_clock_skew_s=2.5'])['max_clock_skew_s'] == 2.5
+    for bad in ('0', '-1', 'abc'):
+        with pytest.raises(ValueError, match='max_clock_skew_s'):
+            experiment.load(None, [f'max_clock_skew_s={bad}'])
+    assert auth.max_ahead_ns(2.5) == 2_500_000_000
