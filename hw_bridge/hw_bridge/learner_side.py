@@ -177,4 +177,3 @@ def declare_learner_timeout(node: Node) -> float:
         description='exit 0 when no learner published cmd_vel for this long, s '
                     '(0: never; it always exits 0 once its learner reports done)',
         floating_point_range=floats(0.0, 86400.0))).value)
-

@@ -50,9 +50,10 @@ step s + 1. Rules (the "why" is in the code):
 * End of the run (``lockstep.py``): a robot has work left while its learner answers,
   whatever its phase (learning, final-pool re-test, final test). A learner that is done
   (``done`` on ``/robot_<k>/status``, logged; with ``auth`` only from a status signed by
-  that learner, others are dropped and counted in ``status_rejected``) answers once more with a stop and leaves;
-  its robot is parked: wheels stopped, body and readings kept. Once some learner has
-  finished or left and no robot is live any more, the bridge exits 0 (``"end":
+  that learner, others are dropped and counted in ``status_rejected``) answers once more
+  with a stop and leaves; its robot is parked: wheels stopped, body and readings kept.
+  Once some learner has finished or left and no robot is live any more, the bridge exits
+  0 (``"end":
   "learners_done"`` in its summary line); a stale robot still on the graph holds that
   for up to ``bridge.startup_timeout``. So a learner restarted after a crash, behind the
   others, is stepped alone until it is done.
@@ -72,8 +73,8 @@ RTF at 4-10 robots over message objects). Parameters are read once: runtime chan
 
 Commands are accepted only from the robot's own learner (``auth``, default on): with the
 bridge's own ``keys_file`` (keys/bridge.keys) a cmd_vel must carry in ``header.frame_id``
-the tag of its stamp and twist under the robot's link key (``swarm_pso_node/auth.py``); others are dropped and counted
-(``unauthenticated_commands``). Non-finite or out-of-range twists (wheel speeds beyond
+the tag of its stamp and twist under the robot's link key (``swarm_pso_node/auth.py``);
+others are dropped and counted (``unauthenticated_commands``). Non-finite or out-of-range twists (wheel speeds beyond
 full speed) are dropped too (``invalid_commands``), never clipped into a full-speed command.
 
 At exit (every learner done, ``max_steps`` / ``max_sim_time`` reached, SIGINT or

@@ -115,6 +115,8 @@ def _keys(out: Path, exp: dict[str, Any]) -> dict[str, str]:
     other file). ValueError (one line) for an unusable existing file."""
     if not exp['auth']:
         return {}
+    # A run folder of an older version: its keys.txt held every key; nobody reads it now.
+    (out / 'keys.txt').unlink(missing_ok=True)
     owners = keyring.owners(exp['robots'])
     paths = {o: keyring.path_for(out, o) for o in owners}
     if all(p.is_file() for p in paths.values()):

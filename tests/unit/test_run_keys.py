@@ -27,6 +27,8 @@ def _rings(out, robots: int) -> dict[str, keyring.Keyring]:
 
 def test_prepare_writes_one_file_per_process_with_only_its_keys(tmp_path):
     out = tmp_path / 'run'
+    out.mkdir()
+    (out / 'keys.txt').write_text('robot_0 ' + '0' * 64 + '\n')    # an older version's
     assert _prepare(out, 'robots=3') == 0
     assert not (out / 'keys.txt').exists()
     files = sorted(p.name for p in keyring.keys_dir(out).iterdir())
