@@ -53,8 +53,8 @@ step s + 1. Rules (the "why" is in the code):
   that learner, others are dropped and counted in ``status_rejected``) answers once more
   with a stop and leaves; its robot is parked: wheels stopped, body and readings kept.
   Once some learner has finished or left and no robot is live any more, the bridge exits
-  0 (``"end": "learners_done"`` in its summary line); a stale robot still on the graph holds that
-  for up to ``bridge.startup_timeout``. So a learner restarted after a crash, behind the
+  0 (``"end": "learners_done"`` in its summary line); a stale robot still on the graph
+  holds that for up to ``bridge.startup_timeout``. So a learner restarted after a crash, behind the
   others, is stepped alone until it is done.
 
 Free run (``bridge.mode: free_run``): steps at ``bridge.real_time_factor`` x real time
