@@ -22,7 +22,8 @@ the bridge do on their hot paths:
   command (``SimBridge._on_cmd_raw``: parse, range check, tag check, bookkeeping) in a
   real bridge node (4 robots, no DDS traffic), with and without keys.
 
-Numbers are medians over repeats; the machine is shared, so compare within one run.
+Numbers are medians over repeats of this process's CPU time (time.process_time: on a
+loaded machine less noisy than wall time); still, compare within one run.
 """
 from __future__ import annotations
 
@@ -50,10 +51,10 @@ from swarm_bringup.free_domain import REGISTRY, claim
 def _per_call_us(fn: Callable[[int], Any], n: int, repeats: int) -> float:
     times = []
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = time.process_time()
         for i in range(n):
             fn(i)
-        times.append((time.perf_counter() - t0) / n * 1e6)
+        times.append((time.process_time() - t0) / n * 1e6)
     return statistics.median(times)
 
 
