@@ -258,6 +258,43 @@ def test_sigterm_stops_the_motors_and_exits_0(tmp_path, ros_env) -> None:
             context.try_shutdown()
 
 
+def test_its_learners_signed_done_ends_the_bridge(tmp_path, ros_env) -> None:
+    """A status signed by robot_7's learner (its own key file) saying done: the bridge,
+    checking it with robot_7's public key from its own file, stops and exits 0."""
+    from rclpy.serialization import serialize_message
+    from swarm_msgs.msg import LearnerStatus
+    from swarm_pso_node.ros.cdr import sign_status
+    rings = keyring.generate(8)
+    paths = keyring.write_all(tmp_path, rings)
+    with FakeRobot('epuck', ir_values=IR, link_path=str(tmp_path / 'e3')) as fake:
+        proc = helpers.RosProcess(_bridge_argv(fake.port, '-p',
+                                               f"keys_file:={paths['bridge_robot_7']}"),
+                                  helpers.ros_subprocess_env(ros_env), tmp_path / 'b.log')
+        context = Context()
+        rclpy.init(context=context, domain_id=int(ros_env['ROS_DOMAIN_ID']),
+                   signal_handler_options=SignalHandlerOptions.NO)
+        node = Node('hw_done_probe', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        pub = node.create_publisher(LearnerStatus, f'{NS}/status', STATUS_QOS)
+        try:
+            assert helpers.spin_until(executor, lambda: pub.get_subscription_count() > 0,
+                                      timeout=30.0), proc.output()
+            done = bytes(serialize_message(LearnerStatus(robot='robot_7', phase='done')))
+            signer = auth.Signer(keyring.load(paths['robot_7']).signing_key(), auth.STATUS)
+            pub.publish(sign_status(done, signer))
+            deadline = time.monotonic() + 30.0
+            while proc.poll() is None and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.1)
+            assert proc.proc.wait(timeout=10) == 0, proc.output()
+            assert 'robot_7: learner done; stopping' in proc.output()
+        finally:
+            proc.stop()
+            executor.shutdown()
+            node.destroy_node()
+            context.try_shutdown()
+
+
 def test_services_and_sigint_answered_while_the_serial_link_hangs(tmp_path, ros_env) -> None:
     """Serial I/O is off the executor thread: while every transaction waits out its 5 s
     deadline (the robot answers nothing), a parameter service call is answered before the
