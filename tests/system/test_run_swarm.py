@@ -370,6 +370,7 @@ def test_a_restarted_learner_resumes_without_going_back(tmp_path, ros_env, ros_p
     learner = ROOT / 'ros2_ws' / 'install' / 'swarm_pso_node' / 'lib' / 'swarm_pso_node' / 'learner'
     again = ros_process([str(learner), '--ros-args', '-r', '__ns:=/robot_2',
                          '--params-file', str(out / 'params' / 'learner.yaml'),
+                         '-p', f"keys_file:={out / 'keys' / 'robot_2.keys'}",   # its own
                          '-p', 'resume:=true'], name='robot_2_again')
     again.wait_for_output(r'resumed from', timeout=120)
     pause(False)
