@@ -14,6 +14,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/LearnerStatus.msg"
   "msg/BridgeStatus.msg"
   "msg/RangeBearing.msg"
+  "srv/Pause.srv"
+  "srv/Reset.srv"
   DEPENDENCIES std_msgs
 )
 

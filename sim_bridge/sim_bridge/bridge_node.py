@@ -12,8 +12,8 @@ name                       type                           meaning
 ``/tracking/poses``        swarm_msgs/TrackedPoses        all poses, every step, frame arena
 ``/bridge/status``         swarm_msgs/BridgeStatus        ~2 Hz wall and on changes
 ``/swarm/markers``         visualization_msgs/MarkerArray robots, IR rays; 10 Hz wall, if read
-``/bridge/reset``          std_srvs/Trigger               new random poses (see below)
-``/bridge/pause``          std_srvs/SetBool               true pauses, false resumes
+``/bridge/reset``          swarm_msgs/Reset               new random poses (see below)
+``/bridge/pause``          swarm_msgs/Pause               true pauses, false resumes
 =========================  =============================  =================================
 
 Parameters: the experiment keys of ``bridge_params.EXPERIMENT_KEYS`` under their own
@@ -75,6 +75,14 @@ twist under the robot's key (``swarm_pso_node/auth.py``); others are dropped and
 (``unauthenticated_commands``). Non-finite or out-of-range twists (wheel speeds beyond
 full speed) are dropped too (``invalid_commands``), never clipped into a full-speed command.
 
+The control services serve only the operator (``swarm_pso_node/control.py``): a request
+carries ``seq`` and ``auth``, the operator key's tag of service name, fields and seq; the
+bridge refuses (``success`` false, the reason in ``message``), counts
+(``control_refused``) and logs every request whose tag does not verify, whose seq is not
+fresh, or that was signed before this bridge started (a replay after a restart). The key:
+``operator_keys_file`` (the launcher writes keys/operator.keys); with ``auth`` off and no
+key, control is open.
+
 At exit (every learner done, ``max_steps`` / ``max_sim_time`` reached, SIGINT or
 SIGTERM) one JSON line ``{"event": "bridge_summary", ...}`` goes to stdout (logs go to
 stderr); its ``end`` says why: ``learners_done``, ``limit`` or ``signal``.
@@ -95,11 +103,11 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock
-from std_srvs.srv import SetBool, Trigger
 from swarm_msgs.msg import (BridgeStatus, LearnerStatus, Proximity, RangeBearing, RobotPose2D,
                              TrackedPoses)
+from swarm_msgs.srv import Pause, Reset
 
-from swarm_pso_node import auth
+from swarm_pso_node import auth, control, keyring
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.ros import cdr
 from swarm_pso_node.ros.node_main import run_node
@@ -220,8 +228,9 @@ class SimBridge(Node):
             sub = self.create_subscription(TwistStamped, f'{name}/{qos.CMD_VEL}', noop,
                                            COMMAND_QOS, raw=raw)
             self.loop.add(sub, partial(handler, k))
-        self.create_service(Trigger, qos.BRIDGE_RESET, self._on_reset)
-        self.create_service(SetBool, qos.BRIDGE_PAUSE, self._on_pause)
+        self._gate = self._control_gate()
+        self.create_service(Reset, qos.BRIDGE_RESET, self._on_reset)
+        self.create_service(Pause, qos.BRIDGE_PAUSE, self._on_pause)
         # Services get a wait set of their own, polled every SERVICE_POLL_S: in the hot
         # wait set their 8 entities (with the parameter services) would be attached and
         # detached on every wake-up, for requests that come a few times per run.
@@ -345,7 +354,54 @@ class SimBridge(Node):
         self.sched.finish(k, msg.phase == 'done')
 
     # ------------------------------------------------------------------ services
-    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
+    def _control_key(self) -> Optional[bytes]:
+        """The operator key control requests must be tagged with (None: auth off and no
+        key given, control open). From ``operator_keys_file``, written by the launcher
+        (keys/operator.keys); with per-process key files the bridge's own file holds it."""
+        path = str(self.get_parameter('operator_keys_file').value).strip()
+        if not path:
+            if self.cfg.auth:
+                raise ConfigError('auth is on but no operator_keys_file is given (the '
+                                  'launcher writes keys/operator.keys into the run folder); '
+                                  'set operator_keys_file, or auth:=false')
+            return None
+        try:
+            return control.load_operator_key(path)
+        except keyring.KeysError as exc:
+            raise ConfigError(str(exc)) from None
+
+    def _control_gate(self) -> Optional[control.Gate]:
+        key = self._control_key()
+        if key is None:
+            self.get_logger().warning('control services open to any caller (auth off, no '
+                                      'operator_keys_file)')
+            return None
+        skew = getattr(self.cfg, 'max_clock_skew_s', control.DEFAULT_SKEW_S)
+        return control.Gate(key, int(skew * 1e9))
+
+    @property
+    def control_refused(self) -> int:
+        return self._gate.refused_total if self._gate is not None else 0
+
+    def _refused(self, service: str, fields: bytes, request: Any, response: Any) -> bool:
+        """True (response filled: success false and the reason) unless the operator sent
+        it; refusals are counted and logged (throttled: a flood of calls floods no log)."""
+        if self._gate is None:
+            return False
+        reason = self._gate.check(service, fields, request.seq, bytes(request.auth))
+        if reason is None:
+            return False
+        response.success = False
+        response.message = f'refused: {control.reason_text(reason)}'
+        self._status_dirty = True
+        self.get_logger().warning(f'{service} call refused ({reason}; '
+                                  f'{self.control_refused} refused so far)',
+                                  throttle_duration_sec=1.0)
+        return True
+
+    def _on_reset(self, request: Reset.Request, response: Reset.Response) -> Reset.Response:
+        if self._refused(qos.BRIDGE_RESET, control.reset_fields(), request, response):
+            return response
         self._readings = self.arena.reset()   # no seed: the streams go on, new poses
         self.step += 1
         self._publish_readings(self._readings)
@@ -356,7 +412,10 @@ class SimBridge(Node):
         self.get_logger().info(response.message)
         return response
 
-    def _on_pause(self, request: SetBool.Request, response: SetBool.Response) -> SetBool.Response:
+    def _on_pause(self, request: Pause.Request, response: Pause.Response) -> Pause.Response:
+        if self._refused(qos.BRIDGE_PAUSE, control.pause_fields(request.data), request,
+                         response):
+            return response
         now = time.monotonic()
         if request.data and not self.paused:
             self.clock.pause(now)
@@ -464,6 +523,7 @@ class SimBridge(Node):
         m.invalid_commands = self.invalid_commands
         m.unauthenticated_commands = self.unauthenticated_commands
         m.departed = self.departed
+        m.control_refused = self.control_refused
         self.status_pub.publish(m)
         self._status_dirty = False
         self.sched.changed = False
@@ -585,6 +645,7 @@ class SimBridge(Node):
             'invalid_commands': self.invalid_commands,
             'unauthenticated_commands': self.unauthenticated_commands,
             'departed': self.departed,
+            'control_refused': self.control_refused,
             'raw_transport': self.cfg.raw_transport,
             # Where a step's wall time goes: physics + rays, filling and publishing the
             # messages, and the rest (waiting for answers + handling them).

@@ -390,6 +390,8 @@ class Supervisor:
             # The bridge starts paused; the recorder resumes it once it has matched every
             # robot's publishers (discovery can take longer than a short run).
             argv.append('--start-swarm')
+            if facts.get('OPERATOR_KEYS'):      # signed: the bridge serves only the operator
+                argv += ['--operator-keys', facts['OPERATOR_KEYS']]
         argv += list(a.record) if a.record else ['-a']
         log = self.logs / 'recorder.log'
         self.recorder = self._start(argv, log)

@@ -9,11 +9,14 @@ compose files (``prepare``), the chaos suite's multi-host runs and by hand (``co
 
 It only writes and reads files (it never imports rclpy). ``prepare`` writes the run's
 per-robot keys (``keys.txt``, kept when present so that a resumed node keeps its key)
-for the ros engine with ``auth`` on.
+for the ros engine with ``auth`` on, and the operator's key file (``keys/operator.keys``,
+kept when present): the key of the bridge's control services, held by the launcher, the
+recorder and ``scripts/ros2 bridge``.
 """
 from __future__ import annotations
 
 import argparse
+import secrets
 import sys
 import time
 from pathlib import Path
@@ -21,7 +24,7 @@ from typing import Any, Callable
 
 import yaml
 
-from swarm_pso_node import auth
+from swarm_pso_node import auth, keyring
 from swarm_pso_node.learning import experiment, plugins
 from swarm_pso_node.learning.results import (CheckpointError, atomic_write_text, read_records,
                                              records_complete)
@@ -80,8 +83,10 @@ def write(exp: dict[str, Any], out: Path, engine: str = 'ros',
     learner['keys_file'] = keys_file
     _write_params(params / 'learner.yaml', '/**', _flatten(learner))
     # The bridge takes its experiment keys under their own names (unset ones left out).
+    operator_keys = _operator_keys(out, exp) if engine == 'ros' else ''
     bridge = bridge_params.params_from_experiment(
-        exp, publish_rab=plugins.needs_range_and_bearing(exp['learning']['task']), keys_file=keys_file)
+        exp, publish_rab=plugins.needs_range_and_bearing(exp['learning']['task']), keys_file=keys_file,
+        operator_keys_file=operator_keys)
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if resume and Path(resume).resolve() != out.resolve():
         _copy_run_state(Path(resume), out, exp['robots'])
@@ -89,7 +94,8 @@ def write(exp: dict[str, Any], out: Path, engine: str = 'ros',
             'ITERATIONS': exp['learning']['iterations'], 'DIMENSION': cfg.dimension,
             'PARTICLES': cfg.optimiser.particles_total,
             'ALGORITHM': exp['optimiser']['algorithm'],
-            'AUTH': 'true' if exp['auth'] else 'false', 'KEYS_FILE': keys_file}
+            'AUTH': 'true' if exp['auth'] else 'false', 'KEYS_FILE': keys_file,
+            'OPERATOR_KEYS': operator_keys}
 
 
 def prepare(args: argparse.Namespace) -> int:
@@ -115,6 +121,23 @@ def _keys(out: Path, exp: dict[str, Any]) -> str:
                 raise ValueError(str(exc)) from None
     # New, or more robots than before: every robot gets a (new) key.
     auth.write_keys_file(path, auth.generate_keys(exp['robots']))
+    return str(path.resolve())
+
+
+def _operator_keys(out: Path, exp: dict[str, Any]) -> str:
+    """The operator's key file (keys/operator.keys, made now if missing, kept on resume);
+    '' when auth is off. With per-process key files (keyring.write_all) it is one of them."""
+    if not exp['auth']:
+        return ''
+    path = keyring.path_for(out, 'operator')
+    if path.is_file():
+        try:
+            keyring.load(path, 'operator').operator_key()
+        except keyring.KeysError as exc:
+            raise ValueError(str(exc)) from None
+    else:
+        keyring.write(path, keyring.Keyring(
+            'operator', operator=secrets.token_bytes(keyring.KEY_BYTES)))
     return str(path.resolve())
 
 

@@ -20,6 +20,8 @@ VERBS = {
     'param': "list, get and set: nodes' parameters",
     'service': 'list, type and call: services (e.g. std_srvs Trigger, SetBool)',
     'bag': 'record, info and play: MCAP bags in rosbag2 layout',
+    'bridge': "pause, resume and reset: the sim bridge's control services, signed with "
+              'the operator key (--keys RUN/keys/operator.keys)',
 }
 
 USAGE = 'usage: ros2 [-h] VERB ...\n'

@@ -26,7 +26,7 @@ from typing import Any, Iterator, Optional, Sequence
 import yaml
 
 from .common import (EXIT_OK, Session, ToolError, import_message_type, is_hidden,
-                     nonnegative_float, normalise_topic, positive_float, run)
+                     nonnegative_float, normalise_topic, operator_key, positive_float, run)
 
 PROG = 'ros2 bag'
 STORAGE_ID = 'mcap'
@@ -381,13 +381,15 @@ class SwarmStarter:
     recorder's subscriptions, resume the bridge (``/bridge/pause`` false), which
     ``run_swarm.sh --record`` starts paused; so the bag misses no step however long
     discovery takes. After ``timeout`` s it resumes the bridge anyway (with a warning):
-    a recorder never stalls a run."""
+    a recorder never stalls a run. The request is signed with the operator key (``key``;
+    None: unsigned, for a bridge with auth off), swarm_pso_node/control.py."""
 
-    def __init__(self, session: Session, robots: int, timeout: float) -> None:
+    def __init__(self, session: Session, robots: int, timeout: float,
+                 key: Optional[bytes] = None) -> None:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
-        from std_srvs.srv import SetBool
         from swarm_pso_node.ros import qos
+        from swarm_pso_node.ros.control_client import ControlClients
         self.robots = robots
         self.deadline = time.monotonic() + timeout
         self.wanted = {qos.CLOCK: 1, qos.PBEST: robots}
@@ -400,8 +402,8 @@ class SwarmStarter:
                          enable_rosout=False, start_parameter_services=False)
         self.executor = SingleThreadedExecutor(context=session.context)
         self.executor.add_node(self.node)
-        self.client = self.node.create_client(SetBool, qos.BRIDGE_PAUSE)
-        self.request = SetBool.Request(data=False)
+        self.clients = ControlClients(self.node, key)
+        self.client = self.clients.pause
         self.future: Any = None
 
     def poll(self, subs: dict[str, Any]) -> bool:
@@ -416,11 +418,16 @@ class SwarmStarter:
             if missing:
                 print(f'[WARN] [ros2bag]: starting the swarm without matched publishers '
                       f'on {", ".join(missing)}', file=sys.stderr, flush=True)
-            self.future = self.client.call_async(self.request)
+            self.future = self.client.call_async(self.clients.pause_request(False))
             return False
         if not self.future.done():
             return False
-        print(f'[INFO] [ros2bag]: swarm started: {self.future.result().message}', flush=True)
+        res = self.future.result()
+        if res.success:
+            print(f'[INFO] [ros2bag]: swarm started: {res.message}', flush=True)
+        else:
+            print(f'[ERROR] [ros2bag]: the bridge refused to start the swarm: {res.message}',
+                  file=sys.stderr, flush=True)
         self.close()
         return True
 
@@ -440,6 +447,9 @@ def cmd_record(args: argparse.Namespace) -> int:
         raise ToolError('nothing to record: give topics, -a/--all or -e/--regex')
     if args.start_swarm and not args.contract:
         raise ToolError('--start-swarm needs --contract ROBOTS')
+    if args.operator_keys and not args.start_swarm:
+        raise ToolError('--operator-keys is for --start-swarm')
+    key = operator_key(args.operator_keys) if args.operator_keys else None
     out = Path(args.output or datetime.datetime.now().strftime('rosbag2_%Y_%m_%d-%H_%M_%S'))
     with Session('_ros2bag') as session:
         writer = BagWriter(out, args.compression)
@@ -479,7 +489,7 @@ def cmd_record(args: argparse.Namespace) -> int:
             for topic, (type_name, qos) in contract_topics(args.contract).items():
                 if _matches(topic, args, wanted):
                     subscribe(topic, type_name, qos, qos_yaml([qos]))
-        starter = SwarmStarter(session, args.contract, args.start_timeout) \
+        starter = SwarmStarter(session, args.contract, args.start_timeout, key) \
             if args.start_swarm else None
         next_scan = 0.0
         print(f'[INFO] [ros2bag]: Recording into {out}', flush=True)
@@ -593,6 +603,10 @@ def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
                    help='with --contract: resume the paused sim bridge (/bridge/pause '
                    'false) once every robot\'s publishers are matched (run_swarm.sh '
                    '--record starts the bridge paused and passes this)')
+    p.add_argument('--operator-keys', metavar='FILE',
+                   help='with --start-swarm: the operator key file (RUN/keys/operator.keys) '
+                   'to sign the resume request with; the bridge refuses unsigned ones '
+                   'unless auth is off')
     p.add_argument('--start-timeout', type=positive_float, default=120.0, metavar='S',
                    help='with --start-swarm: resume the bridge after S seconds even if '
                    'publishers are missing (default: 120)')

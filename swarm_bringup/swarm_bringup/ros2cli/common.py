@@ -320,6 +320,16 @@ class Session:
 # --------------------------------------------------------------------------------------
 
 
+def operator_key(path: str) -> bytes:
+    """The operator key of a key file (RUN/keys/operator.keys); ToolError (one line) if
+    the file is unusable or holds none."""
+    from swarm_pso_node import control, keyring
+    try:
+        return control.load_operator_key(path)
+    except keyring.KeysError as exc:
+        raise ToolError(str(exc)) from None
+
+
 def nonnegative_float(text: str) -> float:
     try:
         value = float(text)
