@@ -76,12 +76,12 @@ def start(ros_process: Callable[..., helpers.RosProcess], domain: int):
 class Observer:
     """An in-process node recording what the bridge publishes."""
 
-    def __init__(self, context: Any, robots: int = 4) -> None:
+    def __init__(self, context: Any, robots: int = 4, key: bytes | None = None) -> None:
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.node import Node
         from rosgraph_msgs.msg import Clock
-        from std_srvs.srv import SetBool, Trigger
         from swarm_msgs.msg import BridgeStatus, Proximity, TrackedPoses
+        from swarm_pso_node.ros.control_client import ControlClients
 
         from swarm_pso_node.ros.qos import CLOCK_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 
@@ -101,8 +101,9 @@ class Observer:
         self.node.create_subscription(Clock, '/clock', self.clock.append, CLOCK_QOS)
         self.node.create_subscription(BridgeStatus, '/bridge/status', self.status.append,
                                       STATUS_QOS)
-        self.reset = self.node.create_client(Trigger, '/bridge/reset')
-        self.pause = self.node.create_client(SetBool, '/bridge/pause')
+        # Unsigned unless given the operator key (the bridges here run with auth off).
+        self.control = ControlClients(self.node, key)
+        self.reset, self.pause = self.control.reset, self.control.pause
 
     def spin_until(self, predicate: Callable[[], bool], timeout: float = 30.0) -> bool:
         return helpers.spin_until(self.executor, predicate, timeout=timeout)
@@ -175,8 +176,8 @@ def test_topics_types_and_lockstep(start, observer: Observer, raw: bool) -> None
     assert observer.spin_until(lambda: 'sim_bridge' in [
         s.node_name for s in node.get_subscriptions_info_by_topic('/robot_2/cmd_vel')], 30)
     services = dict(observer.node.get_service_names_and_types())
-    assert services.get('/bridge/reset') == ['std_srvs/srv/Trigger']
-    assert services.get('/bridge/pause') == ['std_srvs/srv/SetBool']
+    assert services.get('/bridge/reset') == ['swarm_msgs/srv/Reset']
+    assert services.get('/bridge/pause') == ['swarm_msgs/srv/Pause']
 
     assert observer.spin_until(lambda: all(len(v) >= 20 for v in observer.proximity.values())
                                and len(observer.poses) >= 5 and observer.status, 60)
@@ -310,8 +311,6 @@ def test_late_robot_joins_after_startup_timeout(start, observer: Observer) -> No
 
 # --------------------------------------------------------------------- services
 def test_pause_and_reset(start, observer: Observer) -> None:
-    from std_srvs.srv import SetBool, Trigger
-
     bridge, responder = start
     for k in range(4):
         responder(k)
@@ -319,7 +318,7 @@ def test_pause_and_reset(start, observer: Observer) -> None:
     proc.wait_for_output(r'start: 4/4 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 5, 30)
 
-    res = observer.call(observer.pause, SetBool.Request(data=True))
+    res = observer.call(observer.pause, observer.control.pause_request(True))
     assert res.success, res.message
     observer.spin_for(1.0)                       # let what was in flight arrive
     paused_step = observer.proximity[0][-1].step
@@ -328,7 +327,7 @@ def test_pause_and_reset(start, observer: Observer) -> None:
     assert observer.proximity[0][-1].step == paused_step
     assert observer.latest_status().paused
 
-    res = observer.call(observer.reset, Trigger.Request())
+    res = observer.call(observer.reset, observer.control.reset_request())
     assert res.success, res.message
     # The reset readings are the next step (time never goes back), with new poses.
     assert observer.spin_until(lambda: observer.proximity[0][-1].step == paused_step + 1, 10)
@@ -340,15 +339,83 @@ def test_pause_and_reset(start, observer: Observer) -> None:
     observer.spin_for(1.0)
     assert observer.proximity[0][-1].step == paused_step + 1     # still paused
 
-    res = observer.call(observer.pause, SetBool.Request(data=False))
+    res = observer.call(observer.pause, observer.control.pause_request(False))
     assert res.success
     assert observer.spin_until(lambda: observer.proximity[0][-1].step > paused_step + 10, 30)
     assert observer.spin_until(lambda: not observer.latest_status().paused, 10)
 
 
+def test_control_served_only_to_the_operator(start, context: Any, domain: int,
+                                             ros_env: dict[str, str], tmp_path: Path) -> None:
+    """With an operator key the services refuse outsiders (unsigned, another key, a
+    replay, a pause's tag on a reset, std_srvs types) with a reason, count and log them;
+    the operator's signed requests (here and from ``scripts/ros2 bridge``) work."""
+    import subprocess
+
+    from swarm_pso_node import keyring
+
+    paths = keyring.write_all(tmp_path, keyring.generate(1))
+    bridge, responder = start
+    responder(0)
+    proc = bridge('robots:=1', 'bridge.startup_timeout:=60.0', 'bridge.step_timeout:=2.0',
+                  f'operator_keys_file:={paths["operator"]}')
+    proc.wait_for_output(r'start: 1/1 robot\(s\) live', timeout=90)
+    operator = Observer(context, robots=1, key=keyring.load(paths['operator']).operator)
+    outsider = Observer(context, robots=1)
+    other = Observer(context, robots=1, key=bytes(32))          # a key of its own
+    try:
+        assert outsider.spin_until(lambda: len(outsider.proximity[0]) >= 3, 30)
+        refused = 0
+        for obs in (outsider, other):
+            for client, request in ((obs.pause, obs.control.pause_request(True)),
+                                    (obs.reset, obs.control.reset_request())):
+                res = obs.call(client, request)
+                refused += 1
+                assert not res.success and 'refused' in res.message, res.message
+        step = outsider.proximity[0][-1].step
+        assert outsider.spin_until(lambda: outsider.proximity[0][-1].step > step + 5, 30)
+
+        signed = operator.control.pause_request(True)
+        assert operator.call(operator.pause, signed).success
+        assert operator.spin_until(lambda: operator.status and operator.latest_status().paused)
+        res = outsider.call(outsider.pause, signed)            # the same request again
+        assert not res.success and 'replay' in res.message, res.message
+        forged = operator.control.reset_request()
+        forged.auth = operator.control.pause_request(False).auth   # a tag of another call
+        assert not operator.call(operator.reset, forged).success
+        refused += 2
+        env = dict(ros_env, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        # The issue's attack: the old interface finds no server (nothing frozen, nothing
+        # to count).
+        old = subprocess.run([str(helpers.SCRIPTS_DIR / 'ros2'), 'service', 'call',
+                              '/bridge/pause', 'std_srvs/srv/SetBool', '{data: true}',
+                              '--timeout', '5'], env=env, capture_output=True, text=True,
+                             timeout=120)
+        assert old.returncode == 1 and 'not available' in old.stderr, old.stdout + old.stderr
+        cli = [str(helpers.SCRIPTS_DIR / 'ros2'), 'bridge']
+        res = subprocess.run(cli + ['resume', '--timeout', '60'], env=env,
+                             capture_output=True, text=True, timeout=120)
+        refused += 1
+        assert res.returncode == 1 and 'refused' in res.stderr, res.stdout + res.stderr
+        res = subprocess.run(cli + ['resume', '--keys', str(paths['operator']), '--timeout',
+                                    '60'], env=env, capture_output=True, text=True, timeout=120)
+        assert res.returncode == 0 and 'running at step' in res.stdout, res.stdout + res.stderr
+        bad = subprocess.run(cli + ['pause', '--keys', str(paths['robot_0'])], env=env,
+                             capture_output=True, text=True, timeout=60)
+        assert bad.returncode == 1 and 'no operator key' in bad.stderr, bad.stderr
+        assert operator.spin_until(lambda: not operator.latest_status().paused
+                                   and operator.latest_status().control_refused == refused, 30)
+    finally:
+        for obs in (operator, outsider, other):
+            obs.destroy()
+    assert 'call refused' in proc.output()
+    proc.send_signal(signal.SIGINT)
+    assert proc.proc.wait(timeout=30) == 0
+    assert summary_of(proc)['control_refused'] == refused
+
+
 # ------------------------------------------------------------ free run, limits, signals
 def test_free_run_and_max_steps(start, observer: Observer) -> None:
-    from std_srvs.srv import SetBool
     bridge, responder = start
     responder(0)
     # The run lasts ~1 s of wall time: start paused and let it go only once the observer
@@ -357,7 +424,7 @@ def test_free_run_and_max_steps(start, observer: Observer) -> None:
                   'max_steps:=150', 'bridge.startup_timeout:=60.0', 'bridge.start_paused:=true')
     assert observer.spin_until(lambda: observer.status and observer.node.count_publishers(
         '/robot_0/proximity') >= 1, 90)
-    assert observer.call(observer.pause, SetBool.Request(data=False)).success
+    assert observer.call(observer.pause, observer.control.pause_request(False)).success
     assert observer.spin_until(lambda: len(observer.proximity[0]) >= 10, 90)
     assert all(stamp_ns(m) == m.step * PERIOD_NS for m in observer.proximity[0])
     assert proc.proc.wait(timeout=90) == 0
