@@ -59,7 +59,9 @@ DISCOVERY_S = 30.0        # wall s the first reading waits for every other learn
 
 
 def _descriptor(name: str, p: experiment.Param) -> ParameterDescriptor:
-    return ParameterDescriptor(name=name, dynamic_typing=True, **descriptor_fields(p))
+    # Read once at start (like the experiment keys): a change would silently not apply.
+    return ParameterDescriptor(name=name, dynamic_typing=True, read_only=True,
+                               **descriptor_fields(p))
 
 
 class Learner(Node):

@@ -320,6 +320,18 @@ def _call(executor, client, request, timeout=60.0):
     return future.result()
 
 
+def test_param_set_on_a_learner_is_refused_with_a_reason(sim_time_learner, ros_env):
+    """A learner reads its parameters once: ``scripts/ros2 param set`` must say so, not
+    answer "successful" and change nothing (issue: a set seed that did nothing)."""
+    import subprocess
+    res = subprocess.run([str(ROOT / "scripts" / "ros2"), "param", "set",
+                          '/robot_0/learner', 'learning.eval_s', '9.0'], env=ros_env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode != 0, res.stdout + res.stderr
+    assert 'Setting parameter failed' in res.stderr and 'read-only' in res.stderr, res.stderr
+    assert sim_time_learner.get_parameter('learning.eval_s').value == 0.256
+
+
 def test_wait_loop_serves_parameters_type_descriptions_and_sim_time(sim_time_learner,
                                                                     rclpy_context):
     """The learner has no executor: its wait loop serves the parameter and
@@ -347,7 +359,9 @@ def test_wait_loop_serves_parameters_type_descriptions_and_sim_time(sim_time_lea
             type=ParameterType.PARAMETER_INTEGER, integer_value=3))
         answer = _call(executor, node.create_client(SetParameters, f'{base}/set_parameters'),
                        SetParameters.Request(parameters=[same]))
-        assert len(answer.results) == 1 and answer.results[0].successful
+        # Read once at start: a change is refused with a reason, never "successful".
+        assert len(answer.results) == 1 and not answer.results[0].successful
+        assert 'read-only' in answer.results[0].reason, answer.results[0].reason
 
         infos = []
         assert helpers_spin(executor, lambda: bool(

@@ -190,33 +190,38 @@ def test_an_unwritable_run_folder_is_one_line_and_exit_4(tmp_path, ros_env, engi
 
 
 # An outside process on the swarm's domain, without keys: personal bests under robot_1's
-# name claiming 0.99 for the poison controller (all weights 0), and wheel commands for
-# robot_0 (full of +1e308, or plausible with a made-up tag), 20 times a second.
+# name claiming 0.99 for the poison controller (all weights 0), wheel commands for
+# robot_0 (full of +1e308, or plausible with a made-up tag), 20 times a second, and an
+# unsigned /bridge/pause (true) and /bridge/reset twice a second.
 FORGER = '''
-import time, rclpy
+import sys, time, rclpy
 from geometry_msgs.msg import TwistStamped
-from std_srvs.srv import SetBool
 from swarm_msgs.msg import Candidate, PersonalBests
+from swarm_msgs.srv import Pause, Reset
 from swarm_pso_node.ros.qos import COMMAND_QOS, PBEST_QOS
 rclpy.init()
 node = rclpy.create_node("forger")
 pbest = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)
 cmd = node.create_publisher(TwistStamped, "/robot_0/cmd_vel", COMMAND_QOS)
+pause = node.create_client(Pause, "/bridge/pause")
+reset = node.create_client(Reset, "/bridge/reset")
 # The swarm waits paused until every learner and the bridge have matched the forger's
 # publishers (each paused learner has two /swarm/pbest readers: its hot one and the
-# catch-up one it holds until its first wait is over); then the forger resumes it (no
-# race between its start and a short run).
+# catch-up one it holds until its first wait is over); then the forger says "ready" and
+# the test resumes it with the operator key (no race between its start and a short run).
 deadline = time.monotonic() + 120
 while time.monotonic() < deadline and (pbest.get_subscription_count() < 6
-                                       or cmd.get_subscription_count() < 1):
-    time.sleep(0.05)
-pause = node.create_client(SetBool, "/bridge/pause")
-pause.wait_for_service(timeout_sec=120)
-rclpy.spin_until_future_complete(node, pause.call_async(SetBool.Request(data=False)),
-                                 timeout_sec=30)
+                                       or cmd.get_subscription_count() < 1
+                                       or not pause.service_is_ready()):
+    rclpy.spin_once(node, timeout_sec=0.05)
+print("ready", flush=True)
 end = time.monotonic() + 300
 it = 0
 while time.monotonic() < end:
+    if it % 10 == 0:
+        pause.call_async(Pause.Request(data=True))
+        reset.call_async(Reset.Request())
+    rclpy.spin_once(node, timeout_sec=0)
     m = PersonalBests(robot="robot_1", robot_index=1, iteration=it % 3, round=0)
     m.candidates = [Candidate(particle=2, born=0, is_pbest=True, position=[0.0] * 24,
                               count=5, mean=0.99, m2=0.0)]
@@ -236,9 +241,14 @@ def test_outside_forgeries_are_dropped_and_counted(tmp_path, ros_env):
     proc = _launch(out, ros_env, '--set', 'learning.iterations=6',
                    '--set', 'bridge.start_paused=true')       # the forger resumes it
     forger = subprocess.Popen([sys.executable, '-c', FORGER], env=_env(ros_env),
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                              stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True,
                               start_new_session=True)
     try:
+        assert forger.stdout.readline().strip() == 'ready'
+        resume = subprocess.run([str(RUN.parent / 'ros2'), 'bridge', 'resume', '--keys',
+                                 str(out / 'keys' / 'operator.keys'), '--timeout', '120'],
+                                env=_env(ros_env), capture_output=True, text=True, timeout=300)
+        assert resume.returncode == 0, resume.stdout + resume.stderr
         log = _finish(proc)
     finally:
         os.killpg(forger.pid, signal.SIGKILL)
@@ -250,6 +260,9 @@ def test_outside_forgeries_are_dropped_and_counted(tmp_path, ros_env):
         assert rej['pbest_unauthenticated'] > 0 and rej['messages_rejected'] > 0, rej
     assert summary['bridge']['invalid_commands'] > 0, summary['bridge']
     assert summary['bridge']['unauthenticated_commands'] > 0, summary['bridge']
+    # The outsider's pause and reset calls froze nothing (the run ended) and were counted.
+    assert summary['bridge']['control_refused'] > 0, summary['bridge']
+    assert 'bridge control_refused' in log, log
     assert any(v != 0.0 for v in summary['best_position'])     # not the poison
     assert 'rejected inputs:' in log and 'pbest_unauthenticated' in log, log
 

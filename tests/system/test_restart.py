@@ -78,7 +78,7 @@ def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     out = tmp_path / 'run'
     proc = _launch(out, ros_env, *SETS)
     pids = _learner_pids(out)
-    pause = _Pause(rclpy_context)
+    pause = _Pause(rclpy_context, out)
     status = _Status(rclpy_context)
     again = None
     again_log = tmp_path / 'robot_1.restarted.log'

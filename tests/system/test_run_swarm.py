@@ -115,24 +115,26 @@ def _learner_pids(out: Path) -> list[int]:
 def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context):
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
-    from std_srvs.srv import SetBool
+    from swarm_pso_node.ros.control_client import ControlClients
     out = tmp_path / 'run'
     node = Node('topic_probe', context=rclpy_context)
     executor = SingleThreadedExecutor(context=rclpy_context)
     executor.add_node(node)
-    pause = node.create_client(SetBool, '/bridge/pause')
+    clients: list[ControlClients] = []
 
     def call_pause(value: bool) -> None:
-        future = pause.call_async(SetBool.Request(data=value))
+        # Signed with the run's operator key (the bridge serves no one else).
+        future = clients[0].pause.call_async(clients[0].pause_request(value))
         executor.spin_until_future_complete(future, timeout_sec=30)
-        assert future.done() and future.result().success
+        assert future.done() and future.result().success, future.result()
 
     # The swarm starts paused and runs when the test resumes it (/bridge/pause), so
     # discovery can take as long as it takes: the run itself lasts only seconds.
     proc = _launch(out, ros_env, '--set', 'learning.iterations=6', '--set', 'bridge.start_paused=true')
     seen: dict[str, list[str]] = {}
     try:
-        assert pause.wait_for_service(timeout_sec=120), 'no /bridge/pause service'
+        clients.append(ControlClients(node, _operator_key(out)))
+        assert clients[0].pause.wait_for_service(timeout_sec=120), 'no /bridge/pause service'
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and proc.poll() is None:
             seen.update(dict(node.get_topic_names_and_types()))
@@ -326,23 +328,33 @@ def test_a_killed_learner_does_not_stop_the_run(tmp_path, ros_env):
     assert summary['final_evaluation']['runs'] >= 2
 
 
-class _Pause:
-    """/bridge/pause from the test's own (private) rclpy context; the service is found
-    once, up front, so that pausing later takes one call, not a discovery."""
+def _operator_key(out: Path, timeout: float = 120.0) -> bytes:
+    """The run's operator key (keys/operator.keys, written by the launcher before it
+    starts any process)."""
+    from swarm_pso_node import control, keyring
+    path = keyring.path_for(out, 'operator')
+    _wait_for(path.is_file, timeout, f'the launcher to write {path}')
+    return control.load_operator_key(path)
 
-    def __init__(self, context, timeout: float = 120.0) -> None:
+
+class _Pause:
+    """/bridge/pause from the test's own (private) rclpy context, signed with the run's
+    operator key; the service is found once, up front, so that pausing later takes one
+    call, not a discovery."""
+
+    def __init__(self, context, out: Path, timeout: float = 120.0) -> None:
         import rclpy.executors
         from rclpy.node import Node
-        from std_srvs.srv import SetBool
-        self._request = SetBool.Request
+        from swarm_pso_node.ros.control_client import ControlClients
         self.node = Node(f'test_pause_{os.getpid()}', context=context)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
-        self.client = self.node.create_client(SetBool, '/bridge/pause')
+        self.control = ControlClients(self.node, _operator_key(out, timeout))
+        self.client = self.control.pause
         assert self.client.wait_for_service(timeout_sec=timeout), '/bridge/pause not served'
 
     def __call__(self, paused: bool, timeout: float = 60.0) -> None:
-        future = self.client.call_async(self._request(data=paused))
+        future = self.client.call_async(self.control.pause_request(paused))
         deadline = time.monotonic() + timeout
         while not future.done() and time.monotonic() < deadline:
             self.executor.spin_once(timeout_sec=0.1)
@@ -361,7 +373,7 @@ def test_a_restarted_learner_resumes_without_going_back(tmp_path, ros_env, ros_p
     # The swarm is held while robot_2 is down and starts again: otherwise, on a loaded
     # machine, the others could finish the run (and the launcher stop the bridge) before
     # the restarted learner is up, and it would never record an iteration.
-    pause = _Pause(rclpy_context)
+    pause = _Pause(rclpy_context, out)
     _wait_for(lambda: len(_records(out, 2)) >= 1, 120, 'robot_2 to finish an iteration')
     pause(True)
     os.kill(pids[2], signal.SIGKILL)

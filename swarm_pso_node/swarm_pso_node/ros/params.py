@@ -39,14 +39,17 @@ def declare_experiment(node: Any, sections: dict[str, tuple[str, ...] | None]) -
     """Declare the experiment keys of ``sections`` ({section: key names, None: all of it;
     '' is the top level}) as parameters of ``node``, named, described and ranged by the
     schema, and return their values as an experiment dict for ``experiment.validate``,
-    which checks them (once; ROS itself enforces the ranges it was given)."""
+    which checks them (once; ROS itself enforces the ranges it was given). They are
+    read_only: a node reads them once at start, so ``param set`` is refused with a
+    reason instead of answering "successful" and changing nothing."""
     exp: dict[str, Any] = {}
     for section, names in sections.items():
         table = PARAMETERS[section]
         for name in names or table:
             p = table[name]
             full = f'{section}.{name}' if section else name
-            descriptor = ParameterDescriptor(name=full, dynamic_typing=True, **descriptor_fields(p))
+            descriptor = ParameterDescriptor(name=full, dynamic_typing=True, read_only=True,
+                                             **descriptor_fields(p))
             value = node.declare_parameter(full, p.default, descriptor).value
             (exp if not section else exp.setdefault(section, {}))[name] = value
     return exp
