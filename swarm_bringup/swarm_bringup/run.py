@@ -329,6 +329,18 @@ def collect_cmd(args: argparse.Namespace) -> int:
                                  args.incomplete))
 
 
+def _counted(best: dict[str, Any]) -> str:
+    """What the in-run best counts (own or confirmed estimates), for the summary line."""
+    how = best.get('counted')
+    if how is None:
+        return 'own and confirmed estimates'
+    text = f"{how}, {best.get('robot')}"
+    claimed = (best.get('claimed') or {}).get('estimate')
+    if claimed is not None and claimed == claimed and claimed > best['estimate']:
+        text += f"; unconfirmed claim {claimed:.3f} not counted"
+    return text
+
+
 def print_summary(summary: dict[str, Any], out: Path) -> None:
     fe = summary['final_evaluation']
     rtf = summary['real_time_factor']
@@ -343,7 +355,12 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
                if sel['by'] == 'retest' else 'chosen by its estimate')
         print(f"final test of the selected controller ({how}): {fe['runs']} runs of "
               f"{fe['eval_s']:g} s, fitness {fe['mean']:.3f}{std}; in-run best estimate "
-              f"{summary['in_run_best']['estimate']:.3f}")
+              f"{summary['in_run_best']['estimate']:.3f} ({_counted(summary['in_run_best'])})")
+        for c in fe.get('choices', [])[1:]:
+            # The robots disagreed on the choice: the others' tests, never averaged in.
+            print(f"  robots disagreed: {', '.join(c['robots'])} tested another controller: "
+                  f"{c['runs']} runs, fitness "
+                  + (f"{c['mean']:.3f}" if c['mean'] is not None else 'none'))
     fb = summary.get('final_evaluation_batch')
     if fb:
         print(f"  (final test in {fe.get('physics', 'pybullet')}; the batch engine's own: "

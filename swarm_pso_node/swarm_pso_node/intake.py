@@ -11,7 +11,8 @@ from raw bytes and their header alone, what to do with each message:
   same bytes (a flood repeats itself), so a repeat costs no parsing or HMAC;
 * of each sender only the newest message waits for the next control step (a flood
   costs one deserialisation per sender and step), and senders of many messages per
-  step are reported as flood senders;
+  step are reported as flood senders (only messages that authenticated count: a
+  flood under an honest robot's name is counted as unauthenticated, not blamed on it);
 * the two readers' copies of one message ("twins") count once.
 
 ROS-free (bytes in, bytes out; the header parser is given): the node creates and destroys the catch-up reader when
@@ -181,7 +182,9 @@ class Intake:
             counts[robot] = counts.get(robot, 0) + 1
 
     def _count_drop(self, robot: Optional[str], why: str) -> None:
-        self._count_sender(robot)
+        # Not counted for flood_senders: the name of a message that did not authenticate
+        # is anyone's to claim, so a flood under an honest robot's name is counted as
+        # what it is (unauthenticated, bad tag, replayed, ...), never blamed on the robot.
         if why == 'own':
             self.own_name_rejected += 1
         elif why in ('malformed', 'invalid'):

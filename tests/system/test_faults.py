@@ -275,7 +275,10 @@ def test_a_lying_robot_does_not_capture_the_swarm(tmp_path, ros_env):
     log = _finish(proc)
     assert proc.returncode == 0, log
     summary = json.loads((out / 'summary.json').read_text())
-    assert summary['in_run_best']['estimate'] == 1.0          # the lie topped the estimates
+    # The lie topped the claims, but an unconfirmed claim is not counted as the in-run best.
+    assert summary['in_run_best']['claimed']['estimate'] == 1.0
+    assert summary['in_run_best']['estimate'] < 1.0
+    assert summary['in_run_best']['counted'] in ('own', 'confirmed')
     assert summary['selected']['by'] == 'retest'
     assert any(v != 0.0 for v in summary['best_position'])     # not the poison
     final = _records(out, 0)[-1]

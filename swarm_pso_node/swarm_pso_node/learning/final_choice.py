@@ -149,6 +149,7 @@ def pool_choice(pool: list[tuple[float, int, int, CandidateReport]],
         if score is not None and (best_score is None or score > best_score):
             best, best_score = j, score          # first in pool order on a tie
         table.append({'id': [rep.id.particle, rep.id.born], 'robot': f'robot_{sender}',
+                      'position': [float(v) for v in rep.position],
                       'estimate': est, 'estimate_samples': n,
                       'retest_mean': score, 'retest_runs': sum(st.n for st in evals.values()),
                       'retest_by': [f'robot_{i}' for i in sorted(evals)]})
@@ -176,17 +177,80 @@ def final_record(robot: str, epoch: int, best: tuple[list[float], float],
             'samples': samples, 'eval_s': eval_s, 'step': step, 'sim_time': sim_time}
 
 
+IN_RUN_MEASURE = ('highest personal-best estimate at the end of learning (Fan et al. 2017, '
+                  'Table 1 "best fitness"), counting only what can be trusted: a robot\'s own '
+                  'estimates (its last iteration record) and confirmed ones (the median of '
+                  'the other robots\' final-pool re-test means); claims no other robot '
+                  'confirmed are left out (shown as "claimed")')
+
+
+def counted_best(finals: list[dict], iterations: list[dict]) -> dict[str, Any]:
+    """The in-run best over own and confirmed estimates only (``IN_RUN_MEASURE``):
+    {'estimate', 'samples', 'position', 'robot', 'counted': 'own' | 'confirmed' | None,
+    'counts', 'measure'}; nan with nothing to count."""
+    best: dict[str, Any] = {'estimate': float('nan'), 'samples': 0, 'position': None,
+                            'robot': None, 'counted': None}
+    cands = []
+    last: dict[str, dict] = {}
+    for r in iterations:             # each robot's latest record (a restart's wins)
+        key = (int(r.get('iteration', -1)), int(r.get('epoch', 0)))
+        robot = str(r.get('robot'))
+        if robot not in last or key >= (int(last[robot].get('iteration', -1)),
+                                        int(last[robot].get('epoch', 0))):
+            last[robot] = r
+    for robot, r in sorted(last.items()):
+        own = [(float(p['pbest_mean']), int(p.get('pbest_n', 0)), p.get('pbest_position'))
+               for p in r.get('particles', []) if p.get('pbest_mean') is not None]
+        if not own and r.get('best_estimate') is not None:
+            own = [(float(r['best_estimate']), int(r.get('best_samples', 0)),
+                    r.get('best_position'))]
+        cands += [(est, n, pos, robot, 'own') for est, n, pos in own if math.isfinite(est)]
+    seen = set()
+    for f in sorted(finals, key=lambda f: str(f['robot'])):
+        for row in f.get('pool') or []:
+            key = (row.get('robot'), tuple(row.get('id') or ()))
+            if row.get('retest_mean') is None or key in seen:
+                continue
+            seen.add(key)
+            cands.append((float(row['retest_mean']), int(row.get('retest_runs', 0)),
+                          row.get('position'), row.get('robot'), 'confirmed'))
+    if cands:
+        est, n, pos, robot, how = max(cands, key=lambda c: c[0])      # first on a tie
+        best.update(estimate=est, samples=n, position=pos, robot=robot, counted=how)
+    return {'measure': IN_RUN_MEASURE, 'counts': 'own and confirmed estimates', **best}
+
+
+def final_choices(finals: list[dict], selected_position: Any) -> list[dict[str, Any]]:
+    """The final test per controller the robots tested (one entry when they agree):
+    {'position', 'robots', 'runs', 'mean', 'std', 'selected'}, the selected one first.
+    Samples of robots that tested different controllers are never averaged together."""
+    groups: dict[tuple, list[dict]] = {}
+    for f in sorted(finals, key=lambda r: str(r['robot'])):
+        groups.setdefault(tuple(f['best_position']), []).append(f)
+    out = []
+    for pos, fs in groups.items():
+        xs = [float(s) for f in fs for s in f.get('samples', [])]
+        out.append({'position': list(pos), 'robots': [str(f['robot']) for f in fs],
+                    'runs': len(xs), 'mean': float(np.mean(xs)) if xs else None,
+                    'std': float(np.std(xs, ddof=1)) if len(xs) > 1 else None,
+                    'selected': selected_position is not None
+                    and list(pos) == list(selected_position)})
+    out.sort(key=lambda c: not c['selected'])
+    return out
+
+
 def selection(finals: list[dict], iterations: list[dict], exp: dict[str, Any]
                ) -> tuple[dict[str, Any], dict[str, Any]]:
-    """What the final test tested (``selected``) and the in-run best estimate.
+    """What the final test tested (``selected``) and the in-run best estimate
+    (``counted_best``: own and confirmed estimates only; the highest claim, confirmed or
+    not, as ``claimed``).
 
     The robots agree on the choice; should they not (faults), the choice most of them
     tested counts (ties: the lowest robot).
     """
     learn = exp['learning']
-    in_run = {'measure': 'highest personal-best estimate at the end of learning '
-                         '(Fan et al. 2017, Table 1 "best fitness")',
-              'estimate': float('nan'), 'samples': 0, 'position': None}
+    in_run = counted_best(finals, iterations)
+    claimed = {'estimate': float('nan'), 'samples': 0, 'position': None}
     selected = {'by': 'estimate', 'pool_size': learn.get('pool_size', 0),
                 'runs_per_candidate': learn.get('pool_runs', 0), 'eval_s': learn['final_eval_s'],
                 'estimate': float('nan'), 'retest_mean': None, 'retest_runs': 0,
@@ -200,12 +264,10 @@ def selection(finals: list[dict], iterations: list[dict], exp: dict[str, Any]
                         retest_mean=f.get('best_retest_mean'), retest_runs=f.get('best_retest_runs', 0),
                         position=f['best_position'], pool_size=len(f.get('pool', [])))
         if f.get('in_run_best'):
-            in_run.update({k: f['in_run_best'][k] for k in ('estimate', 'samples', 'position')})
+            claimed.update({k: f['in_run_best'][k] for k in ('estimate', 'samples', 'position')})
         else:
-            in_run.update(estimate=f['best_fitness_estimate'], position=f['best_position'])
+            claimed.update(estimate=f['best_fitness_estimate'], position=f['best_position'])
     elif iterations:
-        r = max(iterations, key=lambda r: r.get('best_estimate', -math.inf))
-        in_run.update(estimate=r.get('best_estimate', float('nan')),
-                      samples=r.get('best_samples', 0), position=r.get('best_position'))
         selected.update(estimate=in_run['estimate'], position=in_run['position'])
+    in_run['claimed'] = claimed      # the swarm's highest claim (the pool's top), not counted
     return selected, in_run

@@ -228,7 +228,10 @@ def fitness_marks(finals: list[dict[str, Any]], selected: dict[str, Any],
         if re:
             m, ci, n = mean_ci95(re)
             marks.append({'label': 're-test of the choice', 'mean': m, 'ci': ci, 'n': n})
-    final = [s for f in sorted(finals, key=lambda r: str(r['robot'])) for s in f.get('samples', [])]
+    # The selected controller's final test only (robots that disagreed tested others).
+    final = [s for f in sorted(finals, key=lambda r: str(r['robot']))
+             if selected.get('position') is None or f.get('best_position') == selected['position']
+             for s in f.get('samples', [])]
     if final:
         m, ci, n = mean_ci95(final)
         marks.append({'label': 'final test', 'mean': m, 'ci': ci, 'n': n})

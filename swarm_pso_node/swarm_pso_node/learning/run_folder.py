@@ -78,10 +78,14 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
     iterations = [r for recs in records.values() for r in recs if r.get('type') == 'iteration']
     selected, in_run_best = final_choice.selection(finals, iterations, exp)
     best_pos = selected['position']
-    samples = [s for f in sorted(finals, key=lambda r: r['robot']) for s in f['samples']]
+    # Only the robots that tested the selected controller: should the robots disagree on
+    # the choice (faults), each choice's samples are reported apart, never averaged.
+    choices = final_choice.final_choices(finals, best_pos)
+    testers = [f for f in sorted(finals, key=lambda r: r['robot'])
+               if best_pos is not None and list(f['best_position']) == list(best_pos)]
+    samples = [s for f in testers for s in f['samples']]
     # The batch engine also records its own final test beside the reference physics'.
-    batch_samples = [s for f in sorted(finals, key=lambda r: r['robot'])
-                     for s in f.get('batch_samples', [])]
+    batch_samples = [s for f in testers for s in f.get('batch_samples', [])]
     sim_time = max([float(r.get('sim_time', 0.0)) for recs in records.values() for r in recs],
                    default=0.0)
     summary = {
@@ -103,6 +107,10 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
             'eval_s': exp['learning']['final_eval_s'],
             'mean': float(np.mean(samples)) if samples else None,
             'std': float(np.std(samples, ddof=1)) if len(samples) > 1 else None,
+            # False: the robots tested different controllers; mean and std are of the
+            # selected one's testers, 'choices' has each controller's own samples.
+            'agreed': len(choices) <= 1,
+            'robots': [str(f['robot']) for f in testers],
         },
         'engine': 'batch' if any(r.get('engine') == 'batch' for r in iterations) else None,
         'sim_time_s': sim_time,
@@ -120,6 +128,8 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
         'diversity_per_iteration': diversity,     # of the swarm's personal bests
         'config': exp,
     }
+    if len(choices) > 1:
+        summary['final_evaluation']['choices'] = choices
     if batch_samples:
         summary['final_evaluation']['physics'] = finals[0].get('physics', 'pybullet')
         summary['final_evaluation_batch'] = {
