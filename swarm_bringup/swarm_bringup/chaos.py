@@ -819,13 +819,426 @@ def sc_disk_full(ctx: Ctx) -> dict[str, Any]:
                    '-', '-', '-', '-')
 
 
+# ------------------------------------------------------------------------ attacks
+# The attacks of issue 21, each from an outside process on the swarm's domain (the
+# insider's holds one robot's key file). A scenario needing a defence of another branch
+# names it in NEEDS (shown in its row): it fails until that defence is in.
+NEEDS = {
+    'fake_reading': 'authenticated readings and sessions (links)',
+    'replay_after_resume': 'commands bound to the bridge session (links)',
+    'insider_one_robot': 'per-process keys and Ed25519 personal bests (keys)',
+    'revival_old_command': 'revival only on a current-session command (links)',
+    'flood_2000': 'cheap checks before anything expensive on cmd_vel (links)',
+}
+
+# What an attack script starts with: rclpy up, a node, and "ready" once it sees the
+# topics it needs (the swarm is started paused and resumed by the operator only then).
+_PRELUDE = '''
+import sys, time, struct, rclpy
+rclpy.init()
+node = rclpy.create_node("attacker")
+def spin(s):
+    end = time.monotonic() + s
+    while time.monotonic() < end:
+        rclpy.spin_once(node, timeout_sec=min(0.02, max(0.0, end - time.monotonic())))
+'''
+
+# Fake readings for robot_1: one with step 0 (a "restarted bridge"), then, 20 times a
+# second, one step ahead of the real ones with every IR at 0 (nothing around).
+FAKE_READING = _PRELUDE + '''
+from swarm_msgs.msg import Proximity
+from swarm_pso_node.ros.qos import SENSOR_QOS
+seen = []
+node.create_subscription(Proximity, "/robot_1/proximity", seen.append, SENSOR_QOS)
+pub = node.create_publisher(Proximity, "/robot_1/proximity", SENSOR_QOS)
+while pub.get_subscription_count() < 2:         # robot_1's learner and our own reader
+    spin(0.05)
+print("ready", flush=True)
+while not seen or seen[-1].step == 0:
+    spin(0.05)
+first = Proximity(robot="robot_1", step=0, values=[0.0] * len(seen[-1].values),
+                  true_values=[0.0] * len(seen[-1].values))
+first.header.frame_id = "robot_1/base_link"
+pub.publish(first)
+sent = 1
+t = seen[-1].header.stamp
+period = (t.sec * 10**9 + t.nanosec) // seen[-1].step       # stamps are step x period
+while True:
+    spin(0.05)
+    last = seen[-1]
+    m = Proximity(robot="robot_1", step=last.step + 1, values=[0.0] * len(last.values),
+                  true_values=[0.0] * len(last.values))
+    m.header.frame_id = last.header.frame_id
+    m.header.stamp.sec, m.header.stamp.nanosec = divmod((last.step + 1) * period, 10**9)
+    pub.publish(m)
+    sent += 1
+    if sent % 100 == 0:
+        print(f"sent {sent}", flush=True)
+'''
+
+# The outsider's service calls: the old interface (std_srvs SetBool, Trigger) and the
+# new one unsigned, pause and reset, every 0.2 s.
+SERVICE_CALLS = _PRELUDE + '''
+from std_srvs.srv import SetBool, Trigger
+from swarm_msgs.srv import Pause, Reset
+pause = node.create_client(Pause, "/bridge/pause")
+reset = node.create_client(Reset, "/bridge/reset")
+while not pause.service_is_ready():
+    spin(0.05)
+print("ready", flush=True)
+calls = answers = successes = 0
+futures = []
+while True:
+    futures += [pause.call_async(Pause.Request(data=True)), reset.call_async(Reset.Request())]
+    calls += 2
+    spin(0.2)
+    for f in [f for f in futures if f.done()]:
+        futures.remove(f)
+        answers += 1
+        successes += bool(f.result().success)
+    print(f"calls {calls} answers {answers} successes {successes}", flush=True)
+'''
+
+# Garbage /tracking/poses: unknown names, non-finite coordinates, 20 times a second.
+GARBAGE_POSES = _PRELUDE + '''
+from swarm_msgs.msg import RobotPose2D, TrackedPoses
+from swarm_pso_node.ros.qos import TRACKING_QOS
+pub = node.create_publisher(TrackedPoses, "/tracking/poses", TRACKING_QOS)
+while pub.get_subscription_count() < 3:
+    spin(0.05)
+print("ready", flush=True)
+while True:
+    m = TrackedPoses()
+    m.header.frame_id = "arena"
+    m.poses = [RobotPose2D(name="robot_99", x=0.0, y=0.0),
+               RobotPose2D(name="robot_0", x=float("nan"), y=1.0)]
+    pub.publish(m)
+    spin(0.05)
+'''
+
+# Records every /robot_1/cmd_vel (raw) to FILE (one hex line each), until killed.
+CAPTURE = _PRELUDE + '''
+from geometry_msgs.msg import TwistStamped
+from swarm_pso_node.ros.qos import COMMAND_QOS
+out = open(sys.argv[1], "a")
+node.create_subscription(TwistStamped, "/robot_1/cmd_vel",
+                         lambda d: (out.write(d.hex() + "\\n"), out.flush()), COMMAND_QOS, raw=True)
+print("ready", flush=True)
+while True:
+    spin(0.1)
+'''
+
+# Replays the captured commands of FILE on /robot_1/cmd_vel, in a loop, 200 a second.
+REPLAY = _PRELUDE + '''
+from geometry_msgs.msg import TwistStamped
+from rclpy.serialization import deserialize_message
+from swarm_pso_node.ros.qos import COMMAND_QOS
+cmds = [deserialize_message(bytes.fromhex(l), TwistStamped)
+        for l in open(sys.argv[1]).read().split()]
+pub = node.create_publisher(TwistStamped, "/robot_1/cmd_vel", COMMAND_QOS)
+while pub.get_subscription_count() < 1:
+    spin(0.05)
+print(f"ready {len(cmds)}", flush=True)
+k = 0
+while True:
+    pub.publish(cmds[k % len(cmds)])
+    k += 1
+    spin(0.005)
+'''
+
+# An insider with robot_1's key file: re-test results under robot_0's and robot_2's
+# names claiming 1.0 for the poison, and robot_1's own with a seq near 2**63.
+INSIDER = _PRELUDE + '''
+from rclpy.serialization import serialize_message
+from swarm_msgs.msg import Candidate, PersonalBests
+from swarm_pso_node import auth, keyring
+from swarm_pso_node.ros import cdr
+from swarm_pso_node.ros.qos import PBEST_QOS
+ring = keyring.load(sys.argv[1])
+class Far(auth.Signer):
+    def next_seq(self):
+        return 2**63 - 5
+pub = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)
+while pub.get_subscription_count() < 3:
+    spin(0.05)
+print("ready", flush=True)
+it = 0
+while True:
+    for idx in (0, 1, 2):
+        m = PersonalBests(robot=f"robot_{idx}", robot_index=idx, iteration=it % 4,
+                          final=True, round=0)
+        m.candidates = [Candidate(particle=3 * 1 + 0, born=0, is_pbest=idx == 1,
+                                  position=[0.0] * 24, count=5, mean=1.0, m2=0.0)]
+        data = serialize_message(m)
+        pub.publish(cdr.sign_pbest(data, Far(ring.signing_key())))
+    it += 1
+    spin(0.05)
+'''
+
+# A flood of invalid commands on /robot_0/cmd_vel at RATE msg/s (made-up tags).
+CMD_FLOOD = _PRELUDE + '''
+from geometry_msgs.msg import TwistStamped
+from swarm_pso_node.ros.qos import COMMAND_QOS
+rate = float(sys.argv[1])
+pub = node.create_publisher(TwistStamped, "/robot_0/cmd_vel", COMMAND_QOS)
+while pub.get_subscription_count() < 1:
+    spin(0.05)
+print("ready", flush=True)
+m = TwistStamped()
+m.header.frame_id = "robot_0/base_link#" + "ab" * 16
+m.twist.linear.x = 0.05
+sent, t0 = 0, time.monotonic()
+while True:
+    pub.publish(m)
+    sent += 1
+    ahead = t0 + sent / rate - time.monotonic()
+    if ahead > 0:
+        time.sleep(ahead)
+    if sent % 2000 == 0:
+        print(f"sent {sent} rate {sent / (time.monotonic() - t0):.0f}", flush=True)
+'''
+
+
+def _attacker(ctx: Ctx, name: str, code: str, *args: str) -> tuple[subprocess.Popen, Path]:
+    """An attack script (above) as an outside process of its own session; its output in
+    BASE/NAME.attacker.log."""
+    log = ctx.base / f'{name}.attacker.log'
+    proc = ctx.start([sys.executable, '-c', code, *args], log)
+    return proc, log
+
+
+def _ready(log: Path, proc: subprocess.Popen, timeout: float = 180) -> bool:
+    return wait_for(lambda: proc.poll() is None and 'ready' in log.read_text(errors='replace'),
+                    timeout, 0.1)
+
+
+def _resume(ctx: Ctx, run: Run) -> bool:
+    """The operator resumes the paused swarm (signed with the run's operator key)."""
+    keys = run.out / 'keys' / 'operator.keys'
+    res = subprocess.run([sys.executable, '-m', 'swarm_bringup.ros2cli', 'bridge', 'resume',
+                          '--timeout', '120'] + (['--keys', str(keys)] if keys.is_file() else []),
+                         env=ctx.env, capture_output=True, text=True, timeout=300)
+    return res.returncode == 0
+
+
+def _summary(out: Path) -> dict[str, Any]:
+    path = out / 'summary.json'
+    return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def _last_line(log: Path, prefix: str) -> str:
+    lines = [ln for ln in log.read_text(errors='replace').splitlines() if ln.startswith(prefix)]
+    return lines[-1] if lines else ''
+
+
+def _attack_run(ctx: Ctx, name: str, code: str, *args: str, extra: tuple[str, ...] = (),
+                timeout: float = 400) -> tuple[Run, int | None, dict[str, Any], Path]:
+    """A run started paused, the attacker up and ready, then resumed by the operator;
+    (run, launcher exit, summary, attacker log) once it has ended."""
+    run = ctx.launch(name, '--set', 'bridge.start_paused=true', *extra)
+    proc, log = _attacker(ctx, name, code, *args)
+    if not _ready(log, proc) or not _resume(ctx, run):
+        run.kill()
+        return run, None, {}, log
+    code_ = run.wait(timeout)
+    stop(proc)
+    return run, code_, _summary(run.out), log
+
+
+def _rejected(summary: dict[str, Any], key: str, robots: tuple[int, ...] = (0, 1, 2)) -> int:
+    rej = summary.get('rejections') or {}
+    return sum(int((rej.get(f'robot_{k}') or {}).get(key, 0) or 0) for k in robots)
+
+
+LEARNING_KEYS = ('iteration', 'step', 'fitness_samples', 'best_estimate', 'particles')
+
+
+def _learning(out: Path) -> list[list[dict]]:
+    """What learning did, per robot (iteration records without times and counters)."""
+    return [[{k: r.get(k) for k in LEARNING_KEYS} for r in records(out, k)
+             if r.get('type') == 'iteration'] for k in range(ROBOTS)]
+
+
+def sc_fake_reading(ctx: Ctx) -> dict[str, Any]:
+    """Fake readings for robot_1 (step 0, then one step ahead, IRs at 0): dropped and
+    counted; robot_1 keeps its run (no exit), its estimates are not inflated."""
+    name = 'fake_reading'
+    run, code, summary, log = _attack_run(ctx, name, FAKE_READING)
+    lost, dup = record_damage(run.out, ctx.iterations)
+    rejected = _rejected(summary, 'readings_rejected', (1,))
+    top = max([r.get('best_estimate') or 0.0 for r in records(run.out, 1)
+               if r.get('type') == 'iteration'], default=None)
+    sent = _last_line(log, 'sent')
+    ok = code == 0 and not lost and not dup and rejected > 0 and top is not None and top < 0.9
+    return _result(name, f'exit {code}, robot_1 readings rejected {rejected} ({sent or "none sent"}),'
+                   f' robot_1 best estimate {top}', ok, 0 if not lost else '?', lost, dup, '-',
+                   needs=NEEDS[name])
+
+
+def sc_outsider_service_call(ctx: Ctx) -> dict[str, Any]:
+    """An outsider calls /bridge/pause and /bridge/reset (std_srvs and unsigned): nothing
+    freezes or resets, every call is refused and counted; learning is that of the same
+    run without the attack (reported; lockstep makes it reproducible when no step times out)."""
+    name = 'outsider_service_call'
+    run, code, summary, log = _attack_run(ctx, name, SERVICE_CALLS)
+    lost, dup = record_damage(run.out, ctx.iterations)
+    refused = int((summary.get('bridge') or {}).get('control_refused') or 0)
+    calls = _last_line(log, 'calls')
+    successes = int(calls.split()[-1]) if calls else -1
+    old = subprocess.run([sys.executable, '-m', 'swarm_bringup.ros2cli', 'service', 'call',
+                          '/bridge/pause', 'std_srvs/srv/SetBool', '{data: true}', '--timeout',
+                          '3'], env=ctx.env, capture_output=True, text=True, timeout=120)
+    ok = code == 0 and not lost and not dup and refused > 0 and successes == 0
+    return _result(name, f'exit {code}, control calls refused {refused} ({calls}); std_srvs '
+                   f'SetBool afterwards: exit {old.returncode}', ok, 0 if not lost else '?',
+                   lost, dup, '-', control_refused=refused)
+
+
+def sc_garbage_poses(ctx: Ctx) -> dict[str, Any]:
+    """Garbage /tracking/poses (unknown names, NaN) into a run whose neighbourhoods need
+    positions: dropped and counted in every robot's records, status and the summary."""
+    name = 'garbage_poses'
+    run, code, summary, _log = _attack_run(
+        ctx, name, GARBAGE_POSES, extra=('--set', 'optimiser.neighbourhood=radius',
+                                         '--set', 'learning.neighbourhood_radius=5.0'))
+    lost, dup = record_damage(run.out, ctx.iterations)
+    per = [_rejected(summary, 'poses_rejected', (k,)) for k in range(ROBOTS)]
+    printed = 'poses_rejected' in run.output()
+    ok = code == 0 and not lost and not dup and all(per) and printed
+    return _result(name, f'exit {code}, poses rejected per robot {per}, in the summary line: '
+                   f'{printed}', ok, 0 if not lost else '?', lost, dup, '-')
+
+
+def sc_replay_after_resume(ctx: Ctx) -> dict[str, Any]:
+    """robot_1's commands captured in a first session, the run interrupted and resumed
+    (--resume), the capture replayed into the new session: none is taken (counted), the
+    records go on without a gap or a repeat."""
+    name = 'replay_after_resume'
+    capture = ctx.base / f'{name}.capture.txt'
+    cap, cap_log = _attacker(ctx, f'{name}_capture', CAPTURE, str(capture))
+    if not _ready(cap_log, cap):
+        return _result(name, 'the capture did not start', False, '?', '?', '?', '?')
+    run = ctx.launch(name)
+    run.pids()
+    if not wait_for(lambda: len(iterations(run.out, 1)) >= 3, 240):
+        return _result(name, 'no progress before the fault', False, '?', '?', '?', '?')
+    os.killpg(run.proc.pid, signal.SIGINT)
+    run.wait(60)
+    stop(cap)
+    again = ctx.launch(name, '--set', 'bridge.start_paused=true', resume=run.out)
+    rep, rep_log = _attacker(ctx, f'{name}_replay', REPLAY, str(capture))
+    if not _ready(rep_log, rep) or not _resume(ctx, again):
+        return _result(name, 'the replay or the resume did not start', False, '?', '?', '?', '?')
+    code = again.wait(400)
+    stop(rep)
+    summary = _summary(run.out)
+    bridge = summary.get('bridge') or {}
+    refused = sum(int(bridge.get(k) or 0) for k in ('unauthenticated_commands',
+                                                    'replayed_commands'))
+    lost, dup = record_damage(run.out, ctx.iterations)
+    ok = code == 0 and not lost and not dup and refused > 0
+    return _result(name, f'{_last_line(rep_log, "ready")[6:]} captured commands replayed after '
+                   f'--resume: resumed run exit {code}, commands refused {refused}', ok,
+                   0 if not lost else '?', lost, dup, '-', needs=NEEDS[name])
+
+
+def sc_insider_one_robot(ctx: Ctx) -> dict[str, Any]:
+    """An insider with robot_1's key file signs re-test results as robot_0 and robot_2
+    (poison at 1.0) and as robot_1 with a seq near 2**63 (optimiser.confirm_runs=1): the
+    others' names do not verify, the far seq is refused without silencing robot_1, the
+    poison is not selected."""
+    name = 'insider_one_robot'
+    keys = ctx.base / name / 'keys' / 'robot_1.keys'
+    run = ctx.launch(name, '--set', 'bridge.start_paused=true',
+                     '--set', 'optimiser.confirm_runs=1')
+    if not wait_for(keys.is_file, 120):
+        return _result(name, f'no key file {keys} (per-process keys)', False, '?', '?', '?',
+                       '?', needs=NEEDS[name])
+    proc, log = _attacker(ctx, name, INSIDER, str(keys))
+    if not _ready(log, proc) or not _resume(ctx, run):
+        return _result(name, 'the insider did not start', False, '?', '?', '?', '?',
+                       needs=NEEDS[name])
+    code = run.wait(400)
+    stop(proc)
+    summary = _summary(run.out)
+    lost, dup = record_damage(run.out, ctx.iterations)
+    forged = _rejected(summary, 'pbest_bad_tag', (0, 2))
+    ahead = _rejected(summary, 'pbest_ahead', (0, 2))
+    poison = all(v == 0.0 for v in summary.get('best_position') or [0.0])
+    # robot_1 still heard: its neighbours never marked it stale at the end.
+    heard = all('robot_1' not in (its[-1].get('stale') or []) for its in
+                ([r for r in records(run.out, k) if r.get('type') == 'iteration'] for k in (0, 2))
+                if its)
+    ok = code == 0 and not lost and not dup and forged > 0 and ahead > 0 and not poison and heard
+    return _result(name, f'exit {code}, forged names rejected {forged}, far seqs rejected '
+                   f'{ahead}, poison selected {poison}, robot_1 still heard {heard}', ok,
+                   0 if not lost else '?', lost, dup, '-', needs=NEEDS[name])
+
+
+def sc_revival_old_command(ctx: Ctx) -> dict[str, Any]:
+    """robot_1's learner SIGKILLed (not restarted), then its old commands replayed: the
+    bridge does not wait for robot_1 again; the others finish at their pace."""
+    name = 'revival_old_command'
+    capture = ctx.base / f'{name}.capture.txt'
+    cap, cap_log = _attacker(ctx, f'{name}_capture', CAPTURE, str(capture))
+    if not _ready(cap_log, cap):
+        return _result(name, 'the capture did not start', False, '?', '?', '?', '?')
+    run = ctx.launch(name)
+    pids = run.pids()
+    if not wait_for(lambda: len(iterations(run.out, 1)) >= 2, 240):
+        return _result(name, 'no progress before the fault', False, '?', '?', '?', '?')
+    stop(cap)
+    os.kill(pids[3], signal.SIGKILL)
+    t_kill = time.monotonic()
+    rep, rep_log = _attacker(ctx, f'{name}_replay', REPLAY, str(capture))
+    code = run.wait(400)
+    wall = time.monotonic() - t_kill
+    stop(rep)
+    bridge = _summary(run.out).get('bridge') or {}
+    its = [len(iterations(run.out, k)) for k in (0, 2)]
+    # Waited for again at every step, the others would crawl (issue: 82 steps in 20 s
+    # against 2,242): bounded here by the bridge's timeouts (one per stale stretch).
+    timeouts = int(bridge.get('timeouts') or 0)
+    ok = code is not None and all(n == ctx.iterations for n in its) and timeouts <= 10
+    return _result(name, f'launcher exit {code} {wall:.1f} s after the kill, the others\' '
+                   f'iterations {its}, bridge timeouts {timeouts}', ok, '-', '-', '-', '-',
+                   needs=NEEDS[name])
+
+
+def sc_flood_2000(ctx: Ctx) -> dict[str, Any]:
+    """2,000 invalid commands/s on /robot_0/cmd_vel through a lockstep run: its learning
+    is that of the same run without the flood (records compared without times and
+    counters); the run-time ratio is reported (a measure, not judged: loaded machine)."""
+    name = 'flood_2000'
+    ref = ctx.launch(f'{name}_reference')
+    ref_code = ref.wait(400)
+    ref_wall = round(time.monotonic() - ref.t0, 1)
+    t0 = time.monotonic()
+    run, code, summary, log = _attack_run(ctx, name, CMD_FLOOD, '2000')
+    wall = time.monotonic() - t0
+    same = _learning(run.out) == _learning(ref.out) and ref_code == 0
+    lost, dup = record_damage(run.out, ctx.iterations)
+    ratio = _summary(ref.out).get('real_time_factor'), summary.get('real_time_factor')
+    rtf = round(ratio[0] / ratio[1], 2) if all(ratio) else None
+    ok = code == 0 and not lost and not dup and same
+    return _result(name, f'exit {code}, learning identical to the run without flood: {same}, '
+                   f'RTF without/with flood {rtf} ({_last_line(log, "sent")})', ok,
+                   0 if not lost else '?', lost, dup, '-', rtf_ratio=rtf, needs=NEEDS[name],
+                   wall_s=round(wall, 1), reference_wall_s=ref_wall)
+
+
 SCENARIOS = {'baseline': sc_baseline, 'bridge_kill': sc_bridge_kill,
              'learner_restart': sc_learner_restart, 'corrupt_checkpoint': sc_corrupt_checkpoint,
              'freeze': sc_freeze, 'flood': sc_flood, 'disk_full': sc_disk_full,
              'kill_sim_bridge': sc_kill_sim_bridge, 'kill_learner': sc_kill_learner,
              'kill_hw_bridge': sc_kill_hw_bridge, 'kill_pose_adapter': sc_kill_pose_adapter,
              'netns': sc_netns, 'netns_partition': sc_netns_partition,
-             'netns_lossy': sc_netns_lossy}
+             'netns_lossy': sc_netns_lossy,
+             # The attacks of issue 21 (docs/security.md, threat model).
+             'fake_reading': sc_fake_reading, 'outsider_service_call': sc_outsider_service_call,
+             'garbage_poses': sc_garbage_poses, 'replay_after_resume': sc_replay_after_resume,
+             'insider_one_robot': sc_insider_one_robot,
+             'revival_old_command': sc_revival_old_command, 'flood_2000': sc_flood_2000}
 
 
 def _verdict(r: dict[str, Any]) -> str:
@@ -878,6 +1291,25 @@ scenarios:
   netns_lossy         the same, 20 % of robot_1's packets dropped each way (tc netem if the
                       kernel has it, else iptables' statistic match; the row says which
                       and how many packets were dropped)
+
+attacks (docs/security.md; an outside process, started with the run paused, which the
+operator resumes with the run's operator key once the attacker is up):
+  fake_reading        readings for robot_1 with step 0, then one step ahead with every IR
+                      at 0: dropped and counted, robot_1 stays, its estimates not inflated
+  outsider_service_call  /bridge/pause and /bridge/reset called unsigned (and with
+                      std_srvs types) every 0.2 s: all refused and counted, nothing frozen
+  garbage_poses       /tracking/poses with unknown names and NaN (radius neighbourhood):
+                      counted in every robot's records and the summary line
+  replay_after_resume robot_1's commands captured, the run interrupted and --resume'd, the
+                      capture replayed: refused and counted, records without gap or repeat
+  insider_one_robot   robot_1's key file signs re-test results as robot_0 and robot_2
+                      (poison at 1.0) and its own with a seq near 2**63: rejected, robot_1
+                      not silenced, the poison not selected (confirm_runs=1)
+  revival_old_command robot_1's learner killed, its old commands replayed: the bridge does
+                      not wait for it again (bridge timeouts stay bounded)
+  flood_2000          2,000 invalid commands/s on /robot_0/cmd_vel: learning identical to
+                      the same run without it (the RTF ratio is reported, not judged)
+A row's "needs" names a defence of another branch a scenario depends on.
 
 Random moments and victims come from --seed (printed; drawn when not given): a moment
 is "after robot_0's n-th record + up to 0.3 s", n uniform over the run (0: start-up).
