@@ -1032,14 +1032,18 @@ def _last_line(log: Path, prefix: str) -> str:
 
 
 def _attack_run(ctx: Ctx, name: str, code: str, *args: str, extra: tuple[str, ...] = (),
-                timeout: float = 400) -> tuple[Run, int | None, dict[str, Any], Path]:
-    """A run started paused, the attacker up and ready, then resumed by the operator;
-    (run, launcher exit, summary, attacker log) once it has ended."""
+                timeout: float = 400, during: Callable[[], None] | None = None
+                ) -> tuple[Run, int | None, dict[str, Any], Path]:
+    """A run started paused, the attacker up and ready, then resumed by the operator
+    (``during()`` called then); (run, launcher exit, summary, attacker log) once it has
+    ended."""
     run = ctx.launch(name, '--set', 'bridge.start_paused=true', *extra)
     proc, log = _attacker(ctx, name, code, *args)
     if not _ready(log, proc) or not _resume(ctx, run):
         run.kill()
         return run, None, {}, log
+    if during is not None:
+        during()
     code_ = run.wait(timeout)
     stop(proc)
     return run, code_, _summary(run.out), log
@@ -1080,18 +1084,25 @@ def sc_outsider_service_call(ctx: Ctx) -> dict[str, Any]:
     freezes or resets, every call is refused and counted; learning is that of the same
     run without the attack (reported; lockstep makes it reproducible when no step times out)."""
     name = 'outsider_service_call'
-    run, code, summary, log = _attack_run(ctx, name, SERVICE_CALLS)
+    old: list[subprocess.CompletedProcess] = []
+
+    def issue_attack() -> None:
+        # The issue's call, while the swarm runs: no server takes std_srvs any more.
+        old.append(subprocess.run(
+            [sys.executable, '-m', 'swarm_bringup.ros2cli', 'service', 'call', '/bridge/pause',
+             'std_srvs/srv/SetBool', '{data: true}', '--timeout', '3'], env=ctx.env,
+            capture_output=True, text=True, timeout=120))
+
+    run, code, summary, log = _attack_run(ctx, name, SERVICE_CALLS, during=issue_attack)
     lost, dup = record_damage(run.out, ctx.iterations)
     refused = int((summary.get('bridge') or {}).get('control_refused') or 0)
     calls = _last_line(log, 'calls')
     successes = int(calls.split()[-1]) if calls else -1
-    old = subprocess.run([sys.executable, '-m', 'swarm_bringup.ros2cli', 'service', 'call',
-                          '/bridge/pause', 'std_srvs/srv/SetBool', '{data: true}', '--timeout',
-                          '3'], env=ctx.env, capture_output=True, text=True, timeout=120)
-    ok = code == 0 and not lost and not dup and refused > 0 and successes == 0
+    unserved = bool(old) and old[0].returncode == 1 and 'not available' in old[0].stderr
+    ok = code == 0 and not lost and not dup and refused > 0 and successes == 0 and unserved
     return _result(name, f'exit {code}, control calls refused {refused} ({calls}); std_srvs '
-                   f'SetBool afterwards: exit {old.returncode}', ok, 0 if not lost else '?',
-                   lost, dup, '-', control_refused=refused)
+                   f'SetBool during the run finds no server: {unserved}', ok,
+                   0 if not lost else '?', lost, dup, '-', control_refused=refused)
 
 
 def sc_garbage_poses(ctx: Ctx) -> dict[str, Any]:

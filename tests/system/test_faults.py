@@ -325,3 +325,27 @@ def test_multi_host_run_over_network_namespaces_with_a_partition(tmp_path, ros_e
     pid = re.compile(r'swc(\d+)_')
     assert not [ln for ln in left.splitlines()
                 if pid.match(ln) and not Path(f'/proc/{pid.match(ln).group(1)}').exists()], left
+
+
+# The attacks of issue 21 as chaos scenarios (swarm_bringup/chaos.py, docs/security.md
+# threat model), each judged by the suite itself; short runs.
+ATTACK_ITERATIONS = ('--iterations', '6')
+
+
+@pytest.mark.parametrize('scenario', ['outsider_service_call', 'garbage_poses'])
+def test_attack_scenario(tmp_path, ros_env, scenario):
+    [row] = _chaos(ros_env, tmp_path, scenario, *ATTACK_ITERATIONS)
+    assert row['ok'], row
+    assert row['records_lost'] == 0 and row['records_duplicated'] == 0, row
+
+
+# These need the defences of the other security branches (chaos.NEEDS names them); the
+# skip goes once they are merged.
+@pytest.mark.parametrize('scenario', ['fake_reading', 'replay_after_resume',
+                                      'insider_one_robot', 'revival_old_command',
+                                      'flood_2000'])
+def test_attack_scenario_of_the_other_defences(tmp_path, ros_env, scenario):
+    from swarm_bringup import chaos
+    pytest.skip(f'needs {chaos.NEEDS[scenario]}: not on this branch')
+    [row] = _chaos(ros_env, tmp_path, scenario, *ATTACK_ITERATIONS)
+    assert row['ok'], row
