@@ -117,7 +117,7 @@ def test_bad_input_is_a_clear_error(ros_env: dict[str, str], args: tuple[str, ..
 
 COMMANDS = {'topic': ['list', 'info', 'echo', 'hz', 'pub'], 'node': ['list', 'info'],
             'param': ['list', 'get', 'set'], 'service': ['list', 'type', 'call'],
-            'bag': ['record', 'info', 'play']}
+            'bag': ['record', 'info', 'play'], 'bridge': ['pause', 'resume', 'reset']}
 
 
 def test_help_on_every_verb_and_command(ros_env: dict[str, str]) -> None:
@@ -131,6 +131,21 @@ def test_help_on_every_verb_and_command(ros_env: dict[str, str]) -> None:
                 result.stdout
     bad = ros2(ros_env, 'launch')
     assert bad.returncode == 2 and "unknown verb 'launch'" in bad.stderr
+
+
+def test_bridge_control_with_an_unusable_key_file_is_one_line(ros_env: dict[str, str],
+                                                              tmp_path: Path) -> None:
+    from swarm_pso_node import keyring
+    paths = keyring.write_all(tmp_path, keyring.generate(1))
+    for path, message in ((tmp_path / 'absent.keys', 'No such file'),
+                          (paths['robot_0'], 'no operator key')):     # a learner's file
+        result = ros2(ros_env, 'bridge', 'pause', '--keys', str(path), '--timeout', '1')
+        assert result.returncode == 1, result.stdout + result.stderr
+        lines = result.stderr.strip().splitlines()
+        assert len(lines) == 1 and message in lines[0] and lines[0].startswith(
+            'ros2 bridge: error:'), result.stderr
+    bag = ros2(ros_env, 'bag', 'record', '-a', '--operator-keys', str(paths['operator']))
+    assert bag.returncode == 1 and '--operator-keys is for --start-swarm' in bag.stderr
 
 
 def test_scripts_topic_is_an_alias(ros_env: dict[str, str]) -> None:
