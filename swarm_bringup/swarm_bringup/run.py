@@ -306,7 +306,8 @@ def collect_run(out: Path, wall: float = float('nan'), exit_codes: Path | None =
     if bridge is not None:
         extra['bridge'] = {k: bridge.get(k) for k in ('steps', 'timeouts', 'invalid_commands',
                                                        'unauthenticated_commands',
-                                                       'departed', 'rtf', 'control_refused')}
+                                                       'departed', 'rtf', 'control_refused',
+                                                       'replayed_commands')}
     summary = collect(out, robots_failed=failed, wall_time_s=wall,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])), extra=extra)
     print_summary(summary, out)
@@ -382,7 +383,7 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
         'readings_rejected', 'poses_rejected', 'own_name_rejected')}
     bridge = summary.get('bridge') or {}
     cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands',
-                                            'control_refused')}
+                                            'replayed_commands', 'control_refused')}
     if rejected or flood or any(cmds.values()):
         detail = ', '.join(f'{v} {k}' for k, v in kinds.items() if v)
         print(f'rejected inputs: {rejected}' + (f' ({detail})' if detail else '')
