@@ -1088,8 +1088,9 @@ def sc_outsider_service_call(ctx: Ctx) -> dict[str, Any]:
 
     def issue_attack() -> None:
         # The issue's call, while the swarm runs: no server takes std_srvs any more.
+        from swarm_pso_node.ros import qos
         old.append(subprocess.run(
-            [sys.executable, '-m', 'swarm_bringup.ros2cli', 'service', 'call', '/bridge/pause',
+            [sys.executable, '-m', 'swarm_bringup.ros2cli', 'service', 'call', qos.BRIDGE_PAUSE,
              'std_srvs/srv/SetBool', '{data: true}', '--timeout', '3'], env=ctx.env,
             capture_output=True, text=True, timeout=120))
 
