@@ -80,8 +80,8 @@ carries ``seq`` and ``auth``, the operator key's tag of service name, fields and
 bridge refuses (``success`` false, the reason in ``message``), counts
 (``control_refused``) and logs every request whose tag does not verify, whose seq is not
 fresh, or that was signed before this bridge started (a replay after a restart). The key:
-``operator_keys_file`` (the launcher writes keys/operator.keys); with ``auth`` off and no
-key, control is open.
+``operator_keys_file`` (the launcher writes keys/operator.keys) or the bridge's own key file;
+without one, control is closed to everyone (``auth`` on) or open (``auth`` off).
 
 At exit (every learner done, ``max_steps`` / ``max_sim_time`` reached, SIGINT or
 SIGTERM) one JSON line ``{"event": "bridge_summary", ...}`` goes to stdout (logs go to
@@ -355,27 +355,30 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ services
     def _control_key(self) -> Optional[bytes]:
-        """The operator key control requests must be tagged with (None: auth off and no
-        key given, control open). From ``operator_keys_file``, written by the launcher
-        (keys/operator.keys); with per-process key files the bridge's own file holds it."""
+        """The operator key control requests must be tagged with, or None. From
+        ``operator_keys_file`` (the launcher writes keys/operator.keys; an unusable file is
+        a configuration error), else from the bridge's own ``keys_file`` when that is a
+        key file holding one (per-process key files: keys/bridge.keys holds it)."""
         path = str(self.get_parameter('operator_keys_file').value).strip()
-        if not path:
-            if self.cfg.auth:
-                raise ConfigError('auth is on but no operator_keys_file is given (the '
-                                  'launcher writes keys/operator.keys into the run folder); '
-                                  'set operator_keys_file, or auth:=false')
-            return None
         try:
-            return control.load_operator_key(path)
+            if path:
+                return control.load_operator_key(path)
         except keyring.KeysError as exc:
             raise ConfigError(str(exc)) from None
+        try:
+            return control.load_operator_key(self.cfg.keys_file) if self.cfg.keys_file else None
+        except keyring.KeysError:
+            return None         # another format, or no operator key in it
 
     def _control_gate(self) -> Optional[control.Gate]:
         key = self._control_key()
-        if key is None:
+        if key is None and not self.cfg.auth:
             self.get_logger().warning('control services open to any caller (auth off, no '
-                                      'operator_keys_file)')
+                                      'operator key)')
             return None
+        if key is None:
+            self.get_logger().warning('no operator key (operator_keys_file): the control '
+                                      'services refuse every call')
         skew = getattr(self.cfg, 'max_clock_skew_s', control.DEFAULT_SKEW_S)
         return control.Gate(key, int(skew * 1e9))
 

@@ -41,7 +41,8 @@ OWN: dict[str, tuple[Any, str, Optional[tuple[float, float]]]] = {
                             'objects)', None),
     'operator_keys_file': ('', "key file holding the operator key that /bridge/pause and "
                                "/bridge/reset requests must be tagged with (keyring format; "
-                               "'': none, then control is open only with auth off)", None),
+                               "'': the one in keys_file, if any; none: control is closed "
+                               "with auth on, open with auth off)", None),
     'exits_file': ('', "file of 'robot_<k> <code>' lines, one per learner that has ended "
                        "(written by the launcher); those robots are not waited for ('': none)",
                    None),

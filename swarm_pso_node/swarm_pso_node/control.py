@@ -34,6 +34,7 @@ _REASON_TEXT = {
     'replayed': 'its seq is not above the last accepted one (a replay)',
     'ahead': 'its seq is further ahead of the bridge clock than the allowed skew',
     'before_start': 'its seq is older than this bridge session (recorded before a restart)',
+    'no_key': 'the bridge holds no operator key, so it serves no one (auth is on)',
 }
 
 
@@ -78,12 +79,12 @@ class Signer:
 
 class Gate:
     """The serving side: ``check`` says None (accept) or why a request is refused, and
-    counts refusals per reason."""
+    counts refusals per reason. ``key`` None: closed, every request is refused."""
 
-    def __init__(self, key: bytes, max_ahead_ns: int,
+    def __init__(self, key: Optional[bytes], max_ahead_ns: int,
                  clock: Callable[[], int] = time.time_ns,
                  start_ns: Optional[int] = None) -> None:
-        self.key = bytes(key)
+        self.key = None if key is None else bytes(key)
         self.window = keyring.SeqWindow(max_ahead_ns, clock)
         # The session's start: requests signed before it belong to an earlier session.
         self.start_ns = clock() if start_ns is None else int(start_ns)
@@ -103,6 +104,8 @@ class Gate:
         return reason
 
     def _reason(self, service: str, fields: bytes, seq: int, auth: bytes) -> Optional[str]:
+        if self.key is None:
+            return 'no_key'
         # The tag first (cheap, and nothing unauthenticated may touch the window).
         if len(auth) != AUTH_BYTES or not keyring.mac_ok(self.key, auth, LABEL,
                                                          service.encode(), fields,

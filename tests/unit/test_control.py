@@ -77,6 +77,14 @@ def test_refused_with_a_reason_and_counted(tamper: str, reason: str) -> None:
     assert control.reason_text(reason) != reason          # a sentence for the caller
 
 
+def test_without_a_key_the_gate_is_closed() -> None:
+    clock = Clock(10**18)
+    g = control.Gate(None, SKEW, clock)
+    clock.t += 10**9
+    seq, auth = control.Signer(KEY, clock).sign(PAUSE, b'\x01')
+    assert g.check(PAUSE, b'\x01', seq, auth) == 'no_key' and g.refused_total == 1
+
+
 def test_a_forged_far_seq_does_not_silence_the_operator() -> None:
     clock = Clock(10**18)
     g = gate(clock)
