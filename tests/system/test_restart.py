@@ -129,7 +129,11 @@ def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     assert summary['robots_failed'] == [], summary['robots_failed']
     assert [r['robot'] for r in summary['restarts']] == ['robot_1']
     ref_summary = json.loads((ref / 'summary.json').read_text())
-    assert summary['final_evaluation']['runs'] == ref_summary['final_evaluation']['runs']
+    # Every final-test run was done (should the robots disagree on the choice, the other
+    # choices' runs are reported apart: docs/security.md, accounting).
+    fe = summary['final_evaluation']
+    done = fe['runs'] + sum(c['runs'] for c in fe.get('choices', [])[1:])
+    assert done == ref_summary['final_evaluation']['runs'], fe
     bridge = [ln for ln in (out / 'logs' / 'bridge.log').read_text().splitlines()
               if ln.startswith('{"event": "bridge_summary"')]
     assert json.loads(bridge[-1])['end'] == 'learners_done', bridge
