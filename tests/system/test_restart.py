@@ -130,7 +130,7 @@ def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     assert [r['robot'] for r in summary['restarts']] == ['robot_1']
     ref_summary = json.loads((ref / 'summary.json').read_text())
     # Every final-test run was done (should the robots disagree on the choice, the other
-    # choices' runs are reported apart: docs/security.md, accounting).
+    # choices' runs are reported apart: summary final_evaluation.choices).
     fe = summary['final_evaluation']
     done = fe['runs'] + sum(c['runs'] for c in fe.get('choices', [])[1:])
     assert done == ref_summary['final_evaluation']['runs'], fe
