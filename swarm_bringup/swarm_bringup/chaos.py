@@ -828,7 +828,6 @@ NEEDS = {
     'replay_after_resume': 'commands bound to the bridge session (links)',
     'insider_one_robot': 'per-process keys and Ed25519 personal bests (keys)',
     'revival_old_command': 'revival only on a current-session command (links)',
-    'flood_2000': 'cheap checks before anything expensive on cmd_vel (links)',
 }
 
 # What an attack script starts with: rclpy up, a node, and "ready" once it sees the
@@ -1235,7 +1234,7 @@ def sc_flood_2000(ctx: Ctx) -> dict[str, Any]:
     ok = code == 0 and not lost and not dup and same
     return _result(name, f'exit {code}, learning identical to the run without flood: {same}, '
                    f'RTF without/with flood {rtf} ({_last_line(log, "sent")})', ok,
-                   0 if not lost else '?', lost, dup, '-', rtf_ratio=rtf, needs=NEEDS[name],
+                   0 if not lost else '?', lost, dup, '-', rtf_ratio=rtf,
                    wall_s=round(wall, 1), reference_wall_s=ref_wall)
 
 
