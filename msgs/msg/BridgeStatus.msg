@@ -12,3 +12,4 @@ uint64 invalid_commands      # cmd_vel messages rejected: malformed, non-finite 
 uint64 unauthenticated_commands  # cmd_vel messages whose frame_id tag does not verify under the robot's key
 uint64 status_rejected       # learner statuses dropped: unsigned, wrongly signed, replayed or far ahead (auth)
 uint64 departed              # robots no longer waited for because their learner left
+uint64 control_refused       # /bridge/pause and /bridge/reset calls refused: not the operator's tag, replayed or stale
