@@ -194,6 +194,26 @@ def test_placement_and_heterogeneity_match_the_arena() -> None:
         arena.close()
 
 
+@pytest.mark.parametrize('n,side', [(100, 2.5), (300, 4.0), (200, 2.2)])
+def test_grid_placement_equals_the_all_pairs_placement(monkeypatch, n: int, side: float) -> None:
+    """Large arenas test candidates against nearby robots only: the same poses (and the
+    same error when the arena is too crowded) as testing every placed robot."""
+    from sim_bridge.arena import placement
+
+    def place(grid_above: int):
+        monkeypatch.setattr(placement, '_GRID_ABOVE', grid_above)
+        try:
+            return placement.random_poses(np.random.default_rng(7), n, KHEPERA.radius, side,
+                                          placement.PLACEMENT_GAP, placement.WALL_MARGIN)
+        except ValueError as exc:
+            return str(exc)
+    grid, pairs = place(0), place(10 ** 9)
+    if isinstance(pairs, str):
+        assert grid == pairs
+    else:
+        assert np.array_equal(grid, pairs)
+
+
 def test_noise_is_gaussian_and_measured_is_clipped() -> None:
     w = world(1, side=4.0, noise=0.05, slip=0.1)
     ir, slip = w.draw_noise(0, 5000)

@@ -15,6 +15,36 @@ _HEX_DENSITY = math.pi / (2.0 * math.sqrt(3.0))
 _BATCH = 64          # candidates drawn at once per robot
 _BATCHES = 40        # batches per robot before restarting the whole placement
 _RESTARTS = 25
+_GRID_ABOVE = 64     # more robots: test candidates against the placed ones nearby only
+
+
+class _Grid:
+    """The robots placed so far in square cells a bit wider than the minimum distance,
+    so a candidate need only be tested against the 3 x 3 cells around it; the test and
+    the candidate chosen (the first free one) are exactly those of the all-pairs test."""
+
+    def __init__(self, half: float, min_d2: float) -> None:
+        self.half = half
+        self.min_d2 = min_d2
+        self.cell = 1.01 * math.sqrt(min_d2)     # wider: rounding never hides a neighbour
+        self.cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+
+    def _key(self, x: float, y: float) -> tuple[int, int]:
+        return int((x + self.half) // self.cell), int((y + self.half) // self.cell)
+
+    def add(self, x: float, y: float) -> None:
+        self.cells.setdefault(self._key(x, y), []).append((x, y))
+
+    def first_free(self, cand: np.ndarray) -> int | None:
+        """Index of the first candidate (rows x, y) at squared distance >= min_d2 from
+        every placed robot, or None."""
+        for i, (x, y) in enumerate(cand.tolist()):
+            cx, cy = self._key(x, y)
+            if all((x - px) * (x - px) + (y - py) * (y - py) >= self.min_d2
+                   for gx in (cx - 1, cx, cx + 1) for gy in (cy - 1, cy, cy + 1)
+                   for px, py in self.cells.get((gx, gy), ())):
+                return i
+        return None
 
 
 def check_fits(n: int, radius: float, side: float, gap: float, margin: float) -> None:
@@ -46,16 +76,22 @@ def random_poses(rng: np.random.Generator, n: int, radius: float, side: float,
     for _ in range(_RESTARTS):
         centres = np.empty((n, 2))
         placed = 0
+        grid = _Grid(half, min_d2) if n > _GRID_ABOVE else None
         while placed < n:
             for _batch in range(_BATCHES):
                 cand = rng.uniform(-half, half, size=(_BATCH, 2))
-                if placed:
+                if grid is not None:
+                    first = grid.first_free(cand)
+                    ok = np.arange(first, first + 1) if first is not None else np.arange(0)
+                elif placed:
                     d2 = ((cand[:, None, :] - centres[None, :placed, :]) ** 2).sum(axis=2)
                     ok = np.flatnonzero((d2 >= min_d2).all(axis=1))
                 else:
                     ok = np.arange(1)
                 if ok.size:
                     centres[placed] = cand[ok[0]]
+                    if grid is not None:
+                        grid.add(float(cand[ok[0], 0]), float(cand[ok[0], 1]))
                     placed += 1
                     break
             else:

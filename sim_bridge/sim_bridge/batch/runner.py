@@ -110,14 +110,15 @@ class _Run:
         self.period = period = exp['arena']['control_period']
         self.change = experiment.wheel_change_per_step(profile.max_acceleration,
                                                        profile.max_speed, period)
-        self.configs = [experiment.learner_config(exp, k, profile.n_sensors,
-                                                  max_wheel_change=self.change)
-                        for k in range(n)]
+        # One validated config per run: the robots' configs differ only in robot_index,
+        # which nothing here reads (the agents take their index apart), and it is frozen.
+        self.config = experiment.learner_config(exp, 0, profile.n_sensors,
+                                                max_wheel_change=self.change)
         self.agents = []
         self.cycle_rngs = []
         for k, seq in enumerate(robot_seeds(self.seed, n)):
             seq_agent, seq_cycle = seq.spawn(2)
-            self.agents.append(make_agent(self.configs[k].optimiser, k,
+            self.agents.append(make_agent(self.config.optimiser, k,
                                           np.random.default_rng(seq_agent)))
             self.cycle_rngs.append(np.random.default_rng(seq_cycle))
         self.randomise_steps = steps_for(learn['randomise_s'], period)
@@ -132,7 +133,7 @@ class _Run:
         self.transfer_at = exp['transfer']['iteration']
         self.transfer_done = False
         self.transfer_due = False           # the world is to change before the next evaluation
-        self.model = self.configs[0].optimiser.neighbourhood
+        self.model = self.config.optimiser.neighbourhood
         self.on_record = on_record
         self.records: list[list[dict]] = [[] for _ in range(n)]
         self.phase = 'learning'
@@ -142,7 +143,7 @@ class _Run:
         self.last_msgs: dict[int, ShareMessage] = {}
         self.steps = 0                      # control steps of simulated time so far
         self.fitness_measured = learn['fitness_sensing'] == 'measured'
-        self.dim = self.configs[0].optimiser.dim
+        self.dim = self.config.optimiser.dim
         # Final-pool selection (lecture W11), then the final test: as RobotLearner.
         self.pool: list = []
         self.pool_slots: list[list[int | None]] = [[] for _ in range(n)]
@@ -210,7 +211,7 @@ class _Run:
             msg = agent.share()
             msg.epoch = 0
             msgs[k] = self._lie(msg)
-        c0 = self.configs[0]
+        c0 = self.config
         diversity = pbest_diversity(msgs, self.dim)
         for k, agent in enumerate(self.agents):
             neighbours = robot_neighbours(self.model, k, positions, n_robots=self.n,
@@ -228,7 +229,7 @@ class _Run:
 
     def _lie(self, msg: ShareMessage, pool_result: bool = False) -> ShareMessage:
         """A liar's message (fault injection, learning/faults.py), as RobotLearner sends it."""
-        c = self.configs[msg.sender_index]
+        c = self.config
         if msg.sender_index not in c.liars:
             return msg
         return lie(msg, c.lie, set(c.liars), c.optimiser.particles_per_robot, pool_result)
