@@ -9,7 +9,8 @@ Every batch row names its ``backend`` (numba: the compiled kernel, numpy: the re
 and ``threads`` (the compiled backend's); each shape runs with every backend of
 ``--backends`` (numpy only up to ``--numpy-max`` robots per arena: it is slow), and the
 rows give ``kernel_share`` (the share of wall time in the compiled kernel; the rest is
-Python: agents, bookkeeping, noise draws), ``vs_numpy`` (robot-s/s over the numpy row of the same shape) and
+Python: agents, bookkeeping, noise draws) and a ``breakdown`` of the wall time (set-up,
+noise draws, stepping, exchanges, final records, the per-evaluation Python), ``vs_numpy`` (robot-s/s over the numpy row of the same shape) and
 ``vs_in_process`` (over the in_process row of this run). The kernel's start-up is
 reported apart (``kernel`` row): ``load_s`` in this process (from numba's cache) and
 ``compile_s`` in a fresh process with an empty cache (``--no-compile`` skips that).
@@ -38,6 +39,7 @@ from typing import Any
 
 from swarm_pso_node.learning import experiment
 
+from sim_bridge.batch import runner
 from sim_bridge.batch.runner import BACKENDS, backend_of, reference_final_test, run_batch
 from sim_bridge.inprocess import run_in_process
 
@@ -97,6 +99,7 @@ def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1,
                 backend: str = 'numba') -> dict[str, Any]:
     exp = _experiment(robots, sim_s, backend)
     k0 = _kernel_seconds(backend)
+    parts0 = dict(runner.TIMINGS)
     t0 = time.perf_counter()
     results = run_batch([(exp, seed) for seed in range(arenas)], final_physics='batch',
                         workers=workers)
@@ -108,7 +111,17 @@ def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1,
            'wall_s': wall}
     if backend == 'numba' and workers == 1:
         row['kernel_share'] = (_kernel_seconds(backend) - k0) / wall
+    if workers == 1:
+        row['breakdown'] = _breakdown(parts0, wall)
     return row
+
+
+def _breakdown(before: dict[str, float], wall: float) -> dict[str, float]:
+    """Shares of ``wall`` by part of the batch runner since ``before`` (runner.TIMINGS);
+    ``python``: the rest (per-evaluation Python: next_task, tell, phases, records)."""
+    parts = {k: (runner.TIMINGS[k] - before[k]) / wall for k in runner.TIMINGS}
+    parts['python'] = 1.0 - sum(parts.values())
+    return parts
 
 
 def _kernel_seconds(backend: str) -> float:
@@ -161,6 +174,7 @@ def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> 
     exp = experiment.load(ROOT / 'configs' / 'dimario_table2.yaml', [f'batch.backend={backend}'])
     items = [(exp, seed) for seed in range(1, arenas + 1)]
     k0 = _kernel_seconds(backend)
+    parts0 = dict(runner.TIMINGS)
     t0 = time.perf_counter()
     results = run_batch(items, final_physics='batch')
     own = time.perf_counter() - t0
@@ -171,6 +185,7 @@ def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> 
            'wall_s': own}
     if backend == 'numba':
         row['kernel_share'] = (_kernel_seconds(backend) - k0) / own
+    row['breakdown'] = _breakdown(parts0, own)
     if pybullet:
         t0 = time.perf_counter()
         for r in results:
@@ -244,6 +259,9 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{row['name']:<14} {row.get('arenas', 1):>3} x {row['robots']:<5}{backend}{workers} "
               f"rtf/arena {row['rtf']:9.1f}x  robot-s/s {row['robot_s_per_s']:10.0f}{extra}",
               flush=True)
+        if 'breakdown' in row:
+            print('    wall: ' + ', '.join(f'{k} {100 * v:.0f} %'
+                                           for k, v in row['breakdown'].items()), flush=True)
 
     if 'numba' in backends:
         show(bench_kernel(not args.no_compile))

@@ -59,9 +59,14 @@ from .per_robot import PerRobotCycle
 from .world import ArenaSpec, BatchWorld
 
 __all__ = ['BatchResult', 'run_batch', 'check_supported', 'BATCH_SUBSTEPS', 'BACKENDS',
-           'backend_of']
+           'backend_of', 'TIMINGS']
 
 BACKENDS = ('numba', 'numpy')   # batch.backend: compiled (kernel.py) or the numpy reference
+# Wall seconds of this process's batches by part (the bench prints the breakdown): set-up
+# (worlds, agents), noise draws, stepping (the compiled kernel or the numpy loop), the
+# exchanges (share, absorb, neighbourhoods, diversity, records), the final records; the
+# rest of a batch's wall time is the per-evaluation Python (next_task, tell, phases).
+TIMINGS = {'setup': 0.0, 'noise': 0.0, 'stepping': 0.0, 'exchange': 0.0, 'final': 0.0}
 BATCH_SUBSTEPS = 1            # motion/contact substeps per control period (see world.py; the
                               # cross-check agrees as well with 1 as with 2)
 
@@ -205,6 +210,13 @@ class _Run:
                 self.final_left[k] -= 1
 
     def _exchange(self, positions: np.ndarray) -> None:
+        t0 = wall_clock.perf_counter()
+        try:
+            self._exchange_now(positions)
+        finally:
+            TIMINGS['exchange'] += wall_clock.perf_counter() - t0
+
+    def _exchange_now(self, positions: np.ndarray) -> None:
         self.steps += self.exchange_steps
         msgs = {}
         for k, agent in enumerate(self.agents):
@@ -332,11 +344,13 @@ def _run_group(runs: list, substeps: int) -> None:
     A run is a `_Run` (learning) or a `_TestRun` (fixed controllers): anything with
     ``exp``, the step counts, ``change``, ``cycle_rngs``, ``next_slot`` and ``end_slot``.
     """
+    t_setup = wall_clock.perf_counter()
     exps = [r.exp for r in runs]
     profile = load_profile(exps[0]['arena']['profile'])
     n, s = exps[0]['robots'], profile.n_sensors
     world = BatchWorld(profile, n, [_arena_spec(e, profile) for e in exps],
                        exps[0]['arena']['control_period'], substeps)
+    TIMINGS['setup'] += wall_clock.perf_counter() - t_setup
     kind, task = exps[0]['controller']['kind'], exps[0]['learning']['task']
     if plugins.uses_plugins(exps[0]):      # no vectorised form: the per-robot path
         cycle = PerRobotCycle(world.m, s, runs[0].change, kind, n_robots=n, task=task)
@@ -389,6 +403,7 @@ def _run_group(runs: list, substeps: int) -> None:
         if not starts:
             return
         items = [(i, length) for i, _t, length in starts]
+        t0 = wall_clock.perf_counter()
         if pool is not None and len(items) > 1:
             # One task per thread (a task per run costs more than its draw).
             list(pool.map(lambda part: [draw(item) for item in part],
@@ -396,6 +411,7 @@ def _run_group(runs: list, substeps: int) -> None:
         else:
             for item in items:
                 draw(item)
+        TIMINGS['noise'] += wall_clock.perf_counter() - t0
         rows, weights, wheels, at_once = [], [], [], []
         for i, tasks, length in starts:
             run = runs[i]
@@ -440,7 +456,9 @@ def _run_group(runs: list, substeps: int) -> None:
             stepper = CompiledStepper(world, cycle, by_measured)
             while (next_event := int(event.min())) < never:
                 # All arenas to the next phase change in one compiled call.
+                t0 = wall_clock.perf_counter()
                 stepper.advance(step, next_event - step, ir_noise, slip)
+                TIMINGS['stepping'] += wall_clock.perf_counter() - t0
                 step = next_event
                 phase(np.flatnonzero(event == step).tolist())
             return
@@ -449,6 +467,7 @@ def _run_group(runs: list, substeps: int) -> None:
         # Rays parallel to a wall and rays missing a disc give inf/nan that minima discard.
         with np.errstate(divide='ignore', invalid='ignore'):
             while (next_event := int(event.min())) < never:
+                t0 = wall_clock.perf_counter()
                 while step < next_event:
                     at = step % ring
                     measured, true = world.sense(ir_noise[:, at].reshape(world.m, s))
@@ -458,6 +477,7 @@ def _run_group(runs: list, substeps: int) -> None:
                     rab = world.range_and_bearing() if task == 'aggregation' else (None, None)
                     world.step(cycle.step(measured, fit, *rab), slip[:, at].reshape(world.m, 2))
                     step += 1
+                TIMINGS['stepping'] += wall_clock.perf_counter() - t0
                 phase(np.flatnonzero(event == step).tolist())
     finally:
         if pool is not None:
@@ -531,12 +551,14 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
             start = wall_clock.perf_counter()
             profile = load_profile(exps[members[0]]['arena']['profile'])
             runs = [_Run(exps[i], profile, partial(on_record, i)) for i in members]
+            TIMINGS['setup'] += wall_clock.perf_counter() - start
             _run_group(runs, substeps)
             learn_wall = (wall_clock.perf_counter() - start) / len(members)
             for j, run in enumerate(runs):
                 i = members[j]
                 t0 = wall_clock.perf_counter()
                 results[i] = _finish(run, final_physics, writers, i)
+                TIMINGS['final'] += wall_clock.perf_counter() - t0
                 results[i].wall_time_s = learn_wall + wall_clock.perf_counter() - t0
     finally:
         for w in writers.values():

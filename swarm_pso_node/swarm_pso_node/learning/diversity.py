@@ -56,17 +56,26 @@ def _mst_heights(d: np.ndarray) -> list[tuple[float, int, int]]:
     return sorted(edges)
 
 
-def euclidean_diversity(positions: np.ndarray) -> float:
-    """Mean pairwise Euclidean distance of positions, shape (N, D); 0 for N < 2."""
+def distances(positions: np.ndarray) -> np.ndarray:
+    """(N, N) Euclidean distance matrix of positions, shape (N, D): pass it to both
+    diversities of one population to compute it once (large populations)."""
+    return _distances(_as_population(positions))
+
+
+def euclidean_diversity(positions: np.ndarray, *, dist: np.ndarray | None = None) -> float:
+    """Mean pairwise Euclidean distance of positions, shape (N, D); 0 for N < 2.
+    ``dist``: their `distances`, if already computed."""
     x = _as_population(positions)
     if x.shape[0] < 2:
         return 0.0
-    d = _distances(x)
+    d = _distances(x) if dist is None else dist
     return float(np.mean(d[np.triu_indices(x.shape[0], 1)]))
 
 
-def social_entropy(positions: np.ndarray, *, base: float = 2.0) -> float:
-    """Hierarchic social entropy of positions, shape (N, D), computed exactly.
+def social_entropy(positions: np.ndarray, *, base: float = 2.0,
+                   dist: np.ndarray | None = None) -> float:
+    """Hierarchic social entropy of positions, shape (N, D), computed exactly
+    (``dist``: their `distances`, if already computed).
 
     Walks the single-linkage merges in order of height, tracking cluster sizes,
     and sums H(h) times the length of each interval where the partition is fixed.
@@ -89,7 +98,7 @@ def social_entropy(positions: np.ndarray, *, base: float = 2.0) -> float:
     total = 0.0
     h_prev = 0.0
     entropy = np.log(n) / np.log(base)                      # all singletons below the first merge
-    for height, a, b in _mst_heights(_distances(x)):
+    for height, a, b in _mst_heights(_distances(x) if dist is None else dist):
         total += entropy * (height - h_prev)
         h_prev = height
         ra, rb = find(a), find(b)

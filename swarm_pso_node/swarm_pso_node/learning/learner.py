@@ -31,7 +31,7 @@ from typing import Any, Callable
 import numpy as np
 
 from .controller import controller_dimension
-from .diversity import euclidean_diversity, social_entropy
+from .diversity import distances, euclidean_diversity, social_entropy
 from .evaluation import EvaluationCycle, steps_for
 from .faults import lie
 from .final_choice import (chosen, final_record, final_runs_of, plan_pool, pool_choice,
@@ -146,7 +146,8 @@ def pbest_diversity(messages: dict[int, ShareMessage], dim: int) -> dict[str, An
     pbests = [np.asarray(rep.position) for _, m in sorted(messages.items())
               for rep in m.reports if rep.is_pbest]
     x = np.array(pbests) if pbests else np.zeros((0, dim))
-    return {'euclidean': euclidean_diversity(x), 'entropic': social_entropy(x),
+    d = distances(x) if len(x) > 1 else None          # once for both measures
+    return {'euclidean': euclidean_diversity(x, dist=d), 'entropic': social_entropy(x, dist=d),
             'pbests': len(pbests), 'robots': len(messages)}
 
 
