@@ -163,8 +163,10 @@ class _Run:
     def sim_time(self) -> float:
         return self.steps * self.period
 
-    def next_slot(self, positions: np.ndarray) -> tuple[int, list[tuple[int, np.ndarray]]]:
-        """(evaluation steps, [(robot, weights), ...]) to evaluate next; no robots: done."""
+    def next_slot(self, positions: Callable[[], np.ndarray]
+                  ) -> tuple[int, list[tuple[int, np.ndarray]]]:
+        """(evaluation steps, [(robot, weights), ...]) to evaluate next; no robots: done.
+        ``positions()``: the robots' (N, 2) positions now (asked for at an exchange only)."""
         while self.phase == 'learning':
             slot = []
             for k, agent in enumerate(self.agents):
@@ -209,15 +211,16 @@ class _Run:
                 self.final_batch[k].append(f)
                 self.final_left[k] -= 1
 
-    def _exchange(self, positions: np.ndarray) -> None:
+    def _exchange(self, positions: Callable[[], np.ndarray]) -> None:
         t0 = wall_clock.perf_counter()
         try:
             self._exchange_now(positions)
         finally:
             TIMINGS['exchange'] += wall_clock.perf_counter() - t0
 
-    def _exchange_now(self, positions: np.ndarray) -> None:
+    def _exchange_now(self, positions: Callable[[], np.ndarray]) -> None:
         self.steps += self.exchange_steps
+        positions = positions()
         msgs = {}
         for k, agent in enumerate(self.agents):
             msg = agent.share()
@@ -393,8 +396,7 @@ def _run_group(runs: list, substeps: int) -> None:
                 run.transfer_due = False
             if run.scatter:
                 world.place(i)
-            centres = world.pos[i * n:(i + 1) * n]
-            eval_steps, tasks = run.next_slot(np.column_stack([centres.real, centres.imag]))
+            eval_steps, tasks = run.next_slot(partial(_centres, world, i))
             slot_rows[i] = [i * n + k for k, _w in tasks]
             if not tasks:
                 event[i] = never
@@ -482,6 +484,12 @@ def _run_group(runs: list, substeps: int) -> None:
     finally:
         if pool is not None:
             pool.shutdown()
+
+
+def _centres(world: BatchWorld, i: int) -> np.ndarray:
+    """(N, 2) positions of arena i's robots."""
+    centres = world.pos[i * world.n:(i + 1) * world.n]
+    return np.column_stack([centres.real, centres.imag])
 
 
 def _noise_threads(compiled: bool) -> int:
@@ -638,7 +646,8 @@ class _TestRun:
         self.left = runs
         self.samples: list[float] = []
 
-    def next_slot(self, _positions: np.ndarray) -> tuple[int, list[tuple[int, np.ndarray]]]:
+    def next_slot(self, _positions: Callable[[], np.ndarray]
+                  ) -> tuple[int, list[tuple[int, np.ndarray]]]:
         return self.eval_steps, [(k, self.weights) for k in range(min(self.n, self.left))]
 
     def end_slot(self, fitness: dict[int, float], _steps: int) -> None:

@@ -89,6 +89,9 @@ class BookAgent(Agent):
         e = self.book.get(cid)
         if e is None:
             return RunningStats()
+        if len(e.by) == 1:                 # the common case, as combine gives it
+            (_stamp, st), = e.by.values()
+            return st.copy() if st.n else RunningStats()
         return RunningStats.combine(e.by[k][1] for k in sorted(e.by))
 
     def _push_own(self, cid: CandidateId, position: np.ndarray, fitness: float) -> None:
