@@ -23,6 +23,12 @@ final test, and the PyBullet final test apart.
 
     python -m swarm_bringup.bench_batch [--quick] [--json FILE] [--shapes 1x4,64x4,...]
         [--backends numba,numpy] [--threads N] [--workers 2] [--no-table2] [--no-in-process]
+        [--papers | --only-papers]
+
+``paper`` rows (``--papers``): measured subsets of the full-size reproductions (10 runs
+of one pugh2009 level; 10 runs of 2 of the 50 iterations of Di Mario's Table I arm, 1
+and 8 robots) and their extrapolation to the full size (wall per run x runs, x the
+iterations left out), labelled as such.
 """
 from __future__ import annotations
 
@@ -194,6 +200,50 @@ def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> 
     return row
 
 
+# The full-size reproductions (engine issue, "Then"): a measured subset of each and its
+# extrapolation to the full size. (name, config, overrides, runs measured, iterations
+# measured (None: all), runs of the full reproduction.)
+PAPERS = (
+    # pugh2009: 100 runs per level; one level (PSO, ring, offset s = 0.1) as configured.
+    ('pugh2009 level', 'configs/pugh2009_heterogeneous.yaml', [], 10, None, 100),
+    # Di Mario's full-time arm (Table I, 50 iterations of 100 particles x 2 x 153 s):
+    # 100 runs for each of 1, 2, 4, 8 robots; measured 2 of the 50 iterations, learning only.
+    ('dimario table1 1 robot', 'configs/dimario_table1.yaml',
+     ['robots=1', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 2, 100),
+    ('dimario table1 8 robots', 'configs/dimario_table1.yaml',
+     ['robots=8', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 2, 100),
+)
+
+
+def bench_paper(name: str, config: str, sets: list[str], runs: int, iterations: int | None,
+                full_runs: int, pybullet: bool = True) -> dict[str, Any]:
+    """``runs`` runs of a reproduction's config in one batch (learning, pool re-test and
+    the batch engine's final test; with ``iterations``: that many iterations, learning
+    only), and the extrapolation to ``full_runs`` runs of the full length: wall per run
+    x full_runs (x full iterations / iterations). The PyBullet final test of one run is
+    timed apart (then x full_runs)."""
+    full = experiment.load(ROOT / config, sets)
+    exp = experiment.load(ROOT / config, sets + ([f'learning.iterations={iterations}']
+                                                 if iterations else []))
+    t0 = time.perf_counter()
+    results = run_batch([(exp, seed) for seed in range(1, runs + 1)], final_physics='batch')
+    wall = time.perf_counter() - t0
+    sim = sum(r.sim_time_s for r in results) / runs
+    scale = full['learning']['iterations'] / exp['learning']['iterations']
+    row = {'name': 'paper', 'paper': name, 'arenas': runs, 'robots': exp['robots'],
+           'backend': backend_of(exp), 'threads': _threads(backend_of(exp)), 'wall_s': wall,
+           'rtf': sim / wall, 'robot_s_per_s': runs * exp['robots'] * sim / wall,
+           'iterations': exp['learning']['iterations'],
+           'full_iterations': full['learning']['iterations'], 'full_runs': full_runs,
+           'extrapolated_s': wall / runs * scale * full_runs}
+    if pybullet and full['learning']['final_runs'] > 0:
+        t0 = time.perf_counter()
+        reference_final_test(dict(full, seed=results[0].seed), results[0].best_position)
+        row['pybullet_final_s'] = time.perf_counter() - t0
+        row['extrapolated_pybullet_s'] = row['pybullet_final_s'] * full_runs
+    return row
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -209,6 +259,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--workers', type=int, default=2,
                     help='also run the multi-arena rows on this many processes (1: no)')
     ap.add_argument('--no-table2', action='store_true', help='skip the Table II rows')
+    ap.add_argument('--papers', action='store_true',
+                    help='also time measured subsets of the full-size reproductions (pugh2009, '
+                         "Di Mario's Table I arm) and extrapolate them (minutes)")
+    ap.add_argument('--only-papers', action='store_true', help='only the --papers rows')
     ap.add_argument('--no-pybullet-final', action='store_true',
                     help='Table II rows without the PyBullet final test')
     ap.add_argument('--no-in-process', action='store_true', help='skip the in_process row')
@@ -243,6 +297,16 @@ def main(argv: list[str] | None = None) -> int:
 
     def show(row: dict[str, Any]) -> None:
         rows.append(row)
+        if row['name'] == 'paper':
+            part = (f"{row['iterations']} of {row['full_iterations']} iterations"
+                    if row['iterations'] != row['full_iterations'] else 'full length')
+            pyb = (f"; PyBullet final test {row['pybullet_final_s']:.1f} s per run, "
+                   f"x {row['full_runs']}: {row['extrapolated_pybullet_s'] / 60:.0f} min"
+                   if 'pybullet_final_s' in row else '')
+            print(f"paper {row['paper']}: {row['arenas']} runs ({part}) in {row['wall_s']:.1f} s "
+                  f"({row['robot_s_per_s']:.0f} robot-s/s); extrapolated to {row['full_runs']} "
+                  f"full runs: {row['extrapolated_s'] / 60:.0f} min{pyb}", flush=True)
+            return
         if row['name'] == 'kernel':
             cold = f", compiled afresh in {row['compile_s']:.1f} s" if 'compile_s' in row else ''
             print(f"kernel: loaded in {row['load_s']:.2f} s "
@@ -263,6 +327,12 @@ def main(argv: list[str] | None = None) -> int:
             print('    wall: ' + ', '.join(f'{k} {100 * v:.0f} %'
                                            for k, v in row['breakdown'].items()), flush=True)
 
+    if args.only_papers:
+        for paper in PAPERS:
+            show(bench_paper(*paper, pybullet=not args.no_pybullet_final))
+        if args.json:
+            Path(args.json).write_text(json.dumps(rows, indent=2))
+        return 0
     if 'numba' in backends:
         show(bench_kernel(not args.no_compile))
     most = experiment.PARAMETERS['']['robots'].high
@@ -282,6 +352,9 @@ def main(argv: list[str] | None = None) -> int:
         for backend in backends:
             show(bench_table2(1, backend, not args.no_pybullet_final))
             show(bench_table2(30 if not args.quick else 8, backend, False))
+    if args.papers:
+        for paper in PAPERS:
+            show(bench_paper(*paper, pybullet=not args.no_pybullet_final))
     if not args.no_in_process:
         show(bench_in_process(4, sim_s))
     _ratios(rows)

@@ -100,3 +100,22 @@ def test_invalid(bad):
         social_entropy(bad)
     with pytest.raises(ValueError):
         euclidean_diversity(bad)
+
+
+def test_small_populations_take_the_same_spanning_tree(monkeypatch) -> None:
+    """Up to _SMALL members Prim's steps run on lists: the same edges as numpy's, ties
+    (duplicated members, rounded positions) included."""
+    from swarm_pso_node.learning import diversity
+    rng = np.random.default_rng(0)
+    for t in range(60):
+        n = int(rng.integers(2, diversity._SMALL + 1))
+        x = rng.normal(size=(n, int(rng.integers(1, 25))))
+        if t % 3 == 0:
+            x[rng.integers(0, n, n // 2)] = x[0]
+        if t % 5 == 0:
+            x = np.round(x)
+        d = diversity._distances(x)
+        small = diversity._mst_heights(d)
+        monkeypatch.setattr(diversity, '_SMALL', 0)
+        assert diversity._mst_heights(d) == small
+        monkeypatch.undo()

@@ -40,6 +40,8 @@ def _distances(x: np.ndarray) -> np.ndarray:
 def _mst_heights(d: np.ndarray) -> list[tuple[float, int, int]]:
     """Edges (length, a, b) of a minimum spanning tree of the complete graph ``d`` (Prim)."""
     n = d.shape[0]
+    if n <= _SMALL:
+        return _mst_heights_small(d.tolist())
     in_tree = np.zeros(n, dtype=bool)
     in_tree[0] = True
     best = d[0].copy()
@@ -60,6 +62,35 @@ def distances(positions: np.ndarray) -> np.ndarray:
     """(N, N) Euclidean distance matrix of positions, shape (N, D): pass it to both
     diversities of one population to compute it once (large populations)."""
     return _distances(_as_population(positions))
+
+
+_SMALL = 64    # up to this many members Prim's steps run on Python lists (numpy's per-call
+               # cost dominates there); the same comparisons, so the same edges
+
+
+def _mst_heights_small(d: list[list[float]]) -> list[tuple[float, int, int]]:
+    """`_mst_heights` on a nested list: the same first-minimum choice, the same edges."""
+    n = len(d)
+    inf = float('inf')
+    in_tree = [False] * n
+    in_tree[0] = True
+    best = list(d[0])
+    parent = [0] * n
+    edges = []
+    for _ in range(n - 1):
+        j, low = 0, inf
+        for i in range(n):
+            c = inf if in_tree[i] else best[i]
+            if c < low or (j == 0 and i == 0):      # np.argmin: the first minimum
+                j, low = i, c
+        edges.append((low, parent[j], j))
+        in_tree[j] = True
+        row = d[j]
+        for i in range(n):
+            if row[i] < best[i]:
+                best[i] = row[i]
+                parent[i] = j
+    return sorted(edges)
 
 
 def euclidean_diversity(positions: np.ndarray, *, dist: np.ndarray | None = None) -> float:
