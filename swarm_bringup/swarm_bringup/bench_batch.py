@@ -10,7 +10,9 @@ and ``threads`` (the compiled backend's); each shape runs with every backend of
 ``--backends`` (numpy only up to ``--numpy-max`` robots per arena: it is slow), and the
 rows give ``kernel_share`` (the share of wall time in the compiled kernel; the rest is
 Python: agents, bookkeeping, noise draws) and a ``breakdown`` of the wall time (set-up,
-noise draws, stepping, exchanges, final records, the per-evaluation Python), ``vs_numpy`` (robot-s/s over the numpy row of the same shape) and
+noise draws, stepping, exchanges, final records, the per-evaluation Python) with the
+process's CPU seconds (robot-s per CPU-s varies less with the machine's load than wall
+time), ``vs_numpy`` (robot-s/s over the numpy row of the same shape) and
 ``vs_in_process`` (over the in_process row of this run). The kernel's start-up is
 reported apart (``kernel`` row): ``load_s`` in this process (from numba's cache) and
 ``compile_s`` in a fresh process with an empty cache (``--no-compile`` skips that).
@@ -106,10 +108,10 @@ def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1,
     exp = _experiment(robots, sim_s, backend)
     k0 = _kernel_seconds(backend)
     parts0 = dict(runner.TIMINGS)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     results = run_batch([(exp, seed) for seed in range(arenas)], final_physics='batch',
                         workers=workers)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.sim_time_s for r in results) / arenas
     row = {'name': 'batch', 'arenas': arenas, 'robots': robots, 'workers': workers,
            'backend': backend, 'threads': _threads(backend),
@@ -119,6 +121,7 @@ def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1,
         row['kernel_share'] = (_kernel_seconds(backend) - k0) / wall
     if workers == 1:
         row['breakdown'] = _breakdown(parts0, wall)
+        row['cpu_s'] = cpu
     return row
 
 
@@ -181,9 +184,9 @@ def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> 
     items = [(exp, seed) for seed in range(1, arenas + 1)]
     k0 = _kernel_seconds(backend)
     parts0 = dict(runner.TIMINGS)
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     results = run_batch(items, final_physics='batch')
-    own = time.perf_counter() - t0
+    own, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.sim_time_s for r in results) / arenas
     row = {'name': 'batch_table2', 'arenas': arenas, 'robots': exp['robots'],
            'backend': backend, 'threads': _threads(backend),
@@ -192,6 +195,7 @@ def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> 
     if backend == 'numba':
         row['kernel_share'] = (_kernel_seconds(backend) - k0) / own
     row['breakdown'] = _breakdown(parts0, own)
+    row['cpu_s'] = cpu
     if pybullet:
         t0 = time.perf_counter()
         for r in results:
@@ -325,7 +329,9 @@ def main(argv: list[str] | None = None) -> int:
               flush=True)
         if 'breakdown' in row:
             print('    wall: ' + ', '.join(f'{k} {100 * v:.0f} %'
-                                           for k, v in row['breakdown'].items()), flush=True)
+                                           for k, v in row['breakdown'].items())
+                  + f"; CPU {row['cpu_s']:.1f} s of both cores (load-robust: robot-s per "
+                  f"CPU-s {row['robot_s_per_s'] * row['wall_s'] / row['cpu_s']:.0f})", flush=True)
 
     if args.only_papers:
         for paper in PAPERS:
