@@ -28,7 +28,7 @@ final test, and the PyBullet final test apart.
         [--papers | --only-papers]
 
 ``paper`` rows (``--papers``): measured subsets of the full-size reproductions (10 runs
-of one pugh2009 level; 10 runs of 2 of the 50 iterations of Di Mario's Table I arm, 1
+of one pugh2009 level; 10 runs of 3 of the 50 iterations of Di Mario's Table I arm, 1
 and 8 robots) and their extrapolation to the full size (wall per run x runs, x the
 iterations left out), labelled as such.
 """
@@ -211,11 +211,11 @@ PAPERS = (
     # pugh2009: 100 runs per level; one level (PSO, ring, offset s = 0.1) as configured.
     ('pugh2009 level', 'configs/pugh2009_heterogeneous.yaml', [], 10, None, 100),
     # Di Mario's full-time arm (Table I, 50 iterations of 100 particles x 2 x 153 s):
-    # 100 runs for each of 1, 2, 4, 8 robots; measured 2 of the 50 iterations, learning only.
+    # 100 runs for each of 1, 2, 4, 8 robots; measured 3 of the 50 iterations, learning only.
     ('dimario table1 1 robot', 'configs/dimario_table1.yaml',
-     ['robots=1', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 2, 100),
+     ['robots=1', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 3, 100),
     ('dimario table1 8 robots', 'configs/dimario_table1.yaml',
-     ['robots=8', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 2, 100),
+     ['robots=8', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 3, 100),
 )
 
 
@@ -224,22 +224,28 @@ def bench_paper(name: str, config: str, sets: list[str], runs: int, iterations: 
     """``runs`` runs of a reproduction's config in one batch (learning, pool re-test and
     the batch engine's final test; with ``iterations``: that many iterations, learning
     only), and the extrapolation to ``full_runs`` runs of the full length: wall per run
-    x full_runs (x full iterations / iterations). The PyBullet final test of one run is
-    timed apart (then x full_runs)."""
+    x full_runs (x the full run's simulated time over the measured one, the iterations
+    left out as long as the last measured). The PyBullet final test of one run is timed
+    apart (then x full_runs)."""
     full = experiment.load(ROOT / config, sets)
     exp = experiment.load(ROOT / config, sets + ([f'learning.iterations={iterations}']
                                                  if iterations else []))
-    t0 = time.perf_counter()
+    c0, t0 = time.process_time(), time.perf_counter()
     results = run_batch([(exp, seed) for seed in range(1, runs + 1)], final_physics='batch')
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.sim_time_s for r in results) / runs
-    scale = full['learning']['iterations'] / exp['learning']['iterations']
+    # Wall time grows with simulated time; the iterations left out are as long as the last
+    # one measured (the first is shorter: pso_nr re-tests no personal bests in it).
+    done = [rec['sim_time'] for rec in results[0].records[0] if rec['type'] == 'iteration']
+    left = full['learning']['iterations'] - exp['learning']['iterations']
+    scale = 1.0 if not left else (sim + left * (done[-1] - done[-2])) / sim
     row = {'name': 'paper', 'paper': name, 'arenas': runs, 'robots': exp['robots'],
            'backend': backend_of(exp), 'threads': _threads(backend_of(exp)), 'wall_s': wall,
            'rtf': sim / wall, 'robot_s_per_s': runs * exp['robots'] * sim / wall,
            'iterations': exp['learning']['iterations'],
            'full_iterations': full['learning']['iterations'], 'full_runs': full_runs,
-           'extrapolated_s': wall / runs * scale * full_runs}
+           'extrapolated_s': wall / runs * scale * full_runs, 'cpu_s': cpu,
+           'extrapolated_cpu_s': cpu / runs * scale * full_runs}
     if pybullet and full['learning']['final_runs'] > 0:
         t0 = time.perf_counter()
         reference_final_test(dict(full, seed=results[0].seed), results[0].best_position)
@@ -309,7 +315,8 @@ def main(argv: list[str] | None = None) -> int:
                    if 'pybullet_final_s' in row else '')
             print(f"paper {row['paper']}: {row['arenas']} runs ({part}) in {row['wall_s']:.1f} s "
                   f"({row['robot_s_per_s']:.0f} robot-s/s); extrapolated to {row['full_runs']} "
-                  f"full runs: {row['extrapolated_s'] / 60:.0f} min{pyb}", flush=True)
+                  f"full runs: {row['extrapolated_s'] / 60:.0f} min (CPU {row['cpu_s']:.1f} s, "
+                  f"extrapolated {row['extrapolated_cpu_s'] / 60:.0f} CPU-min){pyb}", flush=True)
             return
         if row['name'] == 'kernel':
             cold = f", compiled afresh in {row['compile_s']:.1f} s" if 'compile_s' in row else ''
