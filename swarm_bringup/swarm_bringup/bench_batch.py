@@ -244,7 +244,8 @@ def bench_paper(name: str, config: str, sets: list[str], runs: int, iterations: 
            'rtf': sim / wall, 'robot_s_per_s': runs * exp['robots'] * sim / wall,
            'iterations': exp['learning']['iterations'],
            'full_iterations': full['learning']['iterations'], 'full_runs': full_runs,
-           'extrapolated_s': wall / runs * scale * full_runs, 'cpu_s': cpu,
+           'full_sim_s': sim * scale, 'extrapolated_s': wall / runs * scale * full_runs,
+           'cpu_s': cpu,
            'extrapolated_cpu_s': cpu / runs * scale * full_runs}
     if pybullet and full['learning']['final_runs'] > 0:
         t0 = time.perf_counter()

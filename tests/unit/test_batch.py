@@ -544,3 +544,18 @@ def test_transfer_is_checked_and_other_engines_refuse_it() -> None:
     from sim_bridge.inprocess import run_in_process
     with pytest.raises(ValueError, match='transfer.iteration needs the batch engine'):
         run_in_process(smoke(**{'transfer.iteration': 1}))
+
+
+def test_the_bench_extrapolates_a_partial_run_to_the_full_runs_simulated_time() -> None:
+    """bench_batch's paper rows: 2 of 4 iterations measured, the estimated simulated time
+    of the full run is that of a real 4-iteration run (pso_nr's first iteration is
+    shorter: it re-tests no personal bests)."""
+    from swarm_bringup.bench_batch import bench_paper
+    sets = ['robots=2', 'optimiser.population=4', 'learning.eval_s=1.0',
+            'learning.randomise_s=0.5', 'learning.iterations=4', 'learning.final_runs=0',
+            'learning.pool_runs=0', 'batch.backend=numpy']
+    row = bench_paper('test', 'configs/dimario_table1.yaml', sets, 1, 2, 3, pybullet=False)
+    full = experiment.load(helpers.REPO_ROOT / 'configs' / 'dimario_table1.yaml', sets)
+    real = run_batch([(full, 1)], final_physics='batch')[0].sim_time_s
+    assert row['iterations'] == 2 and row['full_iterations'] == 4
+    assert row['full_sim_s'] == pytest.approx(real, rel=1e-9)
