@@ -119,3 +119,12 @@ def test_small_populations_take_the_same_spanning_tree(monkeypatch) -> None:
         monkeypatch.setattr(diversity, '_SMALL', 0)
         assert diversity._mst_heights(d) == small
         monkeypatch.undo()
+
+
+def test_large_populations_get_the_same_distances_in_blocks(monkeypatch) -> None:
+    """Above _BLOCK_ABOVE members the matrix is computed in row blocks: the same numbers."""
+    from swarm_pso_node.learning import diversity
+    x = np.random.default_rng(1).uniform(-20, 20, (diversity._BLOCK_ABOVE + 77, 24))
+    blocked = diversity._distances(x)
+    monkeypatch.setattr(diversity, '_BLOCK_ABOVE', 10 ** 9)
+    assert np.array_equal(blocked, diversity._distances(x))

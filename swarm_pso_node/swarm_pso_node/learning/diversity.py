@@ -31,10 +31,21 @@ def _as_population(positions: np.ndarray) -> np.ndarray:
     return x
 
 
+_BLOCK_ABOVE = 256   # larger populations: the matrix in blocks of _BLOCK rows, so the
+_BLOCK = 64          # differences fit in the cache (each entry's arithmetic is unchanged)
+
+
 def _distances(x: np.ndarray) -> np.ndarray:
     """(N, N) Euclidean distance matrix."""
-    diff = x[:, None, :] - x[None, :, :]
-    return np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+    n = x.shape[0]
+    if n <= _BLOCK_ABOVE:
+        diff = x[:, None, :] - x[None, :, :]
+        return np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+    out = np.empty((n, n))
+    for a in range(0, n, _BLOCK):
+        diff = x[a:a + _BLOCK, None, :] - x[None, :, :]
+        out[a:a + _BLOCK] = np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+    return out
 
 
 def _mst_heights(d: np.ndarray) -> list[tuple[float, int, int]]:
