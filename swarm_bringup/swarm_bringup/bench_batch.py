@@ -177,25 +177,28 @@ def bench_physics(robots: int, sim_s: float, backend: str) -> dict[str, Any]:
             'sim_s': sim, 'wall_s': wall}
 
 
-def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> dict[str, Any]:
+def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True,
+                 workers: int = 1) -> dict[str, Any]:
     """Table II as published (learning, pool re-test, the batch engine's final test); the
-    PyBullet final test of every run timed apart."""
+    PyBullet final test of every run timed apart. ``workers``: processes (then no
+    breakdown: the parts are timed in the workers)."""
     exp = experiment.load(ROOT / 'configs' / 'dimario_table2.yaml', [f'batch.backend={backend}'])
     items = [(exp, seed) for seed in range(1, arenas + 1)]
     k0 = _kernel_seconds(backend)
     parts0 = dict(runner.TIMINGS)
     c0, t0 = time.process_time(), time.perf_counter()
-    results = run_batch(items, final_physics='batch')
+    results = run_batch(items, final_physics='batch', workers=workers)
     own, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.sim_time_s for r in results) / arenas
     row = {'name': 'batch_table2', 'arenas': arenas, 'robots': exp['robots'],
-           'backend': backend, 'threads': _threads(backend),
+           'workers': workers, 'backend': backend, 'threads': _threads(backend),
            'rtf': sim / own, 'robot_s_per_s': arenas * exp['robots'] * sim / own,
            'wall_s': own}
-    if backend == 'numba':
-        row['kernel_share'] = (_kernel_seconds(backend) - k0) / own
-    row['breakdown'] = _breakdown(parts0, own)
-    row['cpu_s'] = cpu
+    if workers == 1:
+        if backend == 'numba':
+            row['kernel_share'] = (_kernel_seconds(backend) - k0) / own
+        row['breakdown'] = _breakdown(parts0, own)
+        row['cpu_s'] = cpu
     if pybullet:
         t0 = time.perf_counter()
         for r in results:
@@ -366,6 +369,8 @@ def main(argv: list[str] | None = None) -> int:
         for backend in backends:
             show(bench_table2(1, backend, not args.no_pybullet_final))
             show(bench_table2(30 if not args.quick else 8, backend, False))
+            if args.workers > 1:
+                show(bench_table2(30 if not args.quick else 8, backend, False, args.workers))
     if args.papers:
         for paper in PAPERS:
             show(bench_paper(*paper, pybullet=not args.no_pybullet_final))
