@@ -9,7 +9,10 @@ Every batch row names its ``backend`` (numba: the compiled kernel, numpy: the re
 and ``threads`` (the compiled backend's); each shape runs with every backend of
 ``--backends`` (numpy only up to ``--numpy-max`` robots per arena: it is slow), and the
 rows give ``kernel_share`` (the share of wall time in the compiled kernel; the rest is
-Python: agents, bookkeeping, noise draws), ``vs_numpy`` (robot-s/s over the numpy row of the same shape) and
+Python: agents, bookkeeping, noise draws) and a ``breakdown`` of the wall time (set-up,
+noise draws, stepping, exchanges, final records, the per-evaluation Python) with the
+process's CPU seconds (robot-s per CPU-s varies less with the machine's load than wall
+time), ``vs_numpy`` (robot-s/s over the numpy row of the same shape) and
 ``vs_in_process`` (over the in_process row of this run). The kernel's start-up is
 reported apart (``kernel`` row): ``load_s`` in this process (from numba's cache) and
 ``compile_s`` in a fresh process with an empty cache (``--no-compile`` skips that).
@@ -22,6 +25,12 @@ final test, and the PyBullet final test apart.
 
     python -m swarm_bringup.bench_batch [--quick] [--json FILE] [--shapes 1x4,64x4,...]
         [--backends numba,numpy] [--threads N] [--workers 2] [--no-table2] [--no-in-process]
+        [--papers | --only-papers]
+
+``paper`` rows (``--papers``): measured subsets of the full-size reproductions (10 runs
+of one pugh2009 level; 10 runs of 3 of the 50 iterations of Di Mario's Table I arm, 1
+and 8 robots) and their extrapolation to the full size (wall per run x runs, x the
+iterations left out), labelled as such.
 """
 from __future__ import annotations
 
@@ -38,6 +47,7 @@ from typing import Any
 
 from swarm_pso_node.learning import experiment
 
+from sim_bridge.batch import runner
 from sim_bridge.batch.runner import BACKENDS, backend_of, reference_final_test, run_batch
 from sim_bridge.inprocess import run_in_process
 
@@ -97,10 +107,11 @@ def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1,
                 backend: str = 'numba') -> dict[str, Any]:
     exp = _experiment(robots, sim_s, backend)
     k0 = _kernel_seconds(backend)
-    t0 = time.perf_counter()
+    parts0 = dict(runner.TIMINGS)
+    c0, t0 = time.process_time(), time.perf_counter()
     results = run_batch([(exp, seed) for seed in range(arenas)], final_physics='batch',
                         workers=workers)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.sim_time_s for r in results) / arenas
     row = {'name': 'batch', 'arenas': arenas, 'robots': robots, 'workers': workers,
            'backend': backend, 'threads': _threads(backend),
@@ -108,7 +119,18 @@ def bench_batch(arenas: int, robots: int, sim_s: float, workers: int = 1,
            'wall_s': wall}
     if backend == 'numba' and workers == 1:
         row['kernel_share'] = (_kernel_seconds(backend) - k0) / wall
+    if workers == 1:
+        row['breakdown'] = _breakdown(parts0, wall)
+        row['cpu_s'] = cpu
     return row
+
+
+def _breakdown(before: dict[str, float], wall: float) -> dict[str, float]:
+    """Shares of ``wall`` by part of the batch runner since ``before`` (runner.TIMINGS);
+    ``python``: the rest (per-evaluation Python: next_task, tell, phases, records)."""
+    parts = {k: (runner.TIMINGS[k] - before[k]) / wall for k in runner.TIMINGS}
+    parts['python'] = 1.0 - sum(parts.values())
+    return parts
 
 
 def _kernel_seconds(backend: str) -> float:
@@ -155,27 +177,84 @@ def bench_physics(robots: int, sim_s: float, backend: str) -> dict[str, Any]:
             'sim_s': sim, 'wall_s': wall}
 
 
-def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True) -> dict[str, Any]:
+def bench_table2(arenas: int, backend: str = 'numba', pybullet: bool = True,
+                 workers: int = 1) -> dict[str, Any]:
     """Table II as published (learning, pool re-test, the batch engine's final test); the
-    PyBullet final test of every run timed apart."""
+    PyBullet final test of every run timed apart. ``workers``: processes (then no
+    breakdown: the parts are timed in the workers)."""
     exp = experiment.load(ROOT / 'configs' / 'dimario_table2.yaml', [f'batch.backend={backend}'])
     items = [(exp, seed) for seed in range(1, arenas + 1)]
     k0 = _kernel_seconds(backend)
-    t0 = time.perf_counter()
-    results = run_batch(items, final_physics='batch')
-    own = time.perf_counter() - t0
+    parts0 = dict(runner.TIMINGS)
+    c0, t0 = time.process_time(), time.perf_counter()
+    results = run_batch(items, final_physics='batch', workers=workers)
+    own, cpu = time.perf_counter() - t0, time.process_time() - c0
     sim = sum(r.sim_time_s for r in results) / arenas
     row = {'name': 'batch_table2', 'arenas': arenas, 'robots': exp['robots'],
-           'backend': backend, 'threads': _threads(backend),
+           'workers': workers, 'backend': backend, 'threads': _threads(backend),
            'rtf': sim / own, 'robot_s_per_s': arenas * exp['robots'] * sim / own,
            'wall_s': own}
-    if backend == 'numba':
-        row['kernel_share'] = (_kernel_seconds(backend) - k0) / own
+    if workers == 1:
+        if backend == 'numba':
+            row['kernel_share'] = (_kernel_seconds(backend) - k0) / own
+        row['breakdown'] = _breakdown(parts0, own)
+        row['cpu_s'] = cpu
     if pybullet:
         t0 = time.perf_counter()
         for r in results:
             reference_final_test(dict(exp, seed=r.seed), r.best_position)
         row['pybullet_final_s'] = time.perf_counter() - t0
+    return row
+
+
+# The full-size reproductions (engine issue, "Then"): a measured subset of each and its
+# extrapolation to the full size. (name, config, overrides, runs measured, iterations
+# measured (None: all), runs of the full reproduction.)
+PAPERS = (
+    # pugh2009: 100 runs per level; one level (PSO, ring, offset s = 0.1) as configured.
+    ('pugh2009 level', 'configs/pugh2009_heterogeneous.yaml', [], 10, None, 100),
+    # Di Mario's full-time arm (Table I, 50 iterations of 100 particles x 2 x 153 s):
+    # 100 runs for each of 1, 2, 4, 8 robots; measured 3 of the 50 iterations, learning only.
+    ('dimario table1 1 robot', 'configs/dimario_table1.yaml',
+     ['robots=1', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 3, 100),
+    ('dimario table1 8 robots', 'configs/dimario_table1.yaml',
+     ['robots=8', 'learning.final_runs=0', 'learning.pool_runs=0'], 10, 3, 100),
+)
+
+
+def bench_paper(name: str, config: str, sets: list[str], runs: int, iterations: int | None,
+                full_runs: int, pybullet: bool = True) -> dict[str, Any]:
+    """``runs`` runs of a reproduction's config in one batch (learning, pool re-test and
+    the batch engine's final test; with ``iterations``: that many iterations, learning
+    only), and the extrapolation to ``full_runs`` runs of the full length: wall per run
+    x full_runs (x the full run's simulated time over the measured one, the iterations
+    left out as long as the last measured). The PyBullet final test of one run is timed
+    apart (then x full_runs)."""
+    full = experiment.load(ROOT / config, sets)
+    exp = experiment.load(ROOT / config, sets + ([f'learning.iterations={iterations}']
+                                                 if iterations else []))
+    c0, t0 = time.process_time(), time.perf_counter()
+    results = run_batch([(exp, seed) for seed in range(1, runs + 1)], final_physics='batch')
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    sim = sum(r.sim_time_s for r in results) / runs
+    # Wall time grows with simulated time; the iterations left out are as long as the last
+    # one measured (the first is shorter: pso_nr re-tests no personal bests in it).
+    done = [rec['sim_time'] for rec in results[0].records[0] if rec['type'] == 'iteration']
+    left = full['learning']['iterations'] - exp['learning']['iterations']
+    scale = 1.0 if not left else (sim + left * (done[-1] - done[-2])) / sim
+    row = {'name': 'paper', 'paper': name, 'arenas': runs, 'robots': exp['robots'],
+           'backend': backend_of(exp), 'threads': _threads(backend_of(exp)), 'wall_s': wall,
+           'rtf': sim / wall, 'robot_s_per_s': runs * exp['robots'] * sim / wall,
+           'iterations': exp['learning']['iterations'],
+           'full_iterations': full['learning']['iterations'], 'full_runs': full_runs,
+           'full_sim_s': sim * scale, 'extrapolated_s': wall / runs * scale * full_runs,
+           'cpu_s': cpu,
+           'extrapolated_cpu_s': cpu / runs * scale * full_runs}
+    if pybullet and full['learning']['final_runs'] > 0:
+        t0 = time.perf_counter()
+        reference_final_test(dict(full, seed=results[0].seed), results[0].best_position)
+        row['pybullet_final_s'] = time.perf_counter() - t0
+        row['extrapolated_pybullet_s'] = row['pybullet_final_s'] * full_runs
     return row
 
 
@@ -194,6 +273,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--workers', type=int, default=2,
                     help='also run the multi-arena rows on this many processes (1: no)')
     ap.add_argument('--no-table2', action='store_true', help='skip the Table II rows')
+    ap.add_argument('--papers', action='store_true',
+                    help='also time measured subsets of the full-size reproductions (pugh2009, '
+                         "Di Mario's Table I arm) and extrapolate them (minutes)")
+    ap.add_argument('--only-papers', action='store_true', help='only the --papers rows')
     ap.add_argument('--no-pybullet-final', action='store_true',
                     help='Table II rows without the PyBullet final test')
     ap.add_argument('--no-in-process', action='store_true', help='skip the in_process row')
@@ -228,6 +311,17 @@ def main(argv: list[str] | None = None) -> int:
 
     def show(row: dict[str, Any]) -> None:
         rows.append(row)
+        if row['name'] == 'paper':
+            part = (f"{row['iterations']} of {row['full_iterations']} iterations"
+                    if row['iterations'] != row['full_iterations'] else 'full length')
+            pyb = (f"; PyBullet final test {row['pybullet_final_s']:.1f} s per run, "
+                   f"x {row['full_runs']}: {row['extrapolated_pybullet_s'] / 60:.0f} min"
+                   if 'pybullet_final_s' in row else '')
+            print(f"paper {row['paper']}: {row['arenas']} runs ({part}) in {row['wall_s']:.1f} s "
+                  f"({row['robot_s_per_s']:.0f} robot-s/s); extrapolated to {row['full_runs']} "
+                  f"full runs: {row['extrapolated_s'] / 60:.0f} min (CPU {row['cpu_s']:.1f} s, "
+                  f"extrapolated {row['extrapolated_cpu_s'] / 60:.0f} CPU-min){pyb}", flush=True)
+            return
         if row['name'] == 'kernel':
             cold = f", compiled afresh in {row['compile_s']:.1f} s" if 'compile_s' in row else ''
             print(f"kernel: loaded in {row['load_s']:.2f} s "
@@ -244,7 +338,18 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{row['name']:<14} {row.get('arenas', 1):>3} x {row['robots']:<5}{backend}{workers} "
               f"rtf/arena {row['rtf']:9.1f}x  robot-s/s {row['robot_s_per_s']:10.0f}{extra}",
               flush=True)
+        if 'breakdown' in row:
+            print('    wall: ' + ', '.join(f'{k} {100 * v:.0f} %'
+                                           for k, v in row['breakdown'].items())
+                  + f"; CPU {row['cpu_s']:.1f} s of both cores (load-robust: robot-s per "
+                  f"CPU-s {row['robot_s_per_s'] * row['wall_s'] / row['cpu_s']:.0f})", flush=True)
 
+    if args.only_papers:
+        for paper in PAPERS:
+            show(bench_paper(*paper, pybullet=not args.no_pybullet_final))
+        if args.json:
+            Path(args.json).write_text(json.dumps(rows, indent=2))
+        return 0
     if 'numba' in backends:
         show(bench_kernel(not args.no_compile))
     most = experiment.PARAMETERS['']['robots'].high
@@ -264,6 +369,11 @@ def main(argv: list[str] | None = None) -> int:
         for backend in backends:
             show(bench_table2(1, backend, not args.no_pybullet_final))
             show(bench_table2(30 if not args.quick else 8, backend, False))
+            if args.workers > 1:
+                show(bench_table2(30 if not args.quick else 8, backend, False, args.workers))
+    if args.papers:
+        for paper in PAPERS:
+            show(bench_paper(*paper, pybullet=not args.no_pybullet_final))
     if not args.no_in_process:
         show(bench_in_process(4, sim_s))
     _ratios(rows)

@@ -100,3 +100,31 @@ def test_invalid(bad):
         social_entropy(bad)
     with pytest.raises(ValueError):
         euclidean_diversity(bad)
+
+
+def test_small_populations_take_the_same_spanning_tree(monkeypatch) -> None:
+    """Up to _SMALL members Prim's steps run on lists: the same edges as numpy's, ties
+    (duplicated members, rounded positions) included."""
+    from swarm_pso_node.learning import diversity
+    rng = np.random.default_rng(0)
+    for t in range(60):
+        n = int(rng.integers(2, diversity._SMALL + 1))
+        x = rng.normal(size=(n, int(rng.integers(1, 25))))
+        if t % 3 == 0:
+            x[rng.integers(0, n, n // 2)] = x[0]
+        if t % 5 == 0:
+            x = np.round(x)
+        d = diversity._distances(x)
+        small = diversity._mst_heights(d)
+        monkeypatch.setattr(diversity, '_SMALL', 0)
+        assert diversity._mst_heights(d) == small
+        monkeypatch.undo()
+
+
+def test_large_populations_get_the_same_distances_in_blocks(monkeypatch) -> None:
+    """Above _BLOCK_ABOVE members the matrix is computed in row blocks: the same numbers."""
+    from swarm_pso_node.learning import diversity
+    x = np.random.default_rng(1).uniform(-20, 20, (diversity._BLOCK_ABOVE + 77, 24))
+    blocked = diversity._distances(x)
+    monkeypatch.setattr(diversity, '_BLOCK_ABOVE', 10 ** 9)
+    assert np.array_equal(blocked, diversity._distances(x))

@@ -31,15 +31,28 @@ def _as_population(positions: np.ndarray) -> np.ndarray:
     return x
 
 
+_BLOCK_ABOVE = 256   # larger populations: the matrix in blocks of _BLOCK rows, so the
+_BLOCK = 64          # differences fit in the cache (each entry's arithmetic is unchanged)
+
+
 def _distances(x: np.ndarray) -> np.ndarray:
     """(N, N) Euclidean distance matrix."""
-    diff = x[:, None, :] - x[None, :, :]
-    return np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+    n = x.shape[0]
+    if n <= _BLOCK_ABOVE:
+        diff = x[:, None, :] - x[None, :, :]
+        return np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+    out = np.empty((n, n))
+    for a in range(0, n, _BLOCK):
+        diff = x[a:a + _BLOCK, None, :] - x[None, :, :]
+        out[a:a + _BLOCK] = np.sqrt(np.einsum('ijk,ijk->ij', diff, diff))
+    return out
 
 
 def _mst_heights(d: np.ndarray) -> list[tuple[float, int, int]]:
     """Edges (length, a, b) of a minimum spanning tree of the complete graph ``d`` (Prim)."""
     n = d.shape[0]
+    if n <= _SMALL:
+        return _mst_heights_small(d.tolist())
     in_tree = np.zeros(n, dtype=bool)
     in_tree[0] = True
     best = d[0].copy()
@@ -56,17 +69,55 @@ def _mst_heights(d: np.ndarray) -> list[tuple[float, int, int]]:
     return sorted(edges)
 
 
-def euclidean_diversity(positions: np.ndarray) -> float:
-    """Mean pairwise Euclidean distance of positions, shape (N, D); 0 for N < 2."""
+def distances(positions: np.ndarray) -> np.ndarray:
+    """(N, N) Euclidean distance matrix of positions, shape (N, D): pass it to both
+    diversities of one population to compute it once (large populations)."""
+    return _distances(_as_population(positions))
+
+
+_SMALL = 64    # up to this many members Prim's steps run on Python lists (numpy's per-call
+               # cost dominates there); the same comparisons, so the same edges
+
+
+def _mst_heights_small(d: list[list[float]]) -> list[tuple[float, int, int]]:
+    """`_mst_heights` on a nested list: the same first-minimum choice, the same edges."""
+    n = len(d)
+    inf = float('inf')
+    in_tree = [False] * n
+    in_tree[0] = True
+    best = list(d[0])
+    parent = [0] * n
+    edges = []
+    for _ in range(n - 1):
+        j, low = 0, inf
+        for i in range(n):
+            c = inf if in_tree[i] else best[i]
+            if c < low or (j == 0 and i == 0):      # np.argmin: the first minimum
+                j, low = i, c
+        edges.append((low, parent[j], j))
+        in_tree[j] = True
+        row = d[j]
+        for i in range(n):
+            if row[i] < best[i]:
+                best[i] = row[i]
+                parent[i] = j
+    return sorted(edges)
+
+
+def euclidean_diversity(positions: np.ndarray, *, dist: np.ndarray | None = None) -> float:
+    """Mean pairwise Euclidean distance of positions, shape (N, D); 0 for N < 2.
+    ``dist``: their `distances`, if already computed."""
     x = _as_population(positions)
     if x.shape[0] < 2:
         return 0.0
-    d = _distances(x)
+    d = _distances(x) if dist is None else dist
     return float(np.mean(d[np.triu_indices(x.shape[0], 1)]))
 
 
-def social_entropy(positions: np.ndarray, *, base: float = 2.0) -> float:
-    """Hierarchic social entropy of positions, shape (N, D), computed exactly.
+def social_entropy(positions: np.ndarray, *, base: float = 2.0,
+                   dist: np.ndarray | None = None) -> float:
+    """Hierarchic social entropy of positions, shape (N, D), computed exactly
+    (``dist``: their `distances`, if already computed).
 
     Walks the single-linkage merges in order of height, tracking cluster sizes,
     and sums H(h) times the length of each interval where the partition is fixed.
@@ -89,7 +140,7 @@ def social_entropy(positions: np.ndarray, *, base: float = 2.0) -> float:
     total = 0.0
     h_prev = 0.0
     entropy = np.log(n) / np.log(base)                      # all singletons below the first merge
-    for height, a, b in _mst_heights(_distances(x)):
+    for height, a, b in _mst_heights(_distances(x) if dist is None else dist):
         total += entropy * (height - h_prev)
         h_prev = height
         ra, rb = find(a), find(b)
