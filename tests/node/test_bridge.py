@@ -291,9 +291,9 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
     assert observer.spin_until(counted, 30), observer.latest_status()
     s = observer.latest_status()
     assert list(s.stale_robots) == ['robot_1'] and list(s.live_robots) == ['robot_0']
-    # Auth on without an operator key: control is closed to everyone (not open).
+    # Auth on: control only for the operator (its key is in the bridge's file), not open.
     res = observer.call(observer.pause, observer.control.pause_request(True))
-    assert not res.success and 'no operator key' in res.message, res.message
+    assert not res.success and res.message.startswith('refused'), res.message
     before = observer.proximity[0][-1].step
     assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 30)
     proc.send_signal(signal.SIGINT)

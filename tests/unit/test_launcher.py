@@ -192,7 +192,13 @@ def test_the_chaos_suite_starts_the_description_through_the_supervisor(tmp_path)
     assert starts == [['ip', 'netns', 'exec', 'bridge_ns', 'exe']] + [
         ['ip', 'netns', 'exec', f'robot_ns{k}', 'exe'] for k in range(3)]
     assert 'python -m swarm_bringup.chaos "$@"' in (ROOT / 'scripts' / 'chaos.sh').read_text()
-    assert 'rclpy' not in (ROOT / 'swarm_bringup' / 'swarm_bringup' / 'chaos.py').read_text()
+    # The supervisor side imports no rclpy (its attack scripts run in processes of their own).
+    import ast
+    tree = ast.parse((ROOT / 'swarm_bringup' / 'swarm_bringup' / 'chaos.py').read_text())
+    imported = {a.name.split('.')[0] for n in ast.walk(tree) if isinstance(n, ast.Import)
+                for a in n.names} | {(n.module or '').split('.')[0] for n in ast.walk(tree)
+                                     if isinstance(n, ast.ImportFrom)}
+    assert 'rclpy' not in imported
 
 
 def test_a_restarted_learner_still_finishing_is_waited_for(tmp_path):
