@@ -18,13 +18,15 @@ Topics (relative names, so ``/robot_k/...``):
   changes: ``robot``, ``backend``, ``port``, ``link_up``, ``step``, ``wheels_units``,
   ``watchdog_active``, ``counters`` {``published``, ``malformed``, ``timeouts``,
   ``discarded_lines``, ``link_drops``, ``reconnects``, ``watchdog_stops``,
-  ``rejected_cmds``, ``unauthenticated_cmds``}, ``last_error``.
+  ``rejected_cmds``, ``unauthenticated_cmds``, ``replayed_cmds``}, ``last_error``.
 
 Commands are accepted only from this robot's own learner (``auth``, default on): with
-the run's ``keys_file`` a cmd_vel must carry the tag of its stamp and twist under the
-robot's key in ``header.frame_id`` (``swarm_pso_node/auth.py``), else it is dropped and
-counted in ``unauthenticated_cmds``; non-finite or out-of-range twists are dropped and
-counted in ``rejected_cmds``.
+the run's ``keys_file`` a cmd_vel must carry in ``header.frame_id`` the tag of its session
+(drawn at every start), stamp and twist under the robot's link key
+(``swarm_pso_node/links.py``), else it is dropped and counted in ``unauthenticated_cmds``;
+an authentic one for an older reading than the two newest, or older than the last
+accepted command, in ``replayed_cmds``; non-finite or out-of-range twists in
+``rejected_cmds``. Readings carry the session and their MAC (``learner_side.Link``).
 
 End of a run: the bridge reads its learner's ``status`` and exits 0 once the learner
 reports ``done`` (the motors are stopped at exit); it never exits while its learner, or a
@@ -72,9 +74,9 @@ from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 from swarm_pso_node.ros import qos
 
 from .learner_side import ConfigError  # noqa: F401 (re-exported: the bridge's config error)
-from .learner_side import (LearnerWatch, accept_command, declare_common,
+from .learner_side import (LearnerWatch, Link, declare_common,
                            declare_learner_timeout, floats as _floats, ints as _ints,
-                           proximity, robot_key, robot_name, string as _string)
+                           robot_key, robot_name, string as _string)
 from .protocol import (BACKENDS, Backend, CalibrationError, IrCalibration, SerialLink,
                        load_calibration, make_backend)
 from .protocol.link import LinkConfigError, LinkWorker, RobotLink
@@ -124,8 +126,9 @@ class HardwareBridge(Node):
             # A measured speed conversion from the calibration file wins.
             self.backend = self._make_backend(self.calibration.units_per_mps)
         self._check_consistency()
-        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0)
+        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0, replayed_cmds=0)
         self.key = robot_key(self.cfg.auth, self.cfg.keys_file, self.cfg.robot_name)
+        self.link_side = Link(self.cfg.robot_name, self.key)    # session drawn per start
         self.step = 0
         self._last_log = 0.0
         self._logged_counters: dict[str, int] = {}
@@ -272,7 +275,7 @@ class HardwareBridge(Node):
 
     # ----- commands ------------------------------------------------------------------
     def _on_cmd(self, msg: TwistStamped) -> None:
-        twist = accept_command(msg, self.profile, self.key, self.counters)
+        twist = self.link_side.accept(msg, self.profile, self.counters)
         if twist is None:
             return
         linear, angular = twist
@@ -298,8 +301,8 @@ class HardwareBridge(Node):
             self._publish_status()
 
     def _publish_reading(self, raw: list[int], stamp_ns: int) -> None:
-        self.pub.publish(proximity(self.cfg.robot_name, self.step,
-                                   self.calibration.apply(raw), stamp_ns))
+        self.pub.publish(self.link_side.reading(self.step, self.calibration.apply(raw),
+                                                stamp_ns))
         self.step += 1
         self.counters['published'] += 1
 

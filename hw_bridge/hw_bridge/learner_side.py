@@ -5,9 +5,11 @@ Both speak the same contract to the learner (``/robot_k/proximity`` out, authent
 ``/robot_k/cmd_vel`` in) with the same parameters for it: ``control_period`` and ``auth``
 (the experiment's keys, with the schema's meaning and range), ``watchdog_s``,
 ``robot_name`` and ``keys_file``. A command is accepted only when it is finite, within
-full speed (``command_valid``) and, with ``auth``, tagged under the robot's key
-(``swarm_pso_node/auth.py``); otherwise it is counted in ``rejected_cmds`` or
-``unauthenticated_cmds``.
+full speed (``command_valid``) and, with ``auth``, tagged under the robot's link key in
+this bridge's session (``swarm_pso_node/links.py``; a new session at every start) for
+one of the two newest readings and not older than the last accepted command; otherwise
+it is counted in ``rejected_cmds``, ``unauthenticated_cmds`` or ``replayed_cmds``
+(``Link``). Readings carry the session and their MAC.
 """
 from __future__ import annotations
 
@@ -18,7 +20,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 ParameterType)
 from rclpy.node import Node
 from swarm_msgs.msg import LearnerStatus, Proximity
-from swarm_pso_node import auth
+from swarm_pso_node import auth, keyring, links
 from swarm_pso_node.learning.drive import command_valid
 from swarm_pso_node.learning.experiment import PARAMETERS
 from swarm_pso_node.learning.robot_profile import RobotProfile
@@ -93,10 +95,60 @@ def robot_key(auth_on: bool, keys_file: str, robot: str) -> Optional[bytes]:
     return keys[robot]
 
 
+RECENT_READINGS = 2     # a command may answer the newest reading or the one before it
+
+
+class Link:
+    """A robot bridge's side of the learner link: its session (drawn at start), the
+    readings it tagged, and which commands it accepts (module docstring)."""
+
+    def __init__(self, robot: str, key: Optional[bytes]) -> None:
+        self.robot, self.key = robot, key
+        self.session = keyring.new_session()
+        self._recent: dict[bytes, int] = {}      # stamp -> step of the newest readings
+        self._last_taken = -1                    # step of the last accepted command
+
+    def reading(self, step: int, values: list[float], stamp_ns: int) -> Proximity:
+        """The learner's reading: activations in the profile's order, wall-clock stamp,
+        no true values (hardware has no ground truth), session and auth."""
+        msg = proximity(self.robot, step, values, stamp_ns)
+        msg.session = list(self.session)
+        stamp = stamp_of(msg.header.stamp)
+        if self.key is not None:
+            msg.auth = list(links.reading_auth(self.key, self.session, self.robot, stamp,
+                                               step, values, ()))
+        self._recent[stamp] = step
+        while len(self._recent) > RECENT_READINGS:
+            del self._recent[next(iter(self._recent))]
+        return msg
+
+    def accept(self, msg, profile: RobotProfile,
+               counters: dict) -> Optional[tuple[float, float]]:
+        """(linear, angular) of a learner's TwistStamped, or None (counted)."""
+        linear, angular = msg.twist.linear.x, msg.twist.angular.z
+        if not command_valid(linear, angular, profile.max_speed, profile.wheel_base):
+            counters['rejected_cmds'] += 1
+            return None
+        if self.key is None:
+            return linear, angular
+        stamp = stamp_of(msg.header.stamp)
+        if not links.command_ok(self.key, self.session, msg.header.frame_id, stamp, linear,
+                                angular):
+            counters['unauthenticated_cmds'] += 1
+            return None
+        step = self._recent.get(stamp)
+        if step is None or step < self._last_taken:
+            counters['replayed_cmds'] = counters.get('replayed_cmds', 0) + 1
+            return None
+        self._last_taken = step
+        return linear, angular
+
+
 def accept_command(msg, profile: RobotProfile, key: Optional[bytes],
                    counters: dict) -> Optional[tuple[float, float]]:
     """(linear, angular) of a learner's TwistStamped, or None (counted) if it is invalid
-    or not tagged under ``key``."""
+    or not tagged under ``key`` (without a session: tools and tests; the bridges use
+    ``Link.accept``)."""
     linear, angular = msg.twist.linear.x, msg.twist.angular.z
     if not command_valid(linear, angular, profile.max_speed, profile.wheel_base):
         counters['rejected_cmds'] += 1
@@ -109,8 +161,7 @@ def accept_command(msg, profile: RobotProfile, key: Optional[bytes],
 
 
 def proximity(robot: str, step: int, values: list[float], stamp_ns: int) -> Proximity:
-    """The learner's reading: activations in the profile's order, wall-clock stamp, no
-    true values (hardware has no ground truth)."""
+    """A reading without session or auth (``Link.reading`` adds them)."""
     msg = Proximity()
     msg.header.stamp.sec = stamp_ns // 1_000_000_000
     msg.header.stamp.nanosec = stamp_ns % 1_000_000_000

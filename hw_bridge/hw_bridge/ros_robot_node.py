@@ -59,8 +59,8 @@ from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 from swarm_pso_node.ros import qos
 
 from . import ros_driver as rd
-from .learner_side import (ConfigError, LearnerWatch, accept_command, declare_common,
-                           declare_learner_timeout, proximity, robot_key, robot_name, string)
+from .learner_side import (ConfigError, LearnerWatch, Link, declare_common,
+                           declare_learner_timeout, robot_key, robot_name, string)
 from .pose_adapter_node import yaw_from_quaternion
 from .protocol import CalibrationError
 
@@ -162,8 +162,9 @@ class RosRobot(Node):
         self.learner = LearnerWatch(self, self.robot, declare_learner_timeout(self))
         self.key = robot_key(bool(common['auth']), str(common['keys_file']).strip(),
                              self.robot)
+        self.link_side = Link(self.robot, self.key)             # session drawn per start
 
-        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0,
+        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0, replayed_cmds=0,
                              invalid_readings=0, frame_mismatches=0, stale_readings=0,
                              watchdog_stops=0)
         self.last_error = ''
@@ -310,7 +311,7 @@ class RosRobot(Node):
 
     # ----- learner side --------------------------------------------------------------
     def _on_cmd(self, msg: TwistStamped) -> None:
-        twist = accept_command(msg, self.profile, self.key, self.counters)
+        twist = self.link_side.accept(msg, self.profile, self.counters)
         if twist is None:
             return
         now = time.monotonic()
@@ -324,9 +325,9 @@ class RosRobot(Node):
         values = self.readings.snapshot(now, self.stale_s)
         if values is not None:
             self.watchdog.reading(now)
-            self.pub.publish(proximity(self.robot, self.step,
-                                       rd.activations(self.calibration, values),
-                                       time.time_ns()))
+            self.pub.publish(self.link_side.reading(self.step,
+                                                    rd.activations(self.calibration, values),
+                                                    time.time_ns()))
             self.step += 1
             self.counters['published'] += 1
         elif self._was_fresh:

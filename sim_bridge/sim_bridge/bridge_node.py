@@ -28,8 +28,9 @@ step s + 1. Rules (the "why" is in the code):
   learners compare bit for bit.
 * A live robot that has not answered within ``bridge.step_timeout`` wall seconds is **stopped**
   for that step (wheels 0: a silent controller must not keep driving) and gets a miss;
-  after ``bridge.max_misses`` consecutive misses it is *stale* and no longer waited for. Any
-  answer (even one for an older step) makes it live again.
+  after ``bridge.max_misses`` consecutive misses it is *stale* and no longer waited for. An
+  authentic answer for the current step makes it live again; an older one (a replay, or
+  late) never does, but gets it the current reading again so a slow learner rejoins.
 * Readings are re-sent to robots that have not answered after a fraction of the timeout
   (a late subscriber or a lost sample would otherwise cost a whole timeout).
 * Start-up: step 0 is published (and re-sent) until every robot answered or
@@ -69,10 +70,16 @@ step (one numpy scatter for all robots) and reads stamp and twist of cmd_vel str
 from the received bytes (codecs: ``swarm_pso_node/ros/cdr.py``; measured here: +25-30 %
 RTF at 4-10 robots over message objects). Parameters are read once: runtime changes are rejected.
 
-Commands are accepted only from the robot's own learner (``auth``, default on): with the
-run's ``keys_file`` a cmd_vel must carry in ``header.frame_id`` the tag of its stamp and
-twist under the robot's key (``swarm_pso_node/auth.py``); others are dropped and counted
-(``unauthenticated_commands``). Non-finite or out-of-range twists (wheel speeds beyond
+Sessions and authentication (``auth``, default on; ``swarm_pso_node/links.py``): the
+bridge draws a session at every start. Readings and range and bearing carry it and a MAC
+under the robot's link key, poses one tag per robot under its track key. A cmd_vel must
+carry in ``header.frame_id`` the tag of its session, stamp and twist under the robot's
+key; others are dropped and counted (``unauthenticated_commands``), cheapest checks first
+(size, then the twist, then the MAC). An authentic command for another step than the one
+waited for (a replay within the session, or late) is dropped and counted
+(``replayed_commands``) and never revives a robot. Departures: with auth, a learner has
+left when the cmd_vel publisher that delivered its authentic commands is gone from the
+graph, whatever other publishers remain (``links.PublisherWatch``). Non-finite or out-of-range twists (wheel speeds beyond
 full speed) are dropped too (``invalid_commands``), never clipped into a full-speed command.
 
 At exit (every learner done, ``max_steps`` / ``max_sim_time`` reached, SIGINT or
@@ -99,7 +106,7 @@ from std_srvs.srv import SetBool, Trigger
 from swarm_msgs.msg import (BridgeStatus, LearnerStatus, Proximity, RangeBearing, RobotPose2D,
                              TrackedPoses)
 
-from swarm_pso_node import auth
+from swarm_pso_node import keyring, links
 from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.ros import cdr
 from swarm_pso_node.ros.node_main import run_node
@@ -110,13 +117,15 @@ from swarm_pso_node.ros.waitloop import WaitLoop
 
 from sim_bridge.arena import Arena, Readings
 from sim_bridge.bridge_params import EXPERIMENT_KEYS, OWN, BridgeConfig, robot_names, schema
-from sim_bridge.lockstep import ExitsFile, RunClock, make_scheduler
+from sim_bridge.lockstep import STARTUP_RESEND_S, ExitsFile, RunClock, make_scheduler
 from sim_bridge.markers import MarkerPublisher
 
 NODE_NAME = 'sim_bridge'
 STATUS_PERIOD_S = 0.5          # ~2 Hz wall
 SERVICE_POLL_S = 0.02          # services are served at least this often (wall)
 DEPARTURE_POLL_S = 0.25        # look for learners that have left this often (wall)
+MAX_COMMAND_BYTES = 512        # a TwistStamped with a tagged frame is ~120 bytes
+FREE_RUN_STAMPS = 256          # free run: commands for this many recent steps are current
 _TYPES = {bool: Parameter.Type.BOOL, int: Parameter.Type.INTEGER,
           float: Parameter.Type.DOUBLE, str: Parameter.Type.STRING}
 _TYPE_TEXT = {Parameter.Type.BOOL: 'bool', Parameter.Type.INTEGER: 'integer',
@@ -156,6 +165,8 @@ class SimBridge(Node):
             arena_cfg = cfg.arena_config()
             arena_cfg.validate()
             self.arena = Arena(arena_cfg)
+            # Robot k's link key (readings, commands) and track key (poses): one per
+            # robot in keys.txt until every process has its own key file.
             self._keys = cfg.command_keys()
         except (ValueError, FileNotFoundError, OSError) as exc:
             raise ConfigError(str(exc)) from None
@@ -164,6 +175,9 @@ class SimBridge(Node):
         self.n = len(self.names)
         self.n_sensors = self.profile.n_sensors
         self.frames = [f'{name}/base_link' for name in self.names]
+        # A new session at every start (--resume too): nothing tagged in another session
+        # (commands captured before a restart) verifies in this one.
+        self.session = keyring.new_session()
         if cfg.raw_transport:
             # A codec that disagrees with rclpy runs on rclpy's serialisation (one warning).
             cdr.check(self.get_logger().warning,
@@ -182,7 +196,12 @@ class SimBridge(Node):
         self._wheel_base = float(self.profile.wheel_base)
         self.invalid_commands = 0
         self.unauthenticated_commands = 0
+        self.replayed_commands = 0     # authentic, this session, but not for the step waited for
         self._seen_pub = [False] * self.n          # a cmd_vel publisher was seen once
+        self._watch = [links.PublisherWatch() for _ in self.names]
+        self._late_resend = [0.0] * self.n         # last re-send to a robot that is not live
+        self._steps_of = {}                        # free run: stamp -> step, recent steps
+        self._last_taken = [-1] * self.n           # free run: step of k's last accepted command
         self._exits = ExitsFile(cfg.exits_file)
         self.paused = cfg.start_paused
         self._status_dirty = True
@@ -237,18 +256,22 @@ class SimBridge(Node):
     def _prebuild_messages(self) -> None:
         """Outgoing messages, filled in place every step (never reallocated)."""
         if self.cfg.raw_transport:
-            self._raw_prox = cdr.ProximityTemplate(self.names, self.frames, self.n_sensors)
-            self._raw_poses = cdr.TrackedPosesTemplate(self.names, 'arena')
+            self._raw_prox = cdr.ProximityTemplate(self.names, self.frames, self.n_sensors,
+                                                   self.session, self._keys)
+            self._raw_poses = cdr.TrackedPosesTemplate(self.names, 'arena', self.session,
+                                                       self._keys)
         else:
             self._prox_msgs = []
             for name, frame in zip(self.names, self.frames):
                 m = Proximity()
                 m.robot = name
                 m.header.frame_id = frame
+                m.session = list(self.session)
                 self._prox_msgs.append(m)
             self._poses_msg = TrackedPoses()
             self._poses_msg.header.frame_id = 'arena'
             self._poses_msg.poses = [RobotPose2D(name=name) for name in self.names]
+            self._poses_msg.session = list(self.session)
         self._rab_msgs: list[RangeBearing] = []
         self._clock_msg = Clock()
         self._status_msg = BridgeStatus()
@@ -316,6 +339,9 @@ class SimBridge(Node):
 
     # ------------------------------------------------------------------ commands
     def _on_cmd_raw(self, k: int, data: bytes) -> None:
+        if len(data) > MAX_COMMAND_BYTES:        # cheap checks first (floods)
+            self.invalid_commands += 1
+            return
         try:
             stamp, linear, angular, frame = cdr.parse_twist_stamped(data)
         except cdr.CdrError:
@@ -332,13 +358,39 @@ class SimBridge(Node):
         if not command_valid(linear, angular, self._max_speed, self._wheel_base):
             self.invalid_commands += 1
             return
-        if self._keys is not None and not auth.command_ok(self._keys[k], frame, stamp,
-                                                          linear, angular):
-            self.unauthenticated_commands += 1
+        if self._keys is not None:
+            if not links.command_ok(self._keys[k], self.session, frame, stamp, linear, angular):
+                self.unauthenticated_commands += 1
+                return
+            self._watch[k].authenticated()
+        now = time.monotonic()
+        if not self._fresh(k, stamp):
+            # Authentic but not for the step waited for: a replay, or a late answer. It
+            # never revives a robot; one that is not live gets the current reading again
+            # (at most every STARTUP_RESEND_S), so a slow learner rejoins by answering it.
+            self.replayed_commands += 1
+            self._status_dirty = self._status_dirty or self.replayed_commands in (1, 10, 100)
+            if not self.sched.live[k] and now - self._late_resend[k] >= STARTUP_RESEND_S:
+                self._late_resend[k] = now
+                self._resend([k])
             return
-        if self.sched.command(k, stamp == self._stamp, time.monotonic()):
+        if self.sched.command(k, True, now):
             self._wheels[k] = twist_to_wheels(linear, angular, self._max_speed,
                                               self._wheel_base)
+
+    def _fresh(self, k: int, stamp: bytes) -> bool:
+        """The command's stamp is the one the bridge waits for: in lockstep the current
+        step's; in free run a step of the last few seconds, not older than k's last
+        accepted command (a copy of it is harmless; to come back, a robot that is not
+        live needs a newer one)."""
+        if self.cfg.mode != 'free_run':
+            return stamp == self._stamp
+        step = self._steps_of.get(stamp)
+        if step is None or step < self._last_taken[k] or (
+                step == self._last_taken[k] and not self.sched.live[k]):
+            return False
+        self._last_taken[k] = step
+        return True
 
     def _on_status(self, k: int, msg: LearnerStatus) -> None:
         # Finished (parked) or not: only the phase counts.
@@ -380,6 +432,10 @@ class SimBridge(Node):
         ns = self.step * self.cfg.period_ns
         sec, nsec = divmod(ns, 1_000_000_000)
         self._stamp = cdr.stamp_bytes(sec, nsec)
+        if self.cfg.mode == 'free_run':
+            self._steps_of[self._stamp] = self.step
+            if len(self._steps_of) > FREE_RUN_STAMPS:
+                del self._steps_of[next(iter(self._steps_of))]
         # Poses, clock and range and bearing first: a learner answering the proximity
         # reading then already has the poses (neighbourhoods), the time and the other
         # robots' range and bearing (aggregation; it waits for that one by stamp anyway).
@@ -397,6 +453,9 @@ class SimBridge(Node):
             pm.header.stamp.sec, pm.header.stamp.nanosec = sec, nsec
             for pose, (x, y, th) in zip(pm.poses, readings.poses.tolist()):
                 pose.x, pose.y, pose.theta = x, y, th
+            if self._keys is not None:
+                pm.tags = list(links.poses_tags(self._keys, self.session, links.poses_bytes(
+                    self._stamp, self.names, readings.poses)))
             self.poses_pub.publish(pm)
             self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = sec, nsec
             self.clock_pub.publish(self._clock_msg)
@@ -405,6 +464,10 @@ class SimBridge(Node):
                 msg.step = self.step
                 msg.values = readings.proximity[k]
                 msg.true_values = readings.true_proximity[k]
+                if self._keys is not None:
+                    msg.auth = list(links.reading_auth(
+                        self._keys[k], self.session, self.names[k], self._stamp, self.step,
+                        readings.proximity[k], readings.true_proximity[k]))
                 pub.publish(msg)
 
     def _publish_rab(self, sec: int, nsec: int) -> None:
@@ -418,6 +481,11 @@ class SimBridge(Node):
             msg.names = [self.names[j] for j in idx]
             msg.ranges = np.asarray(ranges, dtype=float)
             msg.bearings = np.asarray(bearings, dtype=float)
+            msg.session = list(self.session)
+            if self._keys is not None:
+                msg.auth = list(links.rab_auth(self._keys[k], self.session, msg.robot,
+                                               cdr.stamp_bytes(sec, nsec), msg.names,
+                                               msg.ranges, msg.bearings))
             self._rab_msgs.append(msg)
             self.rab_pubs[k].publish(msg)
 
@@ -463,6 +531,7 @@ class SimBridge(Node):
         m.timeouts = self.timeouts
         m.invalid_commands = self.invalid_commands
         m.unauthenticated_commands = self.unauthenticated_commands
+        m.replayed_commands = self.replayed_commands
         m.departed = self.departed
         self.status_pub.publish(m)
         self._status_dirty = False
@@ -474,7 +543,15 @@ class SimBridge(Node):
         a cmd_vel publisher seen before is gone from the graph, or exits_file lists it."""
         gone = []
         for k, name in enumerate(self.names):
-            if self.count_publishers(qos.robot_topic(name, qos.CMD_VEL)) > 0:
+            topic = qos.robot_topic(name, qos.CMD_VEL)
+            if self._keys is not None:
+                # Authenticated liveness: an outside publisher on the topic cannot hide
+                # that the learner's publisher is gone (links.PublisherWatch).
+                present = [bytes(i.endpoint_gid) for i in self.get_publishers_info_by_topic(topic)]
+                if self._watch[k].look(present):
+                    gone.append(k)
+                continue
+            if self.count_publishers(topic) > 0:
                 self._seen_pub[k] = True
             elif self._seen_pub[k]:
                 self._seen_pub[k] = False
@@ -584,6 +661,7 @@ class SimBridge(Node):
             'timeouts': self.timeouts,
             'invalid_commands': self.invalid_commands,
             'unauthenticated_commands': self.unauthenticated_commands,
+            'replayed_commands': self.replayed_commands,
             'departed': self.departed,
             'raw_transport': self.cfg.raw_transport,
             # Where a step's wall time goes: physics + rays, filling and publishing the

@@ -150,8 +150,8 @@ class Lockstep(_Scheduler):
     """Publish step s, wait for every live robot's answer stamped for s, then step.
 
     A live robot silent for ``step_timeout`` is stopped for that step and gets a miss;
-    after ``max_misses`` misses in a row it is stale (not waited for) until any answer
-    of it arrives. Readings are re-sent to live robots that have not answered after
+    after ``max_misses`` misses in a row it is stale (not waited for) until it answers
+    a current step (an old stamp, maybe a replay, never revives it). Readings are re-sent to live robots that have not answered after
     ``RESEND_FRACTION`` of the timeout. Start-up: step 0 is re-sent every
     ``STARTUP_RESEND_S`` until every robot answered or ``startup_timeout`` passed;
     robots silent by then start stale. With no live robot the bridge still steps, once
@@ -176,9 +176,12 @@ class Lockstep(_Scheduler):
         self.resend_at = now + self._resend_every
 
     def command(self, k: int, current: bool, now: float) -> bool:
+        if not current:
+            # An old stamp never revives a robot or counts: it may be a replay.
+            return False
         self._back(k)
         if not self.live[k]:
-            # Any answer shows the robot is back: wait for it again from now on.
+            # An answer for the current step shows the robot is back: wait for it again.
             self.live[k] = True
             self.misses[k] = 0
             self.changed = True
@@ -186,7 +189,7 @@ class Lockstep(_Scheduler):
                 self.log('info', f'{self.names[k]} answers again: live')
             if not self.answered[k]:
                 self.pending += 1
-        if current and not self.answered[k]:
+        if not self.answered[k]:
             self.answered[k] = True
             self.pending -= 1
             self.misses[k] = 0

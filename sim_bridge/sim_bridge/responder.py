@@ -13,7 +13,8 @@ benchmark measures the bridge and DDS, not the responder.
     python -m sim_bridge.responder --ros-args -r __ns:=/robot_0 -p behaviour:=constant
 
 With ``keys_file`` (the run's keys, swarm_pso_node/auth.py) its commands carry the
-robot's tag like a learner's, so an authenticating bridge accepts them.
+robot's tag in the reading's session like a learner's (swarm_pso_node/links.py), so an
+authenticating bridge accepts them (the readings are not verified: a benchmark tool).
 """
 from __future__ import annotations
 
@@ -29,7 +30,7 @@ from rclpy.exceptions import ParameterException
 from rclpy.node import Node
 from swarm_msgs.msg import Proximity
 
-from swarm_pso_node import auth
+from swarm_pso_node import auth, links
 from swarm_pso_node.ros import cdr
 from swarm_pso_node.learning.drive import wheels_to_twist
 from swarm_pso_node.learning.robot_profile import load_profile
@@ -114,13 +115,15 @@ class Responder(Node):
             self._cpu0 = time.process_time()
             self._thread0 = time.thread_time()
         try:
-            stamp, _step, values, _true = cdr.parse_proximity(data)
+            stamp, _step, values, _true, session, _auth = cdr.parse_proximity_auth(data)
         except cdr.CdrError:
             self.rejected += 1
             return
         v, w = self._twist(values if self.behaviour == 'braitenberg' else self._side[:0])
         # The stamp is echoed bit for bit.
-        self.pub.publish(self._template.set(stamp, v, w))
+        # Tagged in the reading's session, unverified: it stands for a learner's cost of
+        # answering, the bridge is what is measured.
+        self.pub.publish(self._template.set(stamp, v, w, session))
         self.answered += 1
 
     def _on_msg(self, msg: Proximity) -> None:
@@ -132,8 +135,9 @@ class Responder(Node):
         self.cmd.twist.linear.x = v
         self.cmd.twist.angular.z = w
         if self.key is not None:
-            tag = auth.command_tag(self.key, cdr.stamp_of(msg.header.stamp), v, w)
-            self.cmd.header.frame_id = f'{self.frame}{auth.CMD_TAG_SEP}{tag}'
+            tag = links.command_tag(self.key, bytes(msg.session), cdr.stamp_of(msg.header.stamp),
+                                    v, w)
+            self.cmd.header.frame_id = f'{self.frame}{links.CMD_TAG_SEP}{tag}'
         self.pub.publish(self.cmd)
         self.answered += 1
 

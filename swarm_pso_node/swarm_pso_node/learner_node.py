@@ -33,9 +33,10 @@ from rclpy.serialization import deserialize_message, serialize_message
 from swarm_msgs.msg import (BridgeStatus, LearnerStatus, PersonalBests, Proximity, RangeBearing,
                              TrackedPoses)
 
+from . import links
 from .intake import Intake
 from .ros import cdr
-from .ros.cdr import (CdrError, TwistStampedTemplate, parse_pbest_header, parse_proximity,
+from .ros.cdr import (CdrError, TwistStampedTemplate, parse_pbest_header, parse_proximity_auth,
                       sign_pbest, stamp_of, stamp_seconds)
 from .ros.convert import msg_to_share, s_to_stamp, share_to_msg, stamp_to_s
 from .learner_setup import (LEARNER_KEYS, NODE_PARAMS, ConfigError, OutputError, RobotFiles,
@@ -56,6 +57,7 @@ STATUS_PERIOD_S = 1.0     # status is re-published at least this often (wall)
 PBEST_POLL_S = 0.001      # /swarm/pbest is taken at most this often (wall)
 RESEND_STEPS = 4          # while waiting, the last message is re-sent every this many steps
 DISCOVERY_S = 30.0        # wall s the first reading waits for every other learner on /swarm/pbest
+MAX_READING_BYTES = 65536  # a Proximity of even 1,000 sensors is ~16 kB: larger is garbage
 
 
 def _descriptor(name: str, p: experiment.Param) -> ParameterDescriptor:
@@ -113,7 +115,13 @@ class Learner(Node):
                                                    TRACKING_QOS), self._on_poses)
         # A codec that disagrees with rclpy runs on rclpy's serialisation (one warning).
         cdr.check(log.warning, ('proximity', 'twist_stamped', 'pbest_header'))
+        # Robot k's link key (readings, commands) and track key (poses): its key in
+        # keys.txt until every process has its own key file (links.link_key).
         self.cmd_template = TwistStampedTemplate(f'{self.robot}/base_link', k.key)
+        self.gate = links.ReadingGate(k.key) if k.key is not None else None
+        self.track_key = k.key
+        self.session = links.NO_SESSION           # of the reading being answered
+        self.pose_session: bytes | None = None
         self.cmd = self.cmd_template.set(b'\x00' * 8, 0.0, 0.0)
         self.last_stamp = None
         self.last_step = -1
@@ -169,9 +177,10 @@ class Learner(Node):
         self.last_input_wall = time.monotonic()
 
     def _on_proximity(self, data: bytes) -> None:
-        self.last_input_wall = time.monotonic()
         try:
-            stamp, step, values, true = parse_proximity(data)
+            if len(data) > MAX_READING_BYTES:
+                raise CdrError('oversized')
+            stamp, step, values, true, session, tag = parse_proximity_auth(data)
         except CdrError:
             values = true = None
         if (values is None or values.shape != (self.n_sensors,) or not np.all(np.isfinite(values))
@@ -181,6 +190,10 @@ class Learner(Node):
                 self.get_logger().warning(f'rejected {self.readings_rejected} malformed '
                                           f'proximity readings (expected {self.n_sensors} values)')
             return
+        if self.gate is not None and not self._authentic(session, tag, stamp, step, values,
+                                                         true):
+            return
+        self.last_input_wall = time.monotonic()
         if stamp == self.last_stamp:
             self.cmd_pub.publish(self.cmd)        # a re-sent reading: answer it again
             return
@@ -191,7 +204,7 @@ class Learner(Node):
         # bridge does not wait): the held one is stale, answering it later would look
         # like a bridge that restarted.
         self.held_reading = None
-        if step < self.last_step:
+        if self.gate is None and step < self.last_step:
             self.stop_wheels()
             self._bridge_lost(f'the bridge restarted (step {step} after {self.last_step})')
         rab = None
@@ -231,7 +244,7 @@ class Learner(Node):
             self._send(self._last_raw)
             self._resend_step = step + RESEND_STEPS
         v, w = wheels_to_twist(left, right, self.profile.max_speed, self.profile.wheel_base)
-        self.cmd = self.cmd_template.set(stamp, v, w)
+        self.cmd = self.cmd_template.set(stamp, v, w, self.session)
         self.cmd_pub.publish(self.cmd)
         if self.learner.phase != self._published_phase:
             self._publish_status()
@@ -239,6 +252,31 @@ class Learner(Node):
             self._write_final()
             # Answer one more reading with a stop so the bridge keeps a stopped robot.
             self.stop_after_answer = True
+
+    def _authentic(self, session: bytes, tag: bytes, stamp: bytes, step: int,
+                   values: np.ndarray, true: np.ndarray) -> bool:
+        """Verify a reading before it may change anything (links.ReadingGate): cheap
+        session check, then the MAC; a verified reading of a later session means the
+        bridge restarted (exit 3). Drops are counted and logged (rarely)."""
+        gate = self.gate
+        if not gate.plausible_session(session):
+            gate.reject_early()
+            verdict = gate.UNAUTHENTICATED
+        else:
+            verdict = gate.check(session, tag, links.reading_auth(
+                gate.key, session, self.robot, stamp, step, values, true), step)
+        if verdict == gate.OK:
+            self.session = gate.session
+            return True
+        if verdict == gate.RESTARTED:
+            self.stop_wheels()
+            self._bridge_lost(f'the bridge restarted (a new session at step {step})')
+        n = gate.unauthenticated + gate.replayed
+        if n in (1, 10, 100, 1000, 10000):
+            self.get_logger().warning(
+                f'{self.robot}: dropped {gate.unauthenticated} unauthenticated and '
+                f'{gate.replayed} replayed proximity readings')
+        return False
 
     def _send(self, raw: bytes) -> None:
         if self.signer is not None:
@@ -249,11 +287,19 @@ class Learner(Node):
     def _on_rab(self, msg: RangeBearing) -> None:
         ranges = np.asarray(msg.ranges, dtype=float)
         bearings = np.asarray(msg.bearings, dtype=float)
+        stamp = stamp_of(msg.header.stamp)
         if (ranges.shape != bearings.shape or ranges.ndim != 1 or not np.all(np.isfinite(ranges))
                 or not np.all(np.isfinite(bearings))):
             self.readings_rejected += 1
             return
-        stamp = stamp_of(msg.header.stamp)
+        if self.gate is not None:
+            # Its session must be the one of the readings (the same bridge sends both).
+            session = bytes(msg.session)
+            if (self.gate.session is not None and session != self.gate.session) or \
+                    not links.rab_ok(self.gate.key, session, msg.auth, self.robot, stamp,
+                                     list(msg.names), ranges, bearings):
+                self.gate.reject_early()
+                return
         self.rab[stamp] = (ranges, bearings)
         while len(self.rab) > 8:
             del self.rab[next(iter(self.rab))]
@@ -301,6 +347,9 @@ class Learner(Node):
 
     def _on_poses(self, msg: TrackedPoses) -> None:
         n = self.learner.config.n_robots
+        if self.track_key is not None and not self._poses_authentic(msg):
+            self.poses_rejected += 1
+            return
         positions = np.full((n, 2), np.nan)
         for p in msg.poses:
             m = re.fullmatch(r'robot_(\d+)', p.name)
@@ -310,15 +359,35 @@ class Learner(Node):
                 self.poses_rejected += 1
         self.learner.on_poses(stamp_to_s(msg.header.stamp), positions)
 
+    def _poses_authentic(self, msg: TrackedPoses) -> bool:
+        """Our tag in the poses verifies under our track key, in the pose source's
+        session or a later one (an earlier session is a replay)."""
+        session = bytes(msg.session)
+        if len(session) != links.SESSION_BYTES or (
+                self.pose_session is not None and session != self.pose_session
+                and not links.later(session, self.pose_session)):
+            return False
+        data = links.poses_bytes(stamp_of(msg.header.stamp), [p.name for p in msg.poses],
+                                 [(p.x, p.y, p.theta) for p in msg.poses])
+        if not links.pose_tag_ok(self.track_key, self.index, session, bytes(msg.tags), data):
+            return False
+        self.pose_session = session
+        return True
+
     def rejections(self) -> dict:
         c = self.intake.counts()
         pbest = self.learner.rejected + self.intake.rejected
         auth_drops = c['pbest_unauthenticated'] + c['pbest_bad_tag'] + c['pbest_replayed']
-        return {'messages_rejected': pbest + self.readings_rejected + self.poses_rejected
+        g = self.gate
+        unauth, replayed = (g.unauthenticated, g.replayed) if g is not None else (0, 0)
+        readings = self.readings_rejected + unauth + replayed
+        return {'messages_rejected': pbest + readings + self.poses_rejected
                 + c['own_name_rejected'] + auth_drops,
                 'pbest_rejected': pbest,
                 **{k: c[k] for k in ('pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed')},
-                'readings_rejected': self.readings_rejected,
+                'readings_rejected': readings,
+                'readings_unauthenticated': unauth,
+                'readings_replayed': replayed,
                 'poses_rejected': self.poses_rejected,
                 **{k: c[k] for k in ('own_name_rejected', 'pbest_superseded', 'flood_senders',
                                      'catch_ups')}}
@@ -410,7 +479,7 @@ class Learner(Node):
         """Best effort: command a stop (the context may already be shutting down)."""
         try:
             stamp = self.last_stamp or b'\x00' * 8
-            self.cmd_pub.publish(self.cmd_template.set(stamp, 0.0, 0.0))
+            self.cmd_pub.publish(self.cmd_template.set(stamp, 0.0, 0.0, self.session))
         except Exception:  # noqa: BLE001  (shutdown races must not turn exit 0 into a crash)
             pass
 

@@ -62,22 +62,42 @@ def test_parse_twist_stamped_matches_deserialize(frame):
 
 
 def test_signed_twist_template_carries_a_tag_the_bridge_accepts():
-    from swarm_pso_node import auth
+    from swarm_pso_node import auth, keyring, links
     from swarm_pso_node.ros.cdr import parse_twist_stamped
     keys = auth.generate_keys(2)
+    session, other = keyring.new_session(), keyring.new_session()
     tpl = TwistStampedTemplate('robot_1/base_link', keys['robot_1'])
     stamp = struct.pack('<iI', 9, 256_000_000)
-    data = tpl.set(stamp, 0.0625, -3.0)
+    data = tpl.set(stamp, 0.0625, -3.0, session)
     msg = deserialize_message(data, TwistStamped)
     assert msg.header.frame_id.startswith('robot_1/base_link#')
     assert (msg.twist.linear.x, msg.twist.angular.z) == (0.0625, -3.0)
     got_stamp, lin, ang, frame = parse_twist_stamped(data)
-    assert got_stamp == stamp and auth.command_ok(keys['robot_1'], frame, stamp, lin, ang)
-    assert not auth.command_ok(keys['robot_0'], frame, stamp, lin, ang)
+    assert got_stamp == stamp
+    assert links.command_ok(keys['robot_1'], session, frame, stamp, lin, ang)
+    assert not links.command_ok(keys['robot_0'], session, frame, stamp, lin, ang)
+    assert not links.command_ok(keys['robot_1'], other, frame, stamp, lin, ang)
     # The tag follows every patch of the template (next step, other speeds).
-    data2 = tpl.set(struct.pack('<iI', 9, 384_000_000), 0.5, 0.5)
+    data2 = tpl.set(struct.pack('<iI', 9, 384_000_000), 0.5, 0.5, session)
     s2, l2, a2, f2 = parse_twist_stamped(data2)
-    assert f2 != frame and auth.command_ok(keys['robot_1'], f2, s2, l2, a2)
+    assert f2 != frame and links.command_ok(keys['robot_1'], session, f2, s2, l2, a2)
+
+
+def test_proximity_template_carries_session_and_a_reading_mac():
+    from swarm_pso_node import keyring, links
+    from swarm_pso_node.ros import cdr
+    session = keyring.new_session()
+    keys = [b'\x05' * 32, b'\x06' * 32]
+    names = ['robot_0', 'robot_1']
+    tpl = cdr.ProximityTemplate(names, [f'{n}/base_link' for n in names], 3, session, keys)
+    values, true = np.full((2, 3), 0.25), np.full((2, 3), 0.5)
+    stamp = struct.pack('<iI', 2, 0)
+    tpl.fill(stamp, 20, values, true)
+    for k, name in enumerate(names):
+        got_stamp, step, v, t, got_session, tag = cdr.parse_proximity_auth(tpl.message(k))
+        assert (got_stamp, step, got_session) == (stamp, 20, session)
+        assert tag == links.reading_auth(keys[k], session, name, stamp, 20, v, t)
+        assert tag != links.reading_auth(keys[1 - k], session, name, stamp, 20, v, t)
 
 
 @pytest.mark.parametrize('robot, frame', [('robot_3', ''), ('robot_12', 'some/frame')])

@@ -53,7 +53,7 @@ def test_steps_once_every_live_robot_answered_the_current_stamp() -> None:
     assert report.stopped == [] and not report.started and s.timeouts == 0
 
 
-def test_a_silent_robot_is_stopped_missed_then_stale_and_back_on_any_answer() -> None:
+def test_a_silent_robot_is_stopped_missed_then_stale_and_back_on_a_current_answer() -> None:
     s, clock, log = started(misses=2)
     for step in range(2):
         s.command(0, True, clock())
@@ -71,9 +71,14 @@ def test_a_silent_robot_is_stopped_missed_then_stale_and_back_on_any_answer() ->
     assert s.due(clock())
     s.close_step(clock())
     s.begin(clock())
-    # An answer, even for an older step, makes it live again; it is then waited for.
+    # An old stamp (maybe a replay of its last command) never revives it ...
     assert not s.command(2, False, clock())
+    assert s.stale_names() == ['robot_2']
+    # ... an answer for the current step does; it is then waited for.
+    assert s.command(2, True, clock())
     assert s.live_names() == NAMES and 'answers again' in log[-1][1]
+    s.close_step(clock())
+    s.begin(clock())
     s.command(0, True, clock())
     s.command(1, True, clock())
     assert not s.due(clock())
@@ -201,9 +206,12 @@ def test_the_run_is_not_over_while_a_restarted_robot_still_answers() -> None:
     assert not s.over(clock())                              # still live until they have left
     s.retire([0, 2])
     assert s.over(clock())                                  # nobody left: over
-    # ... unless robot_1 was restarted: any answer makes it live, and it holds the run
-    # alone (the parked robots are not waited for) until it is done and leaves too.
+    # ... unless robot_1 was restarted: an old stamp does not count, an answer for the
+    # current step makes it live, and it holds the run alone (the parked robots are not
+    # waited for) until it is done and leaves too.
     s.command(1, False, clock())
+    assert s.over(clock())
+    s.command(1, True, clock())
     assert not s.over(clock())
     _step(s, clock, [1])
     assert not s.over(clock()) and s.live_names() == ['robot_1']
@@ -231,10 +239,10 @@ def test_a_stale_robot_holds_the_end_for_startup_timeout_a_silent_swarm_longer()
     # robot_2 is stale but still there (slow, or frozen): it may yet answer.
     assert not s.over(clock())
     assert not s.over(clock.advance(9.0))
-    s.command(2, False, clock())                     # it does: live, the run goes on
+    s.command(2, True, clock())                      # it does (the current step): live
     assert not s.over(clock.advance(20.0))
-    for _ in range(2):
-        _step(s, clock, [])                          # stale again
+    for _ in range(3):
+        _step(s, clock, [])                          # the step it answered, 2 misses: stale
     assert not s.over(clock())
     assert s.over(clock.advance(10.0))               # not back within startup_timeout
     s2, clock2, _ = started()

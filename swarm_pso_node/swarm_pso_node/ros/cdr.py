@@ -34,7 +34,7 @@ from rclpy.serialization import deserialize_message, serialize_message
 from rosgraph_msgs.msg import Clock
 from swarm_msgs.msg import PersonalBests, Proximity, RobotPose2D, TrackedPoses
 
-from .. import auth
+from .. import auth, links
 
 CDR_LE = b'\x00\x01\x00\x00'
 _U32 = struct.Struct('<I')
@@ -56,10 +56,12 @@ LAYOUTS: dict[str, tuple[tuple[str, str], ...]] = {
     'geometry_msgs/msg/TwistStamped': (('std_msgs/Header', 'header'), ('Twist', 'twist')),
     'swarm_msgs/msg/Proximity': (('std_msgs/Header', 'header'), ('string', 'robot'),
                                  ('uint64', 'step'), ('float64[]', 'values'),
-                                 ('float64[]', 'true_values')),
+                                 ('float64[]', 'true_values'), ('uint8[16]', 'session'),
+                                 ('uint8[32]', 'auth')),
     'swarm_msgs/msg/RobotPose2D': (('string', 'name'), ('float64', 'x'), ('float64', 'y'),
                                    ('float64', 'theta')),
-    'swarm_msgs/msg/TrackedPoses': (('std_msgs/Header', 'header'), ('RobotPose2D[]', 'poses')),
+    'swarm_msgs/msg/TrackedPoses': (('std_msgs/Header', 'header'), ('RobotPose2D[]', 'poses'),
+                                    ('uint8[16]', 'session'), ('uint8[]', 'tags')),
     'swarm_msgs/msg/PersonalBests': (('std_msgs/Header', 'header'), ('string', 'robot'),
                                      ('uint64', 'seq'), ('uint8[32]', 'auth'),
                                      ('uint32', 'robot_index'), ('uint32', 'epoch'),
@@ -156,10 +158,17 @@ def parse_proximity(data: bytes) -> tuple[bytes, int, np.ndarray, np.ndarray]:
 
     Raises CdrError for a truncated or malformed buffer.
     """
+    return parse_proximity_auth(data)[:4]
+
+
+def parse_proximity_auth(data: bytes) -> tuple[bytes, int, np.ndarray, np.ndarray, bytes,
+                                               bytes]:
+    """``parse_proximity`` and the reading's ``session`` (16 bytes) and ``auth`` (32)."""
     if not _fast_ok('proximity', data):
         msg = _generic(data, Proximity)
         return (stamp_of(msg.header.stamp), int(msg.step),
-                np.asarray(msg.values, dtype=float), np.asarray(msg.true_values, dtype=float))
+                np.asarray(msg.values, dtype=float), np.asarray(msg.true_values, dtype=float),
+                bytes(msg.session), bytes(msg.auth))
     try:
         off = _string_end(data, 12)                    # header.frame_id
         off = _string_end(data, _align(off, 4))        # robot
@@ -168,10 +177,14 @@ def parse_proximity(data: bytes) -> tuple[bytes, int, np.ndarray, np.ndarray]:
             raise CdrError('truncated step')
         (step,) = _U64.unpack_from(data, off)
         values, off = _doubles(data, off + 8)
-        true, _ = _doubles(data, off)
+        true, off = _doubles(data, off)
+        end = off + links.SESSION_BYTES + links.READING_AUTH_BYTES
+        if end > len(data):
+            raise CdrError('truncated session or auth')
     except struct.error as exc:       # cannot happen after the checks; kept as a guard
         raise CdrError(str(exc)) from None
-    return bytes(data[4:12]), step, values, true
+    return (bytes(data[4:12]), step, values, true, bytes(data[off:off + links.SESSION_BYTES]),
+            bytes(data[off + links.SESSION_BYTES:end]))
 
 
 def _find(data: bytes, needle: bytes, what: str) -> int:
@@ -181,30 +194,41 @@ def _find(data: bytes, needle: bytes, what: str) -> int:
     return at
 
 
+_SESSION_SENTINEL = bytes(range(0xC0, 0xC0 + 16))
+_AUTH_SENTINEL = bytes(range(0xD0, 0xD0 + 32))
+
+
 class ProximityTemplate:
     """All robots' Proximity messages as one pre-serialised buffer, patched in place.
 
     The layout of each message is fixed (names and sensor count never change), so the
-    byte offsets of stamp, step, values and true_values are found once by serialising a
-    template with sentinel values; a step is then a few vectorised numpy writes. Without
-    a verified codec (``FAST['proximity']``) it keeps message objects and serialises them
+    byte offsets of stamp, step, values, true_values, session and auth are found once by
+    serialising a template with sentinel values; a step is then a few vectorised numpy
+    writes (and, with link keys, one MAC per robot: links.reading_auth). Without a
+    verified codec (``FAST['proximity']``) it keeps message objects and serialises them
     with rclpy instead.
     """
 
-    def __init__(self, names: Sequence[str], frames: Sequence[str], n_sensors: int) -> None:
+    def __init__(self, names: Sequence[str], frames: Sequence[str], n_sensors: int,
+                 session: bytes = links.NO_SESSION,
+                 keys: Sequence[bytes] | None = None) -> None:
         self.n, self.s = len(names), n_sensors
+        self.names = list(names)
+        self.session = bytes(session)
+        self.keys = list(keys) if keys is not None else None
         self.fast = FAST['proximity']
         if not self.fast:
             self._msgs = []
             for name, frame in zip(names, frames):
                 m = Proximity(robot=name)
                 m.header.frame_id = frame
+                m.session = list(self.session)
                 self._msgs.append(m)
             self._data = [bytes(serialize_message(m)) for m in self._msgs]
             return
         s = n_sensors
         parts: list[bytes] = []
-        stamp_at, step_at, values_at, true_at = [], [], [], []
+        stamp_at, step_at, values_at, true_at, self._auth_at = [], [], [], [], []
         base = 0
         for name, frame in zip(names, frames):
             msg = Proximity()
@@ -215,6 +239,8 @@ class ProximityTemplate:
             msg.step = 0x0123456789ABCDEF
             msg.values = array.array('d', (1.0e300 + i * 1e286 for i in range(s)))
             msg.true_values = array.array('d', (-1.0e300 - i * 1e286 for i in range(s)))
+            msg.session = list(_SESSION_SENTINEL)
+            msg.auth = list(_AUTH_SENTINEL)
             data = bytes(serialize_message(msg))
             if data[:4] != CDR_LE:
                 raise RuntimeError('serialised Proximity is not little-endian CDR')
@@ -226,6 +252,11 @@ class ProximityTemplate:
             else:
                 values_at.append(0)
                 true_at.append(0)
+            at = _find(data, _SESSION_SENTINEL, 'session')
+            data = data[:at] + self.session + data[at + 16:]
+            at = _find(data, _AUTH_SENTINEL, 'auth')
+            data = data[:at] + bytes(32) + data[at + 32:]
+            self._auth_at.append(base + at)
             parts.append(data)
             base += len(data)
         self.buf = bytearray(b''.join(parts))
@@ -239,7 +270,8 @@ class ProximityTemplate:
         self._true_idx = np.asarray(true_at)[:, None] + np.arange(8 * s)
 
     def fill(self, stamp: bytes, step: int, values: np.ndarray, true: np.ndarray) -> None:
-        """Patch all messages: stamp (8 bytes, sec+nanosec LE), step, (N, S) arrays."""
+        """Patch all messages: stamp (8 bytes, sec+nanosec LE), step, (N, S) arrays, and
+        with keys each robot's auth."""
         if not self.fast:
             sec, nsec = _split_stamp(stamp)
             for k, m in enumerate(self._msgs):
@@ -247,6 +279,9 @@ class ProximityTemplate:
                 m.step = step
                 m.values = np.asarray(values[k], dtype=float)
                 m.true_values = np.asarray(true[k], dtype=float)
+                if self.keys is not None:
+                    m.auth = list(links.reading_auth(self.keys[k], self.session, m.robot,
+                                                     stamp, step, m.values, m.true_values))
                 self._data[k] = bytes(serialize_message(m))
             return
         u8 = self._u8
@@ -257,6 +292,12 @@ class ProximityTemplate:
                 np.uint8).reshape(self.n, 8 * self.s)
             u8[self._true_idx] = np.ascontiguousarray(true, dtype='<f8').view(
                 np.uint8).reshape(self.n, 8 * self.s)
+        if self.keys is not None:
+            buf = self.buf
+            for k, at in enumerate(self._auth_at):
+                buf[at:at + 32] = links.reading_auth(
+                    self.keys[k], self.session, self.names[k], stamp, step,
+                    values[k] if self.s else (), true[k] if self.s else ())
 
     def message(self, k: int) -> bytes:
         if not self.fast:
@@ -267,14 +308,22 @@ class ProximityTemplate:
 
 # --------------------------------------------------------------------------- TrackedPoses
 class TrackedPosesTemplate:
-    """The TrackedPoses message as a pre-serialised buffer (fixed names, N poses)."""
+    """The TrackedPoses message as a pre-serialised buffer (fixed names, N poses), with
+    the source's session and, given track keys (robot index order), one tag per robot
+    (links.poses_tags)."""
 
-    def __init__(self, names: Sequence[str], frame: str) -> None:
+    def __init__(self, names: Sequence[str], frame: str, session: bytes = links.NO_SESSION,
+                 keys: Sequence[bytes] | None = None) -> None:
+        self.names = list(names)
+        self.session = bytes(session)
+        self.keys = list(keys) if keys is not None else None
+        n_tags = len(self.keys) * links.POSE_TAG_BYTES if self.keys is not None else 0
         self.fast = FAST['tracked_poses']
         if not self.fast:
             self._msg = TrackedPoses()
             self._msg.header.frame_id = frame
             self._msg.poses = [RobotPose2D(name=n) for n in names]
+            self._msg.session = list(self.session)
             return
         msg = TrackedPoses()
         msg.header.frame_id = frame
@@ -283,27 +332,38 @@ class TrackedPosesTemplate:
         sentinels = [1.0e300 + k * 1e290 for k in range(len(names))]
         msg.poses = [RobotPose2D(name=n, x=v, y=0.0, theta=0.0)
                      for n, v in zip(names, sentinels)]
+        msg.session = list(_SESSION_SENTINEL)
+        msg.tags = [0xEE] * n_tags
         data = bytes(serialize_message(msg))
         if data[:4] != CDR_LE:
             raise RuntimeError('serialised TrackedPoses is not little-endian CDR')
         self._stamp_at = _find(data, _STAMP.pack(0x1A2B3C4D, 0x5E6F7081), 'stamp')
         pose_at = [_find(data, _F64.pack(v), 'pose') for v in sentinels]
+        at = _find(data, _SESSION_SENTINEL, 'session')
+        data = data[:at] + self.session + data[at + 16:]
+        self._tags_at = len(data) - n_tags      # the last field: nothing follows it
         self.buf = bytearray(data)
         self._u8 = np.frombuffer(self.buf, dtype=np.uint8)
         self._pose_idx = np.asarray(pose_at, dtype=int).reshape(-1, 1) + np.arange(24)
 
     def fill(self, stamp: bytes, poses: np.ndarray) -> bytes:
         """Serialised message for an (N, 3) pose array (x, y, theta)."""
+        tags = (links.poses_tags(self.keys, self.session,
+                                 links.poses_bytes(stamp, self.names, poses))
+                if self.keys is not None else b'')
         if not self.fast:
             m = self._msg
             m.header.stamp.sec, m.header.stamp.nanosec = _split_stamp(stamp)
             for pose, (x, y, th) in zip(m.poses, np.asarray(poses, dtype=float).tolist()):
                 pose.x, pose.y, pose.theta = x, y, th
+            m.tags = list(tags)
             return bytes(serialize_message(m))
         self._u8[self._stamp_at:self._stamp_at + 8] = np.frombuffer(stamp, dtype=np.uint8)
         if len(self._pose_idx):
             self._u8[self._pose_idx] = np.ascontiguousarray(poses, dtype='<f8').view(
                 np.uint8).reshape(-1, 24)
+        if tags:
+            self.buf[self._tags_at:self._tags_at + len(tags)] = tags
         return bytes(self.buf)
 
 
@@ -341,9 +401,10 @@ def parse_twist_stamped(data: bytes) -> tuple[bytes, float, float, bytes]:
 class TwistStampedTemplate:
     """A serialised TwistStamped whose stamp, linear.x and angular.z are patched in place.
 
-    With a ``key`` the frame is ``<frame_id>#<tag>`` and ``set`` writes the command's tag
-    (auth.command_tag) into it: the bridge accepts only commands of this robot's key.
-    Without a verified codec it fills a message object and lets rclpy serialise it.
+    With a ``key`` (the robot's link key) the frame is ``<frame_id>#<tag>`` and ``set``
+    writes the command's tag in the given bridge session (links.command_tag): the bridge
+    accepts only commands of this robot's key and of its own session. Without a verified
+    codec it fills a message object and lets rclpy serialise it.
     """
 
     def __init__(self, frame_id: str, key: bytes | None = None) -> None:
@@ -356,7 +417,7 @@ class TwistStampedTemplate:
             return
         msg = TwistStamped()
         if key is not None:
-            frame_id = f'{frame_id}{auth.CMD_TAG_SEP}' + '0' * (2 * auth.CMD_TAG_BYTES)
+            frame_id = f'{frame_id}{links.CMD_TAG_SEP}' + '0' * (2 * links.CMD_TAG_BYTES)
         msg.header.frame_id = frame_id
         msg.twist.linear.x = 1.2345e300
         msg.twist.angular.z = -1.2345e300
@@ -365,25 +426,26 @@ class TwistStampedTemplate:
             raise RuntimeError('serialised TwistStamped is not little-endian CDR')
         self._lin = _find(data, _F64.pack(1.2345e300), 'linear.x')
         self._ang = _find(data, _F64.pack(-1.2345e300), 'angular.z')
-        self._tag = 16 + len(frame_id) - 2 * auth.CMD_TAG_BYTES
+        self._tag = 16 + len(frame_id) - 2 * links.CMD_TAG_BYTES
         self.buf = bytearray(data)
         self.set(b'\x00' * 8, 0.0, 0.0)
 
-    def set(self, stamp: bytes, linear: float, angular: float) -> bytes:
+    def set(self, stamp: bytes, linear: float, angular: float,
+            session: bytes = links.NO_SESSION) -> bytes:
         if not self.fast:
             m = self._msg
             m.header.stamp.sec, m.header.stamp.nanosec = _split_stamp(stamp)
             m.twist.linear.x, m.twist.angular.z = float(linear), float(angular)
             if self._key is not None:
-                tag = auth.command_tag(self._key, stamp, linear, angular)
-                m.header.frame_id = f'{self._frame}{auth.CMD_TAG_SEP}{tag}'
+                tag = links.command_tag(self._key, session, stamp, linear, angular)
+                m.header.frame_id = f'{self._frame}{links.CMD_TAG_SEP}{tag}'
             return bytes(serialize_message(m))
         buf = self.buf
         buf[4:12] = stamp
         _F64.pack_into(buf, self._lin, linear)
         _F64.pack_into(buf, self._ang, angular)
         if self._key is not None:
-            tag = auth.command_tag(self._key, stamp, linear, angular).encode()
+            tag = links.command_tag(self._key, session, stamp, linear, angular).encode()
             buf[self._tag:self._tag + len(tag)] = tag
         return bytes(buf)
 
@@ -433,8 +495,10 @@ def sign_pbest(data: bytes, signer: auth.Signer) -> bytes:
 def _check_proximity() -> None:
     rng = np.random.default_rng(7)
     names, frames = ['robot_0', 'robot_123'], ['robot_0/base_link', 'f']
+    session = bytes(range(100, 116))
+    keys = [b'\x01' * 32, b'\x02' * 32]
     for s in (0, 5, 8):
-        tpl = ProximityTemplate(names, frames, s)
+        tpl = ProximityTemplate(names, frames, s, session, keys)
         values, true = rng.uniform(0, 1, (2, s)), rng.uniform(0, 1, (2, s))
         stamp = stamp_bytes(1234, 567_000_001)
         tpl.fill(stamp, 2**40 + 3, values, true)
@@ -443,13 +507,17 @@ def _check_proximity() -> None:
             want.header.frame_id = frame
             want.header.stamp.sec, want.header.stamp.nanosec = 1234, 567_000_001
             want.values, want.true_values = values[k].tolist(), true[k].tolist()
+            want.session = list(session)
+            want.auth = list(links.reading_auth(keys[k], session, name, stamp, 2**40 + 3,
+                                                values[k], true[k]))
             data = tpl.message(k)
             ref = bytes(serialize_message(want))
             if len(data) != len(ref) or deserialize_message(data, Proximity) != want:
                 raise AssertionError(f'encoded Proximity ({s} sensors) differs from rclpy')
-            got = parse_proximity(ref)
+            got = parse_proximity_auth(ref)
             if (got[0] != stamp or got[1] != want.step or got[2].tolist() != list(want.values)
-                    or got[3].tolist() != list(want.true_values)):
+                    or got[3].tolist() != list(want.true_values) or got[4] != session
+                    or got[5] != bytes(want.auth)):
                 raise AssertionError(f'parsed Proximity ({s} sensors) differs from rclpy')
     # Values only, true_values empty (hardware readings).
     want = Proximity(robot='r', step=1)
@@ -464,11 +532,13 @@ def _check_twist() -> None:
     for frame, key in (('robot_3/base_link', None), ('a', None), ('', None),
                        ('robot_0/base_link', keys['robot_0'])):
         stamp = stamp_bytes(7, 128_000_000)
+        session = bytes(range(16))
         tpl = TwistStampedTemplate(frame, key)
-        data = tpl.set(stamp, 0.125, -2.5)
+        data = tpl.set(stamp, 0.125, -2.5, session)
         want = TwistStamped()
-        want.header.frame_id = (f'{frame}{auth.CMD_TAG_SEP}'
-                                f'{auth.command_tag(key, stamp, 0.125, -2.5)}' if key else frame)
+        want.header.frame_id = (f'{frame}{links.CMD_TAG_SEP}'
+                                f'{links.command_tag(key, session, stamp, 0.125, -2.5)}'
+                                if key else frame)
         want.header.stamp.sec, want.header.stamp.nanosec = 7, 128_000_000
         want.twist.linear.x, want.twist.angular.z = 0.125, -2.5
         ref = bytes(serialize_message(want))
@@ -479,8 +549,10 @@ def _check_twist() -> None:
 
 
 def _check_poses() -> None:
-    for names in (['robot_0', 'robot_12', 'r'], []):
-        tpl = TrackedPosesTemplate(names, 'arena')
+    session = bytes(range(3, 19))
+    for names, keyed in ((['robot_0', 'robot_12', 'r'], True), ([], False), (['a'], False)):
+        keys = [bytes([k + 1]) * 32 for k in range(len(names))] if keyed else None
+        tpl = TrackedPosesTemplate(names, 'arena', session, keys)
         poses = np.arange(3 * len(names), dtype=float).reshape(-1, 3) * 0.25
         data = tpl.fill(stamp_bytes(3, 5), poses)
         want = TrackedPoses()
@@ -488,6 +560,10 @@ def _check_poses() -> None:
         want.header.stamp.sec, want.header.stamp.nanosec = 3, 5
         want.poses = [RobotPose2D(name=n, x=x, y=y, theta=t)
                       for n, (x, y, t) in zip(names, poses.tolist())]
+        want.session = list(session)
+        if keys:
+            want.tags = list(links.poses_tags(keys, session, links.poses_bytes(
+                stamp_bytes(3, 5), names, poses)))
         if (len(data) != len(serialize_message(want))
                 or deserialize_message(data, TrackedPoses) != want):
             raise AssertionError('encoded TrackedPoses differs from rclpy')
