@@ -16,7 +16,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests, Proximity
 
-from swarm_pso_node import auth
+from swarm_pso_node import auth, keyring, links
 from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest
 from swarm_pso_node.learner_node import Learner
 from swarm_pso_node.ros.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS
@@ -34,7 +34,11 @@ SHORT = {'robots': 2, 'learning.iterations': 1, 'learning.eval_s': 0.256,
 class FakeBridge:
     """Publishes readings one step at a time and collects what the learner sends back."""
 
-    def __init__(self, context) -> None:
+    def __init__(self, context, key: bytes | None = None) -> None:
+        # With robot_0's link key its readings carry a session and their MAC, like the
+        # sim bridge's (swarm_pso_node/links.py).
+        self.key = key
+        self.session = keyring.new_session()
         self.node = Node('fake_bridge', context=context)
         self.prox = self.node.create_publisher(Proximity, '/robot_0/proximity', SENSOR_QOS)
         self.pbest_pub = self.node.create_publisher(PersonalBests, '/swarm/pbest', PBEST_QOS)
@@ -67,12 +71,24 @@ class FakeBridge:
                 return True
         return False
 
-    def step(self, k: int, values=(0.0,) * 9) -> TwistStamped:
+    def reading(self, k: int, values=(0.0,) * 9, key: bytes | None = None,
+                session: bytes | None = None) -> Proximity:
+        """Step k's reading, tagged under ``key`` (default: ours) in ``session``."""
+        key = self.key if key is None else key
+        session = self.session if session is None else session
         msg = Proximity(robot='robot_0', step=k)
         sec, nsec = divmod(k * PERIOD_NS, 1_000_000_000)
         msg.header.stamp.sec, msg.header.stamp.nanosec = sec, nsec
         msg.values = [float(v) for v in values]
         msg.true_values = [float(v) for v in values]
+        msg.session = list(session)
+        if key is not None:
+            msg.auth = list(links.reading_auth(key, session, 'robot_0', struct.pack(
+                '<iI', sec, nsec), k, msg.values, msg.true_values))
+        return msg
+
+    def step(self, k: int, values=(0.0,) * 9) -> TwistStamped:
+        msg = self.reading(k, values)
         n = len(self.cmds)
         for _ in range(20):            # re-send like the bridge if an answer is late
             self.prox.publish(msg)
@@ -207,7 +223,7 @@ def test_catch_up_reader_brings_what_the_hot_reader_cannot(rclpy_context, tmp_pa
         msg.candidates = [c]
         return sign_pbest(bytes(serialize_message(msg)), signer)
 
-    bridge = FakeBridge(rclpy_context)
+    bridge = FakeBridge(rclpy_context, keys['robot_0'])
     bridge.pbest_pub.publish(robot_1(0, False))          # before the learner exists
     node, thread = start_learner(rclpy_context, tmp_path, {
         'auth': True, 'keys_file': str(tmp_path / 'keys.txt'),
@@ -392,16 +408,19 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
     started_ns = time.time_ns()      # seq is wall-clock ns: what this learner signs is later
     node, thread, out = learner
     keys = auth.load_keys_file(out / 'keys.txt')
-    bridge = FakeBridge(rclpy_context)
+    bridge = FakeBridge(rclpy_context, keys['robot_0'])
     # Both directions matched (the learner's publisher too: what it signs is read below).
     assert bridge.spin_until(lambda: bridge.learner_hears_pbest()
                              and bridge.node.count_publishers('/swarm/pbest') > 1, 30)
     cmd = bridge.step(0)
     stamp = struct.pack('<iI', cmd.header.stamp.sec, cmd.header.stamp.nanosec)
-    assert auth.command_ok(keys['robot_0'], cmd.header.frame_id, stamp, cmd.twist.linear.x,
-                           cmd.twist.angular.z)
-    assert not auth.command_ok(keys['robot_1'], cmd.header.frame_id, stamp,
-                               cmd.twist.linear.x, cmd.twist.angular.z)
+    # Tagged in the session of the reading it answers, under robot_0's link key only.
+    assert links.command_ok(keys['robot_0'], bridge.session, cmd.header.frame_id, stamp,
+                            cmd.twist.linear.x, cmd.twist.angular.z)
+    assert not links.command_ok(keys['robot_1'], bridge.session, cmd.header.frame_id, stamp,
+                                cmd.twist.linear.x, cmd.twist.angular.z)
+    assert not links.command_ok(keys['robot_0'], keyring.new_session(), cmd.header.frame_id,
+                                stamp, cmd.twist.linear.x, cmd.twist.angular.z)
 
     msg = PersonalBests(robot='robot_1', robot_index=1, iteration=0, round=0)
     c = Candidate(particle=1, born=0, is_pbest=True, count=1, mean=0.5, m2=0.0)
@@ -447,3 +466,51 @@ def test_authenticated_sharing_drops_and_counts_forgeries(learner, rclpy_context
         robot, *_, seq, tag_at = parse_pbest_header(data)
         assert robot == 'robot_0' and seq >= started_ns
         assert v.check('robot_0', seq, data, tag_at) is None
+
+
+@pytest.mark.parametrize('learner', [{'auth': True, 'keys_file': 'write'}], indirect=True)
+def test_fake_readings_are_dropped_and_counted_and_the_learner_keeps_stepping(learner,
+                                                                             rclpy_context):
+    """Issue 21's attacks on readings: a well-formed reading with step 0 from an outsider
+    (it once made the learner take it for a restarted bridge and exit) and fake readings
+    one step ahead (every IR at 0, once accepted and learned from) are dropped and counted;
+    they change neither the learner's step nor its answers. A replayed older step of the
+    real session is dropped too; only a verified reading of a later session would be a
+    restart."""
+    node, thread, out = learner
+    keys = auth.load_keys_file(out / 'keys.txt')
+    bridge = FakeBridge(rclpy_context, keys['robot_0'])
+    assert bridge.spin_until(lambda: bridge.node.count_subscribers('/robot_0/proximity') > 0)
+    for k in range(5):
+        bridge.step(k, values=(0.5,) * 9)
+    assert node.last_step == 4
+    n_cmds = len(bridge.cmds)
+    outsider = keyring.new_session()                       # later than the real one
+    fakes = [bridge.reading(0, key=b'\x00' * 32, session=outsider),   # "restart"
+             bridge.reading(5, values=(0.0,) * 9, key=keys['robot_1']),  # one step ahead
+             bridge.reading(5, values=(0.0,) * 9, key=b'\x00' * 32)]
+    unsigned = bridge.reading(5, values=(0.0,) * 9)
+    unsigned.auth = [0] * 32
+    fakes.append(unsigned)
+    replay = bridge.reading(2, values=(0.5,) * 9)          # authentic, an older step
+    gate = node.gate
+    # (Readings of earlier tests' publishers in this domain may come on top: deltas.)
+    unauth0, replayed0 = gate.unauthenticated, gate.replayed
+    for _ in range(5):       # one at a time: the reader's depth is small (SENSOR_QOS)
+        for msg in fakes + [replay]:
+            n = gate.unauthenticated + gate.replayed
+            bridge.prox.publish(msg)
+            assert bridge.spin_until(lambda: gate.unauthenticated + gate.replayed > n, 10)
+    assert gate.unauthenticated - unauth0 >= 20 and gate.replayed - replayed0 >= 5
+    assert thread.is_alive() and node.last_step == 4
+    # No answer went out to any fake: only re-sent readings are answered twice.
+    bridge.spin_until(lambda: False, 0.5)
+    assert len(bridge.cmds) == n_cmds
+    for k in range(5, 8):                                  # the real bridge goes on
+        cmd = bridge.step(k, values=(0.5,) * 9)
+        assert cmd.header.stamp.sec * 1_000_000_000 + cmd.header.stamp.nanosec == k * PERIOD_NS
+    assert node.last_step == 7 and thread.is_alive()
+    r = node.rejections()
+    assert r['readings_unauthenticated'] >= 20 and r['readings_replayed'] >= 5
+    assert r['readings_rejected'] >= 25
+    assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].readings_rejected >= 25)
