@@ -34,7 +34,7 @@ from swarm_msgs.msg import Proximity  # noqa: E402
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
 
 from hw_bridge.fake_robot import FakeRobot  # noqa: E402
-from swarm_pso_node import auth  # noqa: E402
+from swarm_pso_node import auth, keyring, links  # noqa: E402
 
 EXE = str(Path(get_package_prefix('hw_bridge')) / 'lib' / 'hw_bridge' / 'hw_bridge')
 NS = '/robot_7'
@@ -64,17 +64,22 @@ class Rig:
     def status(self) -> dict:
         return json.loads(self.statuses[-1].data)
 
-    def send(self, linear: float, angular: float = 0.0, key: bytes | None | str = 'own') -> None:
-        """A command tagged like the robot's learner does (``key``: another key, or None
-        for no tag)."""
+    def send(self, linear: float, angular: float = 0.0, key: bytes | None | str = 'own',
+             reading: Proximity | None = None, session: bytes | None = None) -> None:
+        """A command tagged like the robot's learner does: answering the newest reading
+        (or ``reading``) in its session (or ``session``); ``key``: another key, or None
+        for no tag."""
+        reading = self.readings[-1] if reading is None else reading
+        session = bytes(reading.session) if session is None else session
         msg = TwistStamped()
-        msg.header.stamp.sec = int(time.time())
+        msg.header.stamp = reading.header.stamp
         msg.twist.linear.x, msg.twist.angular.z = linear, angular
         key = self.key if key == 'own' else key
         msg.header.frame_id = 'robot_7/base_link'
         if key is not None:
             stamp = struct.pack('<iI', msg.header.stamp.sec, msg.header.stamp.nanosec)
-            msg.header.frame_id += auth.CMD_TAG_SEP + auth.command_tag(key, stamp, linear, angular)
+            msg.header.frame_id += links.CMD_TAG_SEP + links.command_tag(key, session, stamp,
+                                                                         linear, angular)
         self.cmd_pub.publish(msg)
 
 
@@ -182,6 +187,35 @@ def test_only_the_robots_own_commands_drive_the_motors(rig: Rig) -> None:
         rig.spin_for(0.05)
     assert rig.fake.wheel_speeds == (500, 500)
     assert rig.spin_until(lambda: rig.fake.wheel_speeds == (0, 0), timeout=3.0)
+
+
+def test_replayed_and_other_session_commands_are_refused_and_counted(rig: Rig) -> None:
+    """Issue 21: the hardware bridge took any tagged command, whatever its stamp. Now a
+    command must answer one of its two newest readings in its session: a captured
+    command for an older reading, or one of another session (a bridge restart), is
+    refused and counted, and the motors stay stopped."""
+    rig.spin_for(0.5)                                        # the watchdog stops them
+    old = rig.readings[-1]
+    assert len(bytes(old.session)) == 16 and any(bytes(old.auth))
+    assert rig.spin_until(lambda: rig.readings[-1].step >= old.step + 3)
+    before = dict(rig.status()['counters'])
+    end = time.monotonic() + 0.6
+    while time.monotonic() < end:
+        rig.send(0.064, reading=old)                         # stale: a replay
+        rig.send(0.064, session=keyring.new_session())       # another session
+        rig.spin_for(0.05)
+    assert rig.fake.wheel_speeds == (0, 0)
+
+    def counted() -> bool:
+        c = rig.status()['counters']
+        return (c['replayed_cmds'] - before.get('replayed_cmds', 0) >= 5
+                and c['unauthenticated_cmds'] - before.get('unauthenticated_cmds', 0) >= 5)
+    assert rig.spin_until(counted, timeout=5.0), rig.status()
+    # The reading's MAC verifies under the robot's link key.
+    r = rig.readings[-1]
+    stamp = struct.pack('<iI', r.header.stamp.sec, r.header.stamp.nanosec)
+    assert bytes(r.auth) == links.reading_auth(rig.key, bytes(r.session), 'robot_7', stamp,
+                                               r.step, r.values, r.true_values)
 
 
 def test_garbled_and_dropped_answers_counted_never_published(rig: Rig) -> None:
