@@ -34,7 +34,7 @@ from std_msgs.msg import String  # noqa: E402
 from swarm_msgs.msg import Proximity  # noqa: E402
 
 from hw_bridge import ros_driver as rd  # noqa: E402
-from swarm_pso_node import auth  # noqa: E402
+from swarm_pso_node import auth, links  # noqa: E402
 from swarm_pso_node.learning.robot_profile import load_profile  # noqa: E402
 from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS  # noqa: E402
 
@@ -71,14 +71,17 @@ class Rig:
         return json.loads(self.statuses[-1].data)
 
     def send(self, linear: float, angular: float = 0.0, key: bytes | None | str = 'own') -> None:
+        """Answer the newest reading like a learner: its stamp, tagged in its session."""
+        reading = self.readings[-1]
         msg = TwistStamped()
-        msg.header.stamp.sec = int(time.time())
+        msg.header.stamp = reading.header.stamp
         msg.twist.linear.x, msg.twist.angular.z = linear, angular
         key = self.key if key == 'own' else key
         msg.header.frame_id = 'robot_7/base_link'
         if key is not None:
             stamp = struct.pack('<iI', msg.header.stamp.sec, msg.header.stamp.nanosec)
-            msg.header.frame_id += auth.CMD_TAG_SEP + auth.command_tag(key, stamp, linear, angular)
+            msg.header.frame_id += links.CMD_TAG_SEP + links.command_tag(
+                key, bytes(reading.session), stamp, linear, angular)
         self.cmd_pub.publish(msg)
 
     def drive(self, linear: float, seconds: float, key='own') -> None:
