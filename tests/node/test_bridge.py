@@ -450,3 +450,70 @@ def test_the_launchers_params_file_configures_the_bridge(start, tmp_path: Path) 
     assert proc.proc.wait(timeout=90) == 0, proc.output()
     assert 'arena 1.5 m' in proc.output() and 'seed 7' in proc.output(), proc.output()
     assert summary_of(proc)['step'] == 3
+
+
+def test_old_commands_neither_revive_nor_count_and_an_outsider_hides_no_departure(
+        start, observer: Observer, tmp_path: Path) -> None:
+    """Issue 21: a dead robot came back to life on any valid old command (the bridge
+    then waited for it at every step), commands of an earlier session verified again,
+    and an outside publisher on /robot_k/cmd_vel hid a learner's departure. Now: an
+    authentic command of this session for an old step is counted (replayed_commands) and
+    revives nobody; one of another session is unauthenticated; and a learner that leaves
+    is seen to leave although an outsider keeps publishing on its topic."""
+    from geometry_msgs.msg import TwistStamped
+
+    from swarm_pso_node import auth, keyring, links
+    from swarm_pso_node.ros.qos import COMMAND_QOS
+    keys = auth.generate_keys(3)
+    keys_file = auth.write_keys_file(tmp_path / 'keys.txt', keys)
+    bridge, responder = start
+    responder(0, f'keys_file:={keys_file}')
+    leaver = responder(2, f'keys_file:={keys_file}')
+    # Long timeouts: a robot revived by an old command would stall each step for 60 s.
+    proc = bridge('robots:=3', 'bridge.startup_timeout:=8.0', 'bridge.step_timeout:=60.0',
+                  'bridge.max_misses:=100', 'auth:=true', f'keys_file:={keys_file}')
+    proc.wait_for_output(r'start: 2/3 robot\(s\) live', timeout=120)
+    assert observer.spin_until(lambda: len(observer.proximity[1]) >= 3, 60)
+    forger = observer.node.create_publisher(TwistStamped, '/robot_1/cmd_vel', COMMAND_QOS)
+    outsider = observer.node.create_publisher(TwistStamped, '/robot_2/cmd_vel', COMMAND_QOS)
+    assert observer.spin_until(lambda: observer.node.count_subscribers('/robot_1/cmd_vel') > 0
+                               and observer.node.count_publishers('/robot_2/cmd_vel') >= 2)
+    old = observer.proximity[1][0]            # robot_1's (silent learner's) first reading
+    session = bytes(old.session)
+    stamp = struct.pack('<iI', old.header.stamp.sec, old.header.stamp.nanosec)
+
+    def command(sess: bytes) -> TwistStamped:
+        cmd = TwistStamped()
+        cmd.header.stamp = old.header.stamp
+        cmd.twist.linear.x = 0.05
+        cmd.header.frame_id = ('robot_1/base_link#'
+                               + links.command_tag(keys['robot_1'], sess, stamp, 0.05, 0.0))
+        return cmd
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step > old.step + 2)
+    for _ in range(5):
+        forger.publish(command(session))                    # authentic, an old step
+        forger.publish(command(keyring.new_session()))      # another session
+        observer.spin_for(0.1)
+
+    def counted() -> bool:
+        s = observer.latest_status()
+        return s is not None and s.replayed_commands >= 5 and s.unauthenticated_commands >= 5
+    assert observer.spin_until(counted, 30), observer.latest_status()
+    s = observer.latest_status()
+    assert list(s.stale_robots) == ['robot_1'] and s.timeouts == 0
+    before = observer.proximity[0][-1].step
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 30)
+
+    # robot_2's learner leaves while an outsider's publisher stays on its topic.
+    outsider.publish(TwistStamped())
+    leaver.send_signal(signal.SIGINT)
+    leaver.proc.wait(timeout=30)
+    proc.wait_for_output(r"\['robot_2'\]: learner left", timeout=30)
+    assert observer.node.count_publishers('/robot_2/cmd_vel') >= 1
+    before = observer.proximity[0][-1].step
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 30)
+    proc.send_signal(signal.SIGINT)
+    assert proc.proc.wait(timeout=30) == 0, proc.output()
+    summary = summary_of(proc)
+    assert summary['replayed_commands'] >= 5 and summary['timeouts'] == 0
+    assert summary['departed'] >= 1
