@@ -11,7 +11,14 @@ is fresh. Non-finite poses and zero quaternions are dropped and counted.
 
 Parameters: ``robots`` (string array) or ``num_robots`` (robot_0..robot_{n-1}),
 ``topic_pattern`` (default ``/{robot}/pose``), ``output_topic`` (``/tracking/poses``),
-``rate_hz`` (10), ``stale_s`` (0.5), ``frame_id`` (``arena``).
+``rate_hz`` (10), ``stale_s`` (0.5), ``frame_id`` (``arena``), ``keys_file``.
+
+Authentication (``swarm_pso_node/links.py``): with ``keys_file`` (the run's keys) every
+message carries this node's session (drawn at start) and one tag per robot of
+``robots``, in that order (robot index order: robot_k's tag is the k-th), under that
+robot's track key; a learner with ``auth`` uses only poses whose own tag verifies.
+Without ``keys_file`` the poses go out untagged (a warning says so) and such learners
+drop and count them.
 """
 from __future__ import annotations
 
@@ -30,6 +37,8 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import qos_profile_sensor_data
 from swarm_msgs.msg import RobotPose2D, TrackedPoses
+from swarm_pso_node import auth, keyring, links
+from swarm_pso_node.ros.cdr import stamp_of
 from swarm_pso_node.ros.qos import TRACKING, TRACKING_QOS
 
 _NAME_CHARS = set('abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_')
@@ -88,6 +97,9 @@ class PoseAdapter(Node):
             floating_point_range=[FloatingPointRange(from_value=0.001, to_value=60.0, step=0.0)]))
         d('frame_id', 'arena', ParameterDescriptor(
             type=ParameterType.PARAMETER_STRING, read_only=True))
+        d('keys_file', '', ParameterDescriptor(
+            type=ParameterType.PARAMETER_STRING, read_only=True,
+            description="the run's keys (auth.py format, mode 0600): tag the poses"))
 
         try:
             robots = self.get_parameter('robots').value
@@ -106,6 +118,8 @@ class PoseAdapter(Node):
         if '{robot}' not in pattern:
             raise ConfigError(f"topic_pattern must contain '{{robot}}', got {pattern!r}")
         self.robots = robots
+        self.session = keyring.new_session()
+        self.track_keys = self._track_keys(str(self.get_parameter('keys_file').value).strip())
         self.stale_s = float(self.get_parameter('stale_s').value)
         self.frame_id = str(self.get_parameter('frame_id').value)
         self.latest: dict[str, _Latest] = {}
@@ -121,6 +135,19 @@ class PoseAdapter(Node):
         self.create_timer(1.0 / float(self.get_parameter('rate_hz').value), self._publish)
         self.get_logger().info(f'tracking {len(robots)} robots from '
                                f'{pattern.replace("{robot}", robots[0])}, ...')
+
+    def _track_keys(self, keys_file: str) -> list[bytes] | None:
+        if not keys_file:
+            self.get_logger().warning('no keys_file: poses go out untagged (learners with '
+                                      'auth drop them)')
+            return None
+        try:
+            table = auth.load_keys_file(keys_file)
+            return [links.track_key(table, r) for r in self.robots]
+        except auth.KeysError as exc:
+            raise ConfigError(str(exc)) from None
+        except KeyError as exc:
+            raise ConfigError(f'keys file {keys_file}: no key for {exc.args[0]}') from None
 
     def _on_pose(self, robot: str, msg: PoseStamped) -> None:
         p, q = msg.pose.position, msg.pose.orientation
@@ -146,6 +173,11 @@ class PoseAdapter(Node):
         msg = TrackedPoses(poses=poses)
         msg.header.stamp = self.get_clock().now().to_msg()
         msg.header.frame_id = self.frame_id
+        msg.session = list(self.session)
+        if self.track_keys is not None:
+            data = links.poses_bytes(stamp_of(msg.header.stamp), [p.name for p in poses],
+                                     [(p.x, p.y, p.theta) for p in poses])
+            msg.tags = list(links.poses_tags(self.track_keys, self.session, data))
         self.pub.publish(msg)
 
 

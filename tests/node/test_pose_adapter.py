@@ -31,12 +31,16 @@ def test_yaw_from_quaternion() -> None:
         yaw_from_quaternion(0, 0, 0, 0)
 
 
-def test_adapter_publishes_fresh_poses_and_drops_stale(rclpy_context) -> None:
+def test_adapter_publishes_fresh_poses_and_drops_stale(rclpy_context, tmp_path) -> None:
+    from swarm_pso_node import auth, links
+    from swarm_pso_node.ros.cdr import stamp_of
+    keys = auth.generate_keys(2)
     adapter = PoseAdapter(context=rclpy_context, parameter_overrides=[
         Parameter('robots', value=['robot_0', 'robot_1']),
         Parameter('topic_pattern', value='/mocap/{robot}/pose'),
         Parameter('output_topic', value='/tracking/poses_test'),
-        Parameter('rate_hz', value=20.0), Parameter('stale_s', value=0.3)])
+        Parameter('rate_hz', value=20.0), Parameter('stale_s', value=0.3),
+        Parameter('keys_file', value=str(auth.write_keys_file(tmp_path / 'keys.txt', keys)))])
     probe = Node('pose_probe', context=rclpy_context)
     executor = SingleThreadedExecutor(context=rclpy_context)
     executor.add_node(adapter)
@@ -62,6 +66,14 @@ def test_adapter_publishes_fresh_poses_and_drops_stale(rclpy_context) -> None:
         assert by_name['robot_0'].x == 1.0 and by_name['robot_0'].y == -1.0
         assert by_name['robot_0'].theta == pytest.approx(0.5)
         assert by_name['robot_1'].theta == pytest.approx(-1.0)
+        # Each robot's tag verifies under its track key (its key in keys.txt), not another's.
+        m = got[-1]
+        data = links.poses_bytes(stamp_of(m.header.stamp), [p.name for p in m.poses],
+                                 [(p.x, p.y, p.theta) for p in m.poses])
+        session, tags = bytes(m.session), bytes(m.tags)
+        assert links.pose_tag_ok(keys['robot_0'], 0, session, tags, data)
+        assert links.pose_tag_ok(keys['robot_1'], 1, session, tags, data)
+        assert not links.pose_tag_ok(keys['robot_0'], 1, session, tags, data)
         # a non-finite pose is rejected; robot_1 goes silent and becomes stale
         start = time.monotonic()
         late: list[TrackedPoses] = []
