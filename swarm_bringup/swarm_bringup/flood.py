@@ -1,6 +1,13 @@
-"""Flood /swarm/pbest with valid-looking personal bests (a fault-injection tool).
+"""Flood /swarm/pbest with valid-looking personal bests, or a robot's cmd_vel or
+proximity with forged ones (a fault-injection tool).
 
     python -m swarm_bringup.flood --rate 35000 --duration 20 [--senders robot_1,robot_9]
+    python -m swarm_bringup.flood --topic cmd_vel --rate 2000 --senders robot_1
+
+``--topic cmd_vel`` / ``proximity``: well-formed TwistStamped / Proximity messages for
+each sender's topic (``/robot_k/cmd_vel``, ``/robot_k/proximity``) with random stamps,
+sessions and tags (they never verify: an outsider holds no link key), 16 variants per
+sender cycled.
 
 Stands in for a misbehaving or hostile process on the swarm's domain: it publishes
 well-formed ``PersonalBests`` messages (the right dimension, plausible statistics,
@@ -55,6 +62,33 @@ def _messages(senders: list[str], dim: int, particles: int, vary: bool) -> list[
     return out
 
 
+def _link_messages(topic: str, senders: list[str], dim: int) -> list[bytes]:
+    """Forged commands or readings: plausible fields, random stamp, session and tag."""
+    import numpy as np
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.serialization import serialize_message
+    from swarm_msgs.msg import Proximity
+    rng = np.random.default_rng(1)
+    out = []
+    for variant in range(16):
+        for name in senders:
+            if topic == 'cmd_vel':
+                msg = TwistStamped()
+                msg.header.frame_id = f'{name}/base_link#' + rng.bytes(16).hex()
+                msg.twist.linear.x, msg.twist.angular.z = 0.05, 0.1
+            else:
+                msg = Proximity(robot=name, step=int(rng.integers(0, 1 << 20)))
+                msg.header.frame_id = f'{name}/base_link'
+                msg.values = [0.0] * dim
+                msg.true_values = [0.0] * dim
+                msg.session = list(rng.bytes(16))
+                msg.auth = list(rng.bytes(32))
+            msg.header.stamp.sec = int(rng.integers(0, 1000))
+            msg.header.stamp.nanosec = int(rng.integers(0, 1_000_000_000))
+            out.append(bytes(serialize_message(msg)))
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flood', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -63,7 +97,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--count', type=int, default=MAX_COUNT, help='stop after this many messages')
     ap.add_argument('--senders', default='robot_1',
                     help='comma-separated sender names to claim (default robot_1)')
-    ap.add_argument('--dim', type=int, default=24, help='candidate dimension (smoke: 24)')
+    ap.add_argument('--topic', choices=('pbest', 'cmd_vel', 'proximity'), default='pbest',
+                    help="what to flood (default pbest); cmd_vel and proximity go to each "
+                         "sender's own topic")
+    ap.add_argument('--dim', type=int, default=24,
+                    help='candidate dimension (smoke: 24); IR values of a proximity flood')
     ap.add_argument('--particles', type=int, default=2, help='candidates per message')
     ap.add_argument('--vary', action='store_true',
                     help='cycle through 16 different messages per sender (not byte-identical)')
@@ -83,20 +121,31 @@ def main(argv: list[str] | None = None) -> int:
         return 2
 
     import rclpy
+    from geometry_msgs.msg import TwistStamped
     from rclpy.node import Node
-    from swarm_msgs.msg import PersonalBests
+    from swarm_msgs.msg import PersonalBests, Proximity
 
-    from swarm_pso_node.ros.qos import PBEST, PBEST_QOS
+    from swarm_pso_node.ros import qos
+    senders = [s for s in args.senders.split(',') if s]
     rclpy.init()
-    node = Node('pbest_flood')
+    node = Node(f'{args.topic}_flood')
     try:
-        pub = node.create_publisher(PersonalBests, PBEST, PBEST_QOS)
-        payloads = _messages([s for s in args.senders.split(',') if s], args.dim,
-                             args.particles, args.vary)
+        if args.topic == 'pbest':
+            pubs = [node.create_publisher(PersonalBests, qos.PBEST, qos.PBEST_QOS)]
+            payloads = _messages(senders, args.dim, args.particles, args.vary)
+        else:
+            kind, name, profile = ((TwistStamped, qos.CMD_VEL, qos.COMMAND_QOS)
+                                   if args.topic == 'cmd_vel'
+                                   else (Proximity, qos.PROXIMITY, qos.SENSOR_QOS))
+            pubs = [node.create_publisher(kind, qos.robot_topic(s, name), profile)
+                    for s in senders]
+            payloads = _link_messages(args.topic, senders, args.dim)
         deadline = time.monotonic() + args.wait_subscribers
-        while pub.get_subscription_count() == 0 and time.monotonic() < deadline:
+        while (min(p.get_subscription_count() for p in pubs) == 0
+               and time.monotonic() < deadline):
             time.sleep(0.05)
-        print(json.dumps({'event': 'flood_start', 'subscribers': pub.get_subscription_count(),
+        print(json.dumps({'event': 'flood_start', 'topic': args.topic,
+                          'subscribers': min(p.get_subscription_count() for p in pubs),
                           'rate': args.rate}), flush=True)
         sent = 0
         start = time.monotonic()
@@ -104,14 +153,14 @@ def main(argv: list[str] | None = None) -> int:
         end = start + args.duration
         batch = max(1, int(args.rate / 1000))        # publish in ~1 ms batches
         n = len(payloads)
-        publish = pub.publish
+        publish = [pubs[i % len(pubs)].publish for i in range(n)]   # payload i: sender i % S
         while sent < args.count:
             now = time.monotonic()
             if now >= end:
                 break
             due = min(args.count, int((now - start) * args.rate) + batch)
             while sent < due:
-                publish(payloads[sent % n])
+                publish[sent % n](payloads[sent % n])
                 sent += 1
             slack = start + sent / args.rate - time.monotonic()
             if slack > 0:
