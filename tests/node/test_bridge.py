@@ -517,3 +517,50 @@ def test_old_commands_neither_revive_nor_count_and_an_outsider_hides_no_departur
     summary = summary_of(proc)
     assert summary['replayed_commands'] >= 5 and summary['timeouts'] == 0
     assert summary['departed'] >= 1
+
+
+def test_commands_captured_before_a_restart_do_not_verify_after_it(
+        start, observer: Observer, tmp_path: Path) -> None:
+    """Issue 21: after --resume the bridge started again at stamp 0 with the same keys, so
+    commands captured in the first session verified again (a replay won ~80 of 307
+    steps). The restarted bridge (same keys file, same seed, as on --resume) draws a new
+    session: every captured command is unauthenticated, none revives the robot."""
+    from geometry_msgs.msg import TwistStamped
+
+    from swarm_pso_node import auth
+    from swarm_pso_node.ros.qos import COMMAND_QOS
+    keys_file = auth.write_keys_file(tmp_path / 'keys.txt', auth.generate_keys(1))
+    captured: list[bytes] = []
+    observer.node.create_subscription(TwistStamped, '/robot_0/cmd_vel', captured.append,
+                                      COMMAND_QOS, raw=True)
+    bridge, responder = start
+    robot = responder(0, f'keys_file:={keys_file}')
+    params = ('robots:=1', 'bridge.startup_timeout:=3.0', 'bridge.step_timeout:=0.3',
+              'bridge.max_misses:=2', 'auth:=true', f'keys_file:={keys_file}', 'seed:=5')
+    first = bridge(*params, name='bridge_first')
+    first.wait_for_output(r'start: 1/1 robot\(s\) live', timeout=90)
+    assert observer.spin_until(lambda: len(captured) >= 30, 60)
+    session = bytes(observer.proximity[0][-1].session)
+    first.send_signal(signal.SIGINT)
+    assert first.proc.wait(timeout=30) == 0, first.output()
+    robot.send_signal(signal.SIGINT)
+    robot.proc.wait(timeout=30)
+    replay = list(captured)
+
+    observer.proximity[0].clear()
+    second = bridge(*params, name='bridge_second')
+    second.wait_for_output(r'start: 0/1 robot\(s\) live', timeout=90)
+    assert observer.spin_until(lambda: observer.proximity[0], 30)
+    assert bytes(observer.proximity[0][-1].session) != session
+    forger = observer.node.create_publisher(TwistStamped, '/robot_0/cmd_vel', COMMAND_QOS)
+    assert observer.spin_until(lambda: observer.node.count_subscribers('/robot_0/cmd_vel') > 0)
+    for data in replay:                   # the first session's commands, stamps from 0
+        forger.publish(data)
+        observer.spin_for(0.02)
+
+    def counted() -> bool:
+        s = observer.latest_status()
+        return s is not None and s.unauthenticated_commands >= len(replay)
+    assert observer.spin_until(counted, 30), (observer.latest_status(), len(replay))
+    s = observer.latest_status()
+    assert s.replayed_commands == 0 and list(s.stale_robots) == ['robot_0']
