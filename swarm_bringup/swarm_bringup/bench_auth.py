@@ -12,10 +12,19 @@ the bridge do on their hot paths:
   message (what intake does before anything else);
 * ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys);
 * ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's key minus the same without
-  (the tag alone), ``cmd_verify``: ``auth.command_ok`` on the bridge;
+  (the tag alone, in the bridge's session), ``cmd_verify``: ``links.command_ok`` on the
+  bridge;
+* ``reading_mac``: ``links.reading_auth`` of one Proximity (the bridge, per robot and
+  step); ``reading_verify``: the learner's check of an authentic reading
+  (``cdr.parse_proximity_auth``, the session pre-check, the MAC, ``ReadingGate.check``);
+  ``reading_reject_forged``: the same for a forged reading of a random session (dropped
+  by the cheap session check, no MAC) and ``reading_reject_bad_mac`` for one that claims
+  the current session (dropped by the MAC);
+* ``poses_tags``: ``links.poses_tags`` for ``--robots`` robots (one MAC each, per step);
 * ``bridge_cmd`` / ``bridge_cmd_noauth``: the sim bridge's whole handler of one received
-  command (``SimBridge._on_cmd_raw``: parse, range check, tag check, bookkeeping) in a
-  real bridge node (4 robots, no DDS traffic), with and without keys.
+  command (``SimBridge._on_cmd_raw``: size, parse, range check, tag check, bookkeeping)
+  in a real bridge node (4 robots, no DDS traffic), with and without keys;
+  ``bridge_cmd_forged``: the same for a forged command (a flood: dropped by the MAC).
 
 Numbers are medians over repeats; the machine is shared, so compare within one run.
 """
@@ -35,7 +44,10 @@ from typing import Any, Callable
 from rclpy.serialization import serialize_message
 from swarm_msgs.msg import Candidate, PersonalBests
 
-from swarm_pso_node import auth
+import numpy as np
+
+from swarm_pso_node import auth, keyring, links
+from swarm_pso_node.ros import cdr
 from swarm_pso_node.ros.cdr import TwistStampedTemplate, parse_pbest_header, sign_pbest
 from swarm_bringup.free_domain import REGISTRY, claim
 
@@ -57,7 +69,7 @@ def message(particles: int, dim: int = 24) -> bytes:
     return bytes(serialize_message(msg))
 
 
-def bench(particles: int, n: int, repeats: int) -> list[dict[str, Any]]:
+def bench(particles: int, n: int, repeats: int, robots: int = 4) -> list[dict[str, Any]]:
     keys = auth.generate_keys(4)
     signer = auth.Signer(keys['robot_1'])
     raw = message(particles)
@@ -87,25 +99,78 @@ def bench(particles: int, n: int, repeats: int) -> list[dict[str, Any]]:
         _per_call_us(lambda i: v.check('robot_1', 1, raw, parse_pbest_header(raw)[7]), n,
                      repeats), len(raw))
 
+    session = keyring.new_session()
     plain = TwistStampedTemplate('robot_1/base_link')
     tagged = TwistStampedTemplate('robot_1/base_link', keys['robot_1'])
     stamps = [struct.pack('<iI', i // 8, (i % 8) * 128_000_000) for i in range(n)]
     t_plain = _per_call_us(lambda i: plain.set(stamps[i], 0.05, 0.3), n, repeats)
-    t_tagged = _per_call_us(lambda i: tagged.set(stamps[i], 0.05, 0.3), n, repeats)
+    t_tagged = _per_call_us(lambda i: tagged.set(stamps[i], 0.05, 0.3, session), n, repeats)
     row('cmd_sign', t_tagged - t_plain, len(tagged.buf))
-    frames = [tagged.set(stamps[i], 0.05, 0.3)[16:16 + len('robot_1/base_link#') + 32]
+    frames = [tagged.set(stamps[i], 0.05, 0.3, session)[16:16 + len('robot_1/base_link#') + 32]
               for i in range(n)]
     key = keys['robot_1']
-    row('cmd_verify', _per_call_us(lambda i: auth.command_ok(key, frames[i], stamps[i], 0.05, 0.3),
-                                   n, repeats), len(tagged.buf))
+    row('cmd_verify', _per_call_us(lambda i: links.command_ok(key, session, frames[i], stamps[i],
+                                                              0.05, 0.3), n, repeats),
+        len(tagged.buf))
+    rows += _readings(key, session, n, repeats, row)
+    track = [keys[f'robot_{k}'] if f'robot_{k}' in keys else key for k in range(robots)]
+    names = [f'robot_{k}' for k in range(robots)]
+    poses = np.random.default_rng(0).uniform(0, 1, (robots, 3))
+    row(f'poses_tags_{robots}', _per_call_us(
+        lambda i: links.poses_tags(track, session, links.poses_bytes(stamps[i], names, poses)),
+        n, repeats), 0)
     for with_auth in (True, False):
         us = _bridge_cmd_us(keys, n, repeats, with_auth)
         row('bridge_cmd' + ('' if with_auth else '_noauth'), us, len(tagged.buf))
+    row('bridge_cmd_forged', _bridge_cmd_us(keys, n, repeats, True, forged=True),
+        len(tagged.buf))
     return rows
 
 
-def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool) -> float:
-    """Microseconds per ``SimBridge._on_cmd_raw`` call for a robot's valid command."""
+def _readings(key: bytes, session: bytes, n: int, repeats: int, row) -> list:
+    """The reading rows (module docstring); ``row`` appends to the caller's rows."""
+    values = np.random.default_rng(1).uniform(0, 1, (1, 9))
+    tpl = cdr.ProximityTemplate(['robot_1'], ['robot_1/base_link'], 9, session, [key])
+    stamps = [struct.pack('<iI', i // 8, (i % 8) * 128_000_000) for i in range(n)]
+    row('reading_mac', _per_call_us(lambda i: links.reading_auth(
+        key, session, 'robot_1', stamps[i], i, values[0], values[0]), n, repeats), 0)
+    good = []
+    for i in range(n):
+        tpl.fill(stamps[i], i, values, values)
+        good.append(tpl.message(0))
+    forged_session = cdr.ProximityTemplate(['robot_1'], ['robot_1/base_link'], 9,
+                                           keyring.new_session(now_ns=1), [b'\x00' * 32])
+    forged_session.fill(stamps[0], 0, values, values)
+    other = cdr.ProximityTemplate(['robot_1'], ['robot_1/base_link'], 9, session, [b'\x00' * 32])
+    other.fill(stamps[0], 0, values, values)
+    bad = [forged_session.message(0), other.message(0)]
+    gate = [links.ReadingGate(key)]
+
+    def check(data: bytes) -> str:
+        g = gate[0]
+        stamp, step, v, t, sess, tag = cdr.parse_proximity_auth(data)
+        if not g.plausible_session(sess):
+            g.reject_early()
+            return g.UNAUTHENTICATED
+        return g.check(sess, tag, links.reading_auth(key, sess, 'robot_1', stamp, step, v, t),
+                       step)
+    times = []
+    for _ in range(repeats):
+        gate[0] = links.ReadingGate(key)
+        times.append(_per_call_us(lambda i: check(good[i]), n, 1))
+    row('reading_verify', statistics.median(times), len(good[0]))
+    assert check(good[-1]) == links.ReadingGate.OK
+    for name, data in zip(('reading_reject_forged', 'reading_reject_bad_mac'), bad):
+        us = _per_call_us(lambda i: check(data), n, repeats)
+        assert check(data) == links.ReadingGate.UNAUTHENTICATED
+        row(name, us, len(data))
+    return []
+
+
+def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool,
+                   forged: bool = False) -> float:
+    """Microseconds per ``SimBridge._on_cmd_raw`` call for a robot's valid command (or,
+    ``forged``, one tagged under a key the bridge does not know)."""
     import tempfile
 
     import rclpy
@@ -125,11 +190,13 @@ def _bridge_cmd_us(keys: dict[str, bytes], n: int, repeats: int, with_auth: bool
                    signal_handler_options=SignalHandlerOptions.NO)
         try:
             bridge = SimBridge(context=ctx)
-            tpl = TwistStampedTemplate('robot_1/base_link', keys['robot_1'] if with_auth else None)
+            key = (b'\x00' * 32 if forged else keys['robot_1']) if with_auth else None
+            tpl = TwistStampedTemplate('robot_1/base_link', key)
             stamp = bridge._stamp
-            data = [tpl.set(stamp, 0.01 * (i % 5), 0.1) for i in range(n)]
+            data = [tpl.set(stamp, 0.01 * (i % 5), 0.1, bridge.session) for i in range(n)]
             us = _per_call_us(lambda i: bridge._on_cmd_raw(1, data[i]), n, repeats)
-            assert bridge.invalid_commands == 0 and bridge.unauthenticated_commands == 0
+            assert bridge.invalid_commands == 0
+            assert (bridge.unauthenticated_commands > 0) == forged
             bridge.close()
             bridge.destroy_node()
         finally:
@@ -144,9 +211,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--json', metavar='FILE', help='write the rows as a JSON list')
     ap.add_argument('--particles', type=int, default=6,
                     help='personal bests per message (Table II: 24 particles / 4 robots = 6)')
+    ap.add_argument('--robots', type=int, default=4, help='robots of the poses_tags row')
     args = ap.parse_args(argv)
+    if args.robots < 1:
+        ap.error('--robots must be >= 1')
     n, repeats = (2000, 3) if args.quick else (20000, 7)
-    rows = bench(args.particles, n, repeats)
+    rows = bench(args.particles, n, repeats, args.robots)
     for r in rows:
         print(f"{r['name']:<28} {r['us_per_msg']:8.2f} us/msg  ({r['bytes']} B)")
     if args.json:

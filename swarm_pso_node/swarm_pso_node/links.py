@@ -24,8 +24,10 @@ place that maps either to a robot's key.
 """
 from __future__ import annotations
 
+import hashlib
 import hmac
 import struct
+from functools import lru_cache
 from typing import Iterable, Mapping, Optional, Sequence, Union
 
 import numpy as np
@@ -40,6 +42,7 @@ CMD_TAG_SEP = '#'
 NO_SESSION = b'\x00' * SESSION_BYTES
 _TWO_D = struct.Struct('<dd')
 _U64 = struct.Struct('<Q')
+_U32 = struct.Struct('<I')
 _POSE = struct.Struct('<3d')
 
 Keys = Union[Mapping[str, bytes], keyring.Keyring]
@@ -60,6 +63,21 @@ def track_key(keys: Keys, robot: str) -> bytes:
     return keys[robot]
 
 
+@lru_cache(maxsize=1024)
+def _keyed(key: bytes, label: bytes):
+    return hmac.new(key, label + b'\x00', hashlib.sha256)
+
+
+def _mac(key: bytes, label: bytes, *parts: bytes) -> bytes:
+    """``keyring.mac``, from a cached keyed state (the key schedule once per key and
+    label, not per message: the hot paths tag every reading and pose of every step)."""
+    h = _keyed(bytes(key), label).copy()
+    for p in parts:
+        h.update(_U32.pack(len(p)))
+        h.update(p)
+    return h.digest()
+
+
 def _f64(values) -> bytes:
     return np.ascontiguousarray(values, dtype='<f8').tobytes()
 
@@ -68,14 +86,14 @@ def _f64(values) -> bytes:
 def reading_auth(key: bytes, session: bytes, robot: str, stamp: bytes, step: int,
                  values, true_values) -> bytes:
     """The 32-byte ``auth`` of a Proximity (``values``, ``true_values``: float arrays)."""
-    return keyring.mac(key, b'reading', bytes(session), robot.encode(), bytes(stamp),
+    return _mac(key, b'reading', bytes(session), robot.encode(), bytes(stamp),
                        _U64.pack(step), _f64(values), _f64(true_values))
 
 
 def rab_auth(key: bytes, session: bytes, robot: str, stamp: bytes, names: Sequence[str],
              ranges, bearings) -> bytes:
     """The 32-byte ``auth`` of a RangeBearing."""
-    return keyring.mac(key, b'rab', bytes(session), robot.encode(), bytes(stamp),
+    return _mac(key, b'rab', bytes(session), robot.encode(), bytes(stamp),
                        '\n'.join(names).encode(), _f64(ranges), _f64(bearings))
 
 
@@ -142,7 +160,7 @@ class ReadingGate:
 def command_tag(key: bytes, session: bytes, stamp: bytes, linear: float,
                 angular: float) -> str:
     """Hex tag of one wheel command in ``session`` (``stamp``: 8 CDR bytes)."""
-    return keyring.mac(key, b'cmd', bytes(session), bytes(stamp),
+    return _mac(key, b'cmd', bytes(session), bytes(stamp),
                        _TWO_D.pack(linear, angular))[:CMD_TAG_BYTES].hex()
 
 
@@ -174,15 +192,15 @@ def poses_bytes(stamp: bytes, names: Iterable[str], poses) -> bytes:
 
 def poses_tags(track_keys: Sequence[bytes], session: bytes, data: bytes) -> bytes:
     """16 bytes per robot, robot index order (``data``: ``poses_bytes``)."""
-    return b''.join(keyring.mac(k, b'poses', bytes(session), data)[:POSE_TAG_BYTES]
+    return b''.join(_mac(k, b'poses', bytes(session), data)[:POSE_TAG_BYTES]
                     for k in track_keys)
 
 
 def pose_tag_ok(key: bytes, index: int, session: bytes, tags: bytes, data: bytes) -> bool:
     """Robot ``index``'s tag in ``tags`` verifies under its track key."""
     tag = bytes(tags[index * POSE_TAG_BYTES:(index + 1) * POSE_TAG_BYTES])
-    return len(tag) == POSE_TAG_BYTES and keyring.mac_ok(key, tag, b'poses', bytes(session),
-                                                         data)
+    return len(tag) == POSE_TAG_BYTES and hmac.compare_digest(
+        tag, _mac(key, b'poses', bytes(session), data)[:POSE_TAG_BYTES])
 
 
 # ------------------------------------------------------------------ departures

@@ -103,3 +103,16 @@ def test_link_keys_come_from_keys_txt_or_a_key_file() -> None:
     rings = keyring.generate(2)
     assert links.link_key(rings['robot_1'], 'robot_1') == rings['bridge'].link('robot_1')
     assert links.track_key(rings['robot_1'], 'robot_1') == rings['tracker'].track('robot_1')
+
+
+def test_the_cached_macs_are_keyrings() -> None:
+    session = keyring.new_session()
+    values = np.linspace(0, 1, 3)
+    assert links.reading_auth(KEY, session, 'robot_1', STAMP, 4, values, values) == \
+        keyring.mac(KEY, b'reading', session, b'robot_1', STAMP, (4).to_bytes(8, 'little'),
+                    values.astype('<f8').tobytes(), values.astype('<f8').tobytes())
+    assert links.command_tag(KEY, session, STAMP, 0.5, -0.25) == keyring.mac(
+        KEY, b'cmd', session, STAMP, np.array([0.5, -0.25]).astype('<f8').tobytes())[:16].hex()
+    data = links.poses_bytes(STAMP, ['robot_0'], [[0.0, 1.0, 2.0]])
+    assert links.poses_tags([KEY], session, data) == keyring.mac(KEY, b'poses', session,
+                                                                 data)[:16]
