@@ -111,7 +111,7 @@ from swarm_pso_node.learning.drive import command_valid, twist_to_wheels
 from swarm_pso_node.ros import cdr
 from swarm_pso_node.ros.node_main import run_node
 from swarm_pso_node.ros.params import descriptor_fields, float_range, integer_range
-from swarm_pso_node.ros.qos import CLOCK_QOS, COMMAND_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
+from swarm_pso_node.ros.qos import CLOCK_QOS, SENSOR_QOS, STATUS_QOS, TRACKING_QOS
 from swarm_pso_node.ros import qos
 from swarm_pso_node.ros.waitloop import WaitLoop
 
@@ -237,7 +237,7 @@ class SimBridge(Node):
         handler = self._on_cmd_raw if raw else self._on_cmd_msg
         for k, name in enumerate(self.names):
             sub = self.create_subscription(TwistStamped, f'{name}/{qos.CMD_VEL}', noop,
-                                           COMMAND_QOS, raw=raw)
+                                           qos.FLOODED_SUB_QOS, raw=raw)
             self.loop.add(sub, partial(handler, k))
         self.create_service(Trigger, qos.BRIDGE_RESET, self._on_reset)
         self.create_service(SetBool, qos.BRIDGE_PAUSE, self._on_pause)

@@ -9,6 +9,17 @@ checkpoint in ``learner_setup``, what it accepts from ``/swarm/pbest`` in ``inta
 The node reads its parameters (declared from the experiment schema), converts messages
 and owns the readers' and writers' life cycle.
 
+Authentication (``auth``, ``links.py``): a reading is used only if its MAC verifies under
+the robot's link key (``ReadingGate``: unauthenticated and replayed ones are dropped and
+counted in ``readings_rejected``, ``readings_unauthenticated``, ``readings_replayed``;
+they change neither the learner's state nor its step, and only a verified reading of a
+later session is a restarted bridge); commands are tagged in the session of the reading
+they answer; poses are used only when this robot's tag verifies (else ``poses_rejected``).
+``/clock`` decides nothing: the learner's time is the stamps of verified readings, and
+the clock (``use_sim_time``) only stamps a status sent before the first reading. Liveness
+still counts ``/bridge/status``, which is not yet signed: an outsider publishing it can
+delay a learner's exit on a dead bridge (not change what it learns).
+
 Exit codes: 0 done (or SIGINT/SIGTERM: wheels stopped, records intact); 2 bad
 configuration or an unusable checkpoint; 3 lost the bridge (no readings or
 ``/bridge/status`` for ``bridge_timeout_s``, or the bridge restarted: wheels stopped, the
@@ -90,8 +101,8 @@ class Learner(Node):
         self.loop = WaitLoop(self)
         noop = lambda _msg: None  # noqa: E731  (messages are taken by the wait loop)
         # The hot path works on serialised bytes (swarm_pso_node.ros.cdr): see docs/architecture.md section 10.
-        self.loop.add(self.create_subscription(Proximity, qos.PROXIMITY, noop, SENSOR_QOS, raw=True),
-                      self._on_proximity)
+        self.loop.add(self.create_subscription(Proximity, qos.PROXIMITY, noop,
+                                               qos.FLOODED_SUB_QOS, raw=True), self._on_proximity)
         # Polled at most every PBEST_POLL_S: a flood costs a bounded number of wake-ups.
         # Best effort (ros/qos.py PBEST_HOT_QOS); the catch-up reader repairs its losses.
         self.loop.add(self.create_subscription(PersonalBests, qos.PBEST, noop, PBEST_HOT_QOS,

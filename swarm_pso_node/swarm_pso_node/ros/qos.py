@@ -30,6 +30,13 @@ SENSOR_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.VOLATILE)
 COMMAND_QOS = SENSOR_QOS
+# The readers of a flooded topic (the bridge's cmd_vel, the learner's proximity): a deep
+# reader history, so that a burst of forged messages arriving while the reader is busy
+# (stepping, or descheduled on a loaded host) does not push the one authentic message
+# out before it is taken and checked. The writers keep SENSOR_QOS.
+FLOODED_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=256,
+                             reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE)
 
 # Personal bests: a robot that joins late gets every neighbour's latest messages.
 # Each learner is its own writer. Depth 4, not 1: a reliable KEEP_LAST writer drops an
