@@ -15,6 +15,10 @@ Commands are authenticated like a run's (each responder tags them with its robot
 the bridge verifies; keys in the log folder); ``--no-auth`` measures without
 (``bridge_lockstep_noauth``), the cost of authentication on the hot path.
 
+``--flood RATE``: a flood of RATE forged commands per second (``swarm_bringup.flood
+--topic cmd_vel``, spread over the robots' topics) runs in the same domain during each
+row (``..._flood``): what invalid traffic costs the lockstep RTF.
+
 The arena side grows with N (4 robots per m^2, at least 1 m) like ``bench_arena``.
 Every process started is recorded and stopped by PID (SIGINT, then SIGTERM, SIGKILL).
 """
@@ -96,7 +100,7 @@ def _wait_for_summary(bridge: subprocess.Popen, out_path: Path,
 
 def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
               startup_timeout: float = 120.0, log_dir: Optional[Path] = None,
-              auth: bool = True) -> dict[str, Any]:
+              auth: bool = True, flood: float = 0.0) -> dict[str, Any]:
     """Run one bridge with ``robots`` responders for ``sim_s`` simulated seconds."""
     domain = claim(os.getpid(), random.Random())
     env = dict(os.environ, ROS_DOMAIN_ID=str(domain), ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST',
@@ -122,6 +126,14 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
                  '-r', f'__ns:=/robot_{k}', '-p', f'raw_transport:={str(raw).lower()}',
                  *keys_args],
                 env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
+        if flood:
+            log = open(logs / 'flood.log', 'wb')
+            files.append(log)
+            procs.append(subprocess.Popen(
+                [sys.executable, '-m', 'swarm_bringup.flood', '--topic', 'cmd_vel',
+                 '--rate', str(flood), '--duration', '600', '--wait-subscribers', '120',
+                 '--senders', ','.join(f'robot_{k}' for k in range(robots))],
+                env=env, stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL))
         err = open(logs / 'bridge.log', 'wb')
         out_path = logs / 'bridge.out'
         out = open(out_path, 'wb')
@@ -144,7 +156,7 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
             f.close()
         (REGISTRY / str(domain)).unlink(missing_ok=True)
     return {'name': ('bridge_lockstep' if raw else 'bridge_lockstep_objects')
-            + ('' if auth else '_noauth'),
+            + ('' if auth else '_noauth') + ('_flood' if flood else ''),
             'robots': robots, 'rtf': round(summary['rtf'], 2),
             'ms_per_step': round(summary['ms_per_step'], 4),
             'arena_ms': round(summary['arena_ms'], 4),
@@ -156,6 +168,7 @@ def bench_one(robots: int, sim_s: float, *, raw: bool = True, shm: bool = False,
             'sim_s': round(summary['sim_time'], 3), 'wall_s': round(summary['wall_time'], 3),
             'live': summary['live'], 'timeouts': summary['timeouts'],
             'unauthenticated_commands': summary.get('unauthenticated_commands'),
+            'replayed_commands': summary.get('replayed_commands'), 'flood_rate': flood,
             'transport': 'shm' if shm else 'udp', 'arena_side': side}
 
 
@@ -187,6 +200,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
                     help='also run with message objects instead of raw bytes (comparison)')
     ap.add_argument('--no-auth', action='store_true',
                     help='commands without per-robot tags (auth=false): the cost of auth')
+    ap.add_argument('--flood', type=float, default=0.0, metavar='RATE',
+                    help='also run each row under a flood of RATE forged commands/s')
     ap.add_argument('--shm', action='store_true',
                     help='let Fast DDS use shared memory (default: UDPv4 only)')
     args = ap.parse_args(argv)
@@ -196,14 +211,18 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         print(f'bench_bridge: --robots must be comma-separated integers, got {args.robots!r}',
               file=sys.stderr)
         return 2
+    if args.flood < 0:
+        ap.error('--flood must be >= 0')
     sim_s = args.sim_time or (20.0 if args.quick else 60.0)
     rows = []
     for raw in ((True, False) if args.objects else (True,)):
         for n in counts:
-            row = bench_one(n, sim_s, raw=raw, shm=args.shm, auth=not args.no_auth)
-            rows.append(row)
-            print(f"{row['name']:<24} robots {n:>3}  rtf {row['rtf']:8.1f}x  "
-                  f"{row['ms_per_step']:.3f} ms/step", file=sys.stderr, flush=True)
+            for flood in ((0.0, args.flood) if args.flood else (0.0,)):
+                row = bench_one(n, sim_s, raw=raw, shm=args.shm, auth=not args.no_auth,
+                                flood=flood)
+                rows.append(row)
+                print(f"{row['name']:<24} robots {n:>3}  rtf {row['rtf']:8.1f}x  "
+                      f"{row['ms_per_step']:.3f} ms/step", file=sys.stderr, flush=True)
     print(format_table(rows))
     if args.json:
         Path(args.json).write_text(json.dumps(rows, indent=2))
