@@ -143,6 +143,7 @@ class HardwareBridge(Node):
         self.status_pub = self.create_publisher(String, qos.HW_STATUS, STATUS_QOS)
         self.create_subscription(TwistStamped, qos.CMD_VEL, self._on_cmd, COMMAND_QOS)
         self.learner = LearnerWatch(self, self.cfg.robot_name, self.cfg.learner_timeout_s)
+        self.learner.link = self.link_side      # liveness by accepted commands
         self.create_timer(self.cfg.control_period, self._tick)
         self.create_timer(1.0, self._publish_status)
         self.worker.start()

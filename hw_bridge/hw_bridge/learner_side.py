@@ -107,6 +107,7 @@ class Link:
         self.session = keyring.new_session()
         self._recent: dict[bytes, int] = {}      # stamp -> step of the newest readings
         self._last_taken = -1                    # step of the last accepted command
+        self.last_accepted: Optional[float] = None   # monotonic s of the last accepted one
 
     def reading(self, step: int, values: list[float], stamp_ns: int) -> Proximity:
         """The learner's reading: activations in the profile's order, wall-clock stamp,
@@ -141,6 +142,7 @@ class Link:
             counters['replayed_cmds'] = counters.get('replayed_cmds', 0) + 1
             return None
         self._last_taken = step
+        self.last_accepted = time.monotonic()
         return linear, angular
 
 
@@ -176,12 +178,15 @@ class LearnerWatch:
     """When a robot bridge's run is over: its learner reported ``done`` on its status, or
     (``timeout_s`` > 0) no learner has published commands for that long. A launcher waits
     for its bridges to end by themselves, so a learner restarted after a crash can still
-    finish its run (docs/architecture.md section 12)."""
+    finish its run (docs/architecture.md section 12). With an authenticating ``link``
+    (``Link``; set after construction) "published commands" means accepted ones: an
+    outside publisher on cmd_vel does not keep a bridge whose learner left alive."""
 
     def __init__(self, node: Node, robot: str, timeout_s: float) -> None:
         self.node, self.robot, self.timeout_s = node, robot, timeout_s
         self.done = False
         self._seen = time.monotonic()          # last time a learner was on the graph
+        self.link: Optional[Link] = None
         node.create_subscription(LearnerStatus, qos.STATUS, self._on_status, STATUS_QOS)
 
     def _on_status(self, msg: LearnerStatus) -> None:
@@ -195,7 +200,12 @@ class LearnerWatch:
         if not self.timeout_s:
             return False
         now = time.monotonic()
-        if self.node.count_publishers(self.node.resolve_topic_name(qos.CMD_VEL)) > 0:
+        if self.link is not None and self.link.key is not None:
+            if self.link.last_accepted is not None:
+                self._seen = max(self._seen, self.link.last_accepted)
+            if now - self._seen < self.timeout_s:
+                return False
+        elif self.node.count_publishers(self.node.resolve_topic_name(qos.CMD_VEL)) > 0:
             self._seen = now
             return False
         if now - self._seen < self.timeout_s:

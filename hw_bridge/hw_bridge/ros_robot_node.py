@@ -163,6 +163,7 @@ class RosRobot(Node):
         self.key = robot_key(bool(common['auth']), str(common['keys_file']).strip(),
                              self.robot)
         self.link_side = Link(self.robot, self.key)             # session drawn per start
+        self.learner.link = self.link_side      # liveness by accepted commands
 
         self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0, replayed_cmds=0,
                              invalid_readings=0, frame_mismatches=0, stale_readings=0,

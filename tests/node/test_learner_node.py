@@ -514,3 +514,38 @@ def test_fake_readings_are_dropped_and_counted_and_the_learner_keeps_stepping(le
     assert r['readings_unauthenticated'] >= 20 and r['readings_replayed'] >= 5
     assert r['readings_rejected'] >= 25
     assert bridge.spin_until(lambda: bridge.status and bridge.status[-1].readings_rejected >= 25)
+
+
+@pytest.mark.parametrize('learner', [{'auth': True, 'keys_file': 'write',
+                                      'optimiser.neighbourhood': 'closest_k'}], indirect=True)
+def test_untagged_and_forged_poses_are_dropped_and_counted(learner, rclpy_context):
+    """Issue 21: garbage /tracking/poses were used and not counted. Now only poses whose
+    tag for this robot verifies under its track key are used; others are counted."""
+    from swarm_msgs.msg import RobotPose2D, TrackedPoses
+
+    from swarm_pso_node.ros.qos import TRACKING_QOS
+    node, thread, out = learner
+    keys = auth.load_keys_file(out / 'keys.txt')
+    probe = FakeBridge(rclpy_context, keys['robot_0'])
+    pub = probe.node.create_publisher(TrackedPoses, '/tracking/poses', TRACKING_QOS)
+    assert probe.spin_until(lambda: pub.get_subscription_count() > 0)
+    session = keyring.new_session()
+
+    def poses(key: bytes | None, x: float = 0.5) -> TrackedPoses:
+        msg = TrackedPoses()
+        msg.header.stamp.sec = 1
+        msg.poses = [RobotPose2D(name='robot_0', x=x, y=0.5), RobotPose2D(name='robot_1', x=0.2)]
+        msg.session = list(session)
+        if key is not None:
+            data = links.poses_bytes(struct.pack('<iI', 1, 0), ['robot_0', 'robot_1'],
+                                     [(x, 0.5, 0.0), (0.2, 0.0, 0.0)])
+            msg.tags = list(links.poses_tags([key, keys['robot_1']], session, data))
+        return msg
+    for msg in (poses(None), poses(keys['robot_1']), poses(b'\x00' * 32)):
+        n = node.poses_rejected
+        pub.publish(msg)
+        assert probe.spin_until(lambda: node.poses_rejected > n, 10)
+    assert node.pose_session is None                     # nothing was used
+    pub.publish(poses(keys['robot_0']))
+    assert probe.spin_until(lambda: node.pose_session == session, 10)
+    assert node.rejections()['poses_rejected'] >= 3
