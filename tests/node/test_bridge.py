@@ -535,11 +535,11 @@ def test_commands_captured_before_a_restart_do_not_verify_after_it(
                                       COMMAND_QOS, raw=True)
     bridge, responder = start
     robot = responder(0, f'keys_file:={keys_file}')
-    params = ('robots:=1', 'bridge.startup_timeout:=3.0', 'bridge.step_timeout:=0.3',
-              'bridge.max_misses:=2', 'auth:=true', f'keys_file:={keys_file}', 'seed:=5')
-    first = bridge(*params, name='bridge_first')
+    params = ('robots:=1', 'bridge.step_timeout:=0.3', 'bridge.max_misses:=2', 'auth:=true',
+              f'keys_file:={keys_file}', 'seed:=5')
+    first = bridge(*params, 'bridge.startup_timeout:=90.0', name='bridge_first')
     first.wait_for_output(r'start: 1/1 robot\(s\) live', timeout=90)
-    assert observer.spin_until(lambda: len(captured) >= 30, 60)
+    assert observer.spin_until(lambda: len(captured) >= 30 and observer.proximity[0], 60)
     session = bytes(observer.proximity[0][-1].session)
     first.send_signal(signal.SIGINT)
     assert first.proc.wait(timeout=30) == 0, first.output()
@@ -548,7 +548,7 @@ def test_commands_captured_before_a_restart_do_not_verify_after_it(
     replay = list(captured)
 
     observer.proximity[0].clear()
-    second = bridge(*params, name='bridge_second')
+    second = bridge(*params, 'bridge.startup_timeout:=3.0', name='bridge_second')
     second.wait_for_output(r'start: 0/1 robot\(s\) live', timeout=90)
     assert observer.spin_until(lambda: observer.proximity[0], 30)
     assert bytes(observer.proximity[0][-1].session) != session
