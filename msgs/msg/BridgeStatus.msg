@@ -11,4 +11,4 @@ uint64 timeouts
 uint64 invalid_commands      # cmd_vel messages rejected: malformed, non-finite or out of range
 uint64 unauthenticated_commands  # cmd_vel messages whose frame_id tag does not verify under the robot's key
 uint64 departed              # robots no longer waited for because their learner left
-uint64 replayed_commands     # authentic commands of this session for another step than the one waited for (replayed or late)
+uint64 replayed_commands     # authentic (this session) but for another step than the one waited for: replayed or late

@@ -2,4 +2,4 @@
 std_msgs/Header header
 RobotPose2D[] poses
 uint8[16] session            # the session of the pose source (bridge or tracker)
-uint8[] tags                 # links.poses_tags: 16 bytes per robot, robot index order (empty without auth)
+uint8[] tags                 # links.poses_tags: 16 bytes per robot, index order (empty without auth)

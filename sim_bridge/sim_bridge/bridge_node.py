@@ -79,8 +79,9 @@ key; others are dropped and counted (``unauthenticated_commands``), cheapest che
 waited for (a replay within the session, or late) is dropped and counted
 (``replayed_commands``) and never revives a robot. Departures: with auth, a learner has
 left when the cmd_vel publisher that delivered its authentic commands is gone from the
-graph, whatever other publishers remain (``links.PublisherWatch``). Non-finite or out-of-range twists (wheel speeds beyond
-full speed) are dropped too (``invalid_commands``), never clipped into a full-speed command.
+graph, whatever other publishers remain (``links.PublisherWatch``). Non-finite or
+out-of-range twists (wheel speeds beyond full speed) are dropped too
+(``invalid_commands``), never clipped into a full-speed command.
 
 At exit (every learner done, ``max_steps`` / ``max_sim_time`` reached, SIGINT or
 SIGTERM) one JSON line ``{"event": "bridge_summary", ...}`` goes to stdout (logs go to

@@ -151,8 +151,9 @@ class Lockstep(_Scheduler):
 
     A live robot silent for ``step_timeout`` is stopped for that step and gets a miss;
     after ``max_misses`` misses in a row it is stale (not waited for) until it answers
-    a current step (an old stamp, maybe a replay, never revives it). Readings are re-sent to live robots that have not answered after
-    ``RESEND_FRACTION`` of the timeout. Start-up: step 0 is re-sent every
+    a current step (an old stamp, maybe a replay, never revives it). Readings are
+    re-sent to live robots that have not answered after ``RESEND_FRACTION`` of the
+    timeout. Start-up: step 0 is re-sent every
     ``STARTUP_RESEND_S`` until every robot answered or ``startup_timeout`` passed;
     robots silent by then start stale. With no live robot the bridge still steps, once
     per ``step_timeout``.
