@@ -5,12 +5,15 @@ Which record files of a smoke run are deterministic was found by running it twic
 ``robot_<k>.jsonl`` differ only in each record's ``wall_time``, and ``summary.json`` only
 in its wall-clock fields (``wall_time_s``, ``real_time_factor``, ``bridge.rtf``,
 ``bridge.steps``: start-up length). A flood of 2,000 forged commands per second on the
-robots' cmd_vel must leave all of that identical (and be counted by the bridge).
+robots' cmd_vel must leave all of that identical (and be counted by the bridge); one of
+forged readings on their proximity too, but for the counts of what was dropped (the
+records' and summary's ``rejections``, which must show it).
 """
 from __future__ import annotations
 
 import json
 import subprocess
+import pytest
 import sys
 from pathlib import Path
 
@@ -23,29 +26,33 @@ BRIDGE_WALL = {'rtf', 'steps', 'wall_time', 'ms_per_step', 'cpu_ms_per_step', 'a
                'unauthenticated_commands'}
 
 
-def _without_wall_time(path: Path) -> list[dict]:
+def _without_wall_time(path: Path, drop: tuple[str, ...] = ()) -> list[dict]:
     out = []
     for line in path.read_text().splitlines():
         record = json.loads(line)
-        record.pop('wall_time', None)
+        for key in ('wall_time',) + drop:
+            record.pop(key, None)
         out.append(record)
     return out
 
 
-def _comparable_summary(path: Path) -> dict:
-    summary = {k: v for k, v in json.loads(path.read_text()).items() if k not in WALL}
+def _comparable_summary(path: Path, drop: tuple[str, ...] = ()) -> dict:
+    summary = {k: v for k, v in json.loads(path.read_text()).items()
+               if k not in WALL and k not in drop}
     summary['bridge'] = {k: v for k, v in summary.get('bridge', {}).items()
                          if k not in BRIDGE_WALL}
     return summary
 
 
-def test_a_flood_of_invalid_commands_changes_no_record(tmp_path, ros_env):
+@pytest.mark.parametrize('topic', ['cmd_vel', 'proximity'])
+def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros_env, topic):
     plain, flooded = tmp_path / 'plain', tmp_path / 'flooded'
+    drop = ('rejections',) if topic == 'proximity' else ()
     out = _finish(_launch(plain, ros_env), timeout=600)
     assert 'results in' in out, out
     flood = subprocess.Popen(
-        [sys.executable, '-m', 'swarm_bringup.flood', '--topic', 'cmd_vel', '--rate', '2000',
-         '--duration', '600', '--senders', 'robot_0,robot_1,robot_2',
+        [sys.executable, '-m', 'swarm_bringup.flood', '--topic', topic, '--rate', '2000',
+         '--duration', '600', '--senders', 'robot_0,robot_1,robot_2', '--dim', '9',
          '--wait-subscribers', '120'],
         env=_env(ros_env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -58,9 +65,15 @@ def test_a_flood_of_invalid_commands_changes_no_record(tmp_path, ros_env):
     for name in IDENTICAL:
         assert (plain / name).read_bytes() == (flooded / name).read_bytes(), name
     for k in range(3):
-        assert (_without_wall_time(plain / f'robot_{k}.jsonl')
-                == _without_wall_time(flooded / f'robot_{k}.jsonl')), f'robot_{k}.jsonl'
-    assert _comparable_summary(plain / 'summary.json') == \
-        _comparable_summary(flooded / 'summary.json')
-    bridge = json.loads((flooded / 'summary.json').read_text())['bridge']
-    assert bridge['unauthenticated_commands'] > 1000 and bridge['timeouts'] == 0, bridge
+        assert (_without_wall_time(plain / f'robot_{k}.jsonl', drop)
+                == _without_wall_time(flooded / f'robot_{k}.jsonl', drop)), f'robot_{k}.jsonl'
+    assert _comparable_summary(plain / 'summary.json', drop) == \
+        _comparable_summary(flooded / 'summary.json', drop)
+    summary = json.loads((flooded / 'summary.json').read_text())
+    bridge = summary['bridge']
+    assert bridge['timeouts'] == 0, bridge
+    if topic == 'cmd_vel':
+        assert bridge['unauthenticated_commands'] > 1000, bridge
+    else:
+        dropped = sum(r['readings_unauthenticated'] for r in summary['rejections'].values())
+        assert dropped > 1000, summary['rejections']
