@@ -9,6 +9,11 @@ each sender's topic (``/robot_k/cmd_vel``, ``/robot_k/proximity``) with random s
 sessions and tags (they never verify: an outsider holds no link key), 16 variants per
 sender cycled.
 
+``--capture FILE`` records what goes over the senders' cmd_vel instead (one hex line per
+serialised message, until ``--duration`` or SIGINT/SIGTERM); ``--replay FILE`` then
+publishes those bytes again, cycled, at ``--rate`` (a replay attack, e.g. after
+``--resume``: the captured commands belong to an earlier bridge session).
+
 Stands in for a misbehaving or hostile process on the swarm's domain: it publishes
 well-formed ``PersonalBests`` messages (the right dimension, plausible statistics,
 iteration 0) under the given sender names as fast as ``--rate`` asks, for at most
@@ -24,6 +29,7 @@ import json
 import os
 import sys
 import time
+from pathlib import Path
 
 MAX_DURATION_S = 600.0
 MAX_COUNT = 50_000_000
@@ -89,6 +95,38 @@ def _link_messages(topic: str, senders: list[str], dim: int) -> list[bytes]:
     return out
 
 
+def _capture(node, args, senders: list[str]) -> int:
+    """--capture: write every serialised cmd_vel of the senders as a hex line."""
+    import rclpy
+    from geometry_msgs.msg import TwistStamped
+    from rclpy.executors import ExternalShutdownException
+
+    from swarm_pso_node.ros import qos
+    out = open(args.capture, 'w')
+    count = [0]
+
+    def got(data: bytes) -> None:
+        out.write(bytes(data).hex() + '\n')
+        out.flush()
+        count[0] += 1
+    for s in senders:
+        node.create_subscription(TwistStamped, qos.robot_topic(s, qos.CMD_VEL), got,
+                                 qos.COMMAND_QOS, raw=True)
+    print(json.dumps({'event': 'capture_start', 'file': args.capture}), flush=True)
+    end = time.monotonic() + args.duration
+    try:
+        while rclpy.ok() and time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=0.1)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    finally:
+        out.close()
+        print(json.dumps({'event': 'capture_done', 'messages': count[0]}), flush=True)
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog='flood', description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -105,6 +143,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--particles', type=int, default=2, help='candidates per message')
     ap.add_argument('--vary', action='store_true',
                     help='cycle through 16 different messages per sender (not byte-identical)')
+    ap.add_argument('--capture', metavar='FILE',
+                    help="record the senders' cmd_vel to FILE instead of flooding")
+    ap.add_argument('--replay', metavar='FILE',
+                    help='publish the commands recorded with --capture (cmd_vel)')
     ap.add_argument('--wait-subscribers', type=float, default=30.0,
                     help='wait up to this long for a subscriber before flooding')
     args = ap.parse_args(argv)
@@ -127,10 +169,21 @@ def main(argv: list[str] | None = None) -> int:
 
     from swarm_pso_node.ros import qos
     senders = [s for s in args.senders.split(',') if s]
+    if args.capture or args.replay:
+        args.topic = 'cmd_vel'
     rclpy.init()
     node = Node(f'{args.topic}_flood')
+    if args.capture:
+        return _capture(node, args, senders)
     try:
-        if args.topic == 'pbest':
+        if args.replay:
+            pubs = [node.create_publisher(TwistStamped, qos.robot_topic(s, qos.CMD_VEL),
+                                          qos.COMMAND_QOS) for s in senders[:1]]
+            payloads = [bytes.fromhex(line) for line in Path(args.replay).read_text().split()]
+            if not payloads:
+                print(f'flood: nothing recorded in {args.replay}', file=sys.stderr)
+                return 2
+        elif args.topic == 'pbest':
             pubs = [node.create_publisher(PersonalBests, qos.PBEST, qos.PBEST_QOS)]
             payloads = _messages(senders, args.dim, args.particles, args.vary)
         else:

@@ -77,3 +77,48 @@ def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros
     else:
         dropped = sum(r['readings_unauthenticated'] for r in summary['rejections'].values())
         assert dropped > 1000, summary['rejections']
+
+
+def test_commands_captured_before_a_resume_do_not_verify_after_it(tmp_path, ros_env):
+    """Issue 21: after --resume the bridge started at stamp 0 again with the same keys, and
+    commands captured in the first session verified again (a replay won ~80 of 307
+    steps). Now the resumed bridge has a new session: every replayed command is refused
+    (unauthenticated), no step times out, and the resumed run completes."""
+    import os
+    import signal
+
+    from test_faults import _iterations, _pids
+    from test_run_swarm import RUN, _wait_for
+    out, capture = tmp_path / 'run', tmp_path / 'robot_1.cmd'
+    flood = [sys.executable, '-m', 'swarm_bringup.flood', '--senders', 'robot_1',
+             '--duration', '600']
+    rec = subprocess.Popen(flood + ['--capture', str(capture)], env=_env(ros_env),
+                           stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        proc = _launch(out, ros_env, '--set', 'learning.iterations=60')
+        pids = _pids(out)
+        _wait_for(lambda: len(_iterations(out, 0)) >= 2, 300, 'robot_0 to finish 2 iterations')
+        os.kill(pids[1], signal.SIGKILL)                     # the bridge
+        log = _finish(proc, timeout=120)
+        assert proc.returncode == 3 and f'--resume {out}' in log, log
+    finally:
+        rec.send_signal(signal.SIGINT)
+        rec.communicate(timeout=30)
+    captured = capture.read_text().split()
+    assert len(captured) > 100, len(captured)
+    replay = subprocess.Popen(flood + ['--replay', str(capture), '--rate', '500',
+                                       '--wait-subscribers', '120'],
+                              env=_env(ros_env), stdout=subprocess.PIPE,
+                              stderr=subprocess.STDOUT, text=True)
+    try:
+        again = subprocess.run(['bash', str(RUN), '--resume', str(out), '--domain-id',
+                                ros_env['ROS_DOMAIN_ID'], '--set', 'learning.iterations='
+                                + str(max(_iterations(out, 0)) + 2)],
+                               env=_env(ros_env), capture_output=True, text=True, timeout=600)
+    finally:
+        replay.terminate()
+        replay_out, _ = replay.communicate(timeout=30)
+    assert again.returncode == 0, again.stdout + again.stderr
+    assert '"flood_start"' in replay_out, replay_out
+    bridge = json.loads((out / 'summary.json').read_text())['bridge']
+    assert bridge['unauthenticated_commands'] > 100 and bridge['timeouts'] == 0, bridge
