@@ -7,9 +7,12 @@ and ``max_clock_skew_s`` (the experiment's keys, with the schema's meaning and r
 ``watchdog_s``, ``robot_name`` and ``keys_file`` (its own key file,
 ``keys/bridge_robot_<k>.keys``: robot k's link key and public key only). A command is
 accepted only when it is finite, within full speed (``command_valid``) and, with
-``auth``, tagged under the robot's link key (``swarm_pso_node/auth.py``); otherwise it is
-counted in ``rejected_cmds`` or ``unauthenticated_cmds``. The learner's ``done`` ends the
-bridge only from a status signed by that learner (else counted in ``status_rejected``).
+``auth``, tagged under the robot's link key in this bridge's session
+(``swarm_pso_node/links.py``; a new session at every start) for one of the two newest
+readings and not older than the last accepted command; otherwise it is counted in
+``rejected_cmds``, ``unauthenticated_cmds`` or ``replayed_cmds`` (``Link``). Readings
+carry the session and their MAC. The learner's ``done`` ends the bridge only from a
+status signed by that learner (else counted in ``status_rejected``).
 """
 from __future__ import annotations
 
@@ -20,7 +23,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 ParameterType)
 from rclpy.node import Node
 from swarm_msgs.msg import LearnerStatus, Proximity
-from swarm_pso_node import auth
+from swarm_pso_node import auth, keyring, links
 from swarm_pso_node.learning.drive import command_valid
 from swarm_pso_node.learning.experiment import PARAMETERS
 from swarm_pso_node.learning.robot_profile import RobotProfile
@@ -99,24 +102,59 @@ def robot_keys(auth_on: bool, keys_file: str, robot: str, max_clock_skew_s: floa
                                                   auth.max_ahead_ns(max_clock_skew_s))
 
 
-def accept_command(msg, profile: RobotProfile, key: Optional[bytes],
-                   counters: dict) -> Optional[tuple[float, float]]:
-    """(linear, angular) of a learner's TwistStamped, or None (counted) if it is invalid
-    or not tagged under ``key``."""
-    linear, angular = msg.twist.linear.x, msg.twist.angular.z
-    if not command_valid(linear, angular, profile.max_speed, profile.wheel_base):
-        counters['rejected_cmds'] += 1
-        return None
-    if key is not None and not auth.command_ok(key, msg.header.frame_id,
-                                               stamp_of(msg.header.stamp), linear, angular):
-        counters['unauthenticated_cmds'] += 1
-        return None
-    return linear, angular
+RECENT_READINGS = 2     # a command may answer the newest reading or the one before it
+
+
+class Link:
+    """A robot bridge's side of the learner link: its session (drawn at start), the
+    readings it tagged, and which commands it accepts (module docstring)."""
+
+    def __init__(self, robot: str, key: Optional[bytes]) -> None:
+        self.robot, self.key = robot, key
+        self.session = keyring.new_session()
+        self._recent: dict[bytes, int] = {}      # stamp -> step of the newest readings
+        self._last_taken = -1                    # step of the last accepted command
+        self.last_accepted: Optional[float] = None   # monotonic s of the last accepted one
+
+    def reading(self, step: int, values: list[float], stamp_ns: int) -> Proximity:
+        """The learner's reading: activations in the profile's order, wall-clock stamp,
+        no true values (hardware has no ground truth), session and auth."""
+        msg = proximity(self.robot, step, values, stamp_ns)
+        msg.session = list(self.session)
+        stamp = stamp_of(msg.header.stamp)
+        if self.key is not None:
+            msg.auth = list(links.reading_auth(self.key, self.session, self.robot, stamp,
+                                               step, values, ()))
+        self._recent[stamp] = step
+        while len(self._recent) > RECENT_READINGS:
+            del self._recent[next(iter(self._recent))]
+        return msg
+
+    def accept(self, msg, profile: RobotProfile,
+               counters: dict) -> Optional[tuple[float, float]]:
+        """(linear, angular) of a learner's TwistStamped, or None (counted)."""
+        linear, angular = msg.twist.linear.x, msg.twist.angular.z
+        if not command_valid(linear, angular, profile.max_speed, profile.wheel_base):
+            counters['rejected_cmds'] += 1
+            return None
+        if self.key is None:
+            return linear, angular
+        stamp = stamp_of(msg.header.stamp)
+        if not links.command_ok(self.key, self.session, msg.header.frame_id, stamp, linear,
+                                angular):
+            counters['unauthenticated_cmds'] += 1
+            return None
+        step = self._recent.get(stamp)
+        if step is None or step < self._last_taken:
+            counters['replayed_cmds'] = counters.get('replayed_cmds', 0) + 1
+            return None
+        self._last_taken = step
+        self.last_accepted = time.monotonic()
+        return linear, angular
 
 
 def proximity(robot: str, step: int, values: list[float], stamp_ns: int) -> Proximity:
-    """The learner's reading: activations in the profile's order, wall-clock stamp, no
-    true values (hardware has no ground truth)."""
+    """A reading without session or auth (``Link.reading`` adds them)."""
     msg = Proximity()
     msg.header.stamp.sec = stamp_ns // 1_000_000_000
     msg.header.stamp.nanosec = stamp_ns % 1_000_000_000
@@ -131,7 +169,9 @@ class LearnerWatch:
     """When a robot bridge's run is over: its learner reported ``done`` on its status, or
     (``timeout_s`` > 0) no learner has published commands for that long. A launcher waits
     for its bridges to end by themselves, so a learner restarted after a crash can still
-    finish its run (docs/architecture.md section 12)."""
+    finish its run (docs/architecture.md section 12). With an authenticating ``link``
+    (``Link``; set after construction) "published commands" means accepted ones: an
+    outside publisher on cmd_vel does not keep a bridge whose learner left alive."""
 
     def __init__(self, node: Node, robot: str, timeout_s: float,
                  verifier: Optional[auth.Verifier] = None,
@@ -142,6 +182,7 @@ class LearnerWatch:
         self.counters.setdefault('status_rejected', 0)
         self.done = False
         self._seen = time.monotonic()          # last time a learner was on the graph
+        self.link: Optional[Link] = None
         node.create_subscription(LearnerStatus, qos.STATUS, self._on_status, STATUS_QOS,
                                  raw=verifier is not None)
 
@@ -161,7 +202,12 @@ class LearnerWatch:
         if not self.timeout_s:
             return False
         now = time.monotonic()
-        if self.node.count_publishers(self.node.resolve_topic_name(qos.CMD_VEL)) > 0:
+        if self.link is not None and self.link.key is not None:
+            if self.link.last_accepted is not None:
+                self._seen = max(self._seen, self.link.last_accepted)
+            if now - self._seen < self.timeout_s:
+                return False
+        elif self.node.count_publishers(self.node.resolve_topic_name(qos.CMD_VEL)) > 0:
             self._seen = now
             return False
         if now - self._seen < self.timeout_s:

@@ -13,3 +13,4 @@ uint64 unauthenticated_commands  # cmd_vel messages whose frame_id tag does not 
 uint64 status_rejected       # learner statuses dropped: unsigned, wrongly signed, replayed or far ahead (auth)
 uint64 departed              # robots no longer waited for because their learner left
 uint64 control_refused       # /bridge/pause and /bridge/reset calls refused: not the operator's tag, replayed or stale
+uint64 replayed_commands     # authentic (this session) but for another step than the one waited for: replayed or late

@@ -16,19 +16,14 @@ of ``keyring.py`` (one file per process, holding only what that process needs):
   (replayed), and with a ``seq`` more than ``max_clock_skew_s`` ahead of its own clock
   (``ahead``: ``keyring.SeqWindow``; such a seq does not advance the window, so a forged
   seq near 2**63 cannot silence the real sender).
-* ``/robot_<k>/cmd_vel``: the standard TwistStamped, with ``header.frame_id`` =
-  ``robot_<k>/base_link#<32 hex>``, the first 16 bytes of HMAC(link key of robot k, stamp
-  (8 CDR bytes) + linear.x + angular.z (little-endian doubles)). The bridge of robot k
-  accepts only commands that verify under robot k's link key. A copy of the learner's own
-  command for the same stamp is harmless (the bridge takes one answer per step).
+* Commands, readings and poses (per step, so MACs under pairwise keys, bound to the
+  bridge's session): ``links.py``.
 
 A robot that holds its own key can still lie about its fitness, which the final-pool
 confirmation handles (learning/learner.py).
 """
 from __future__ import annotations
 
-import hmac
-import struct
 import time
 from typing import Callable, Mapping, Optional
 
@@ -37,11 +32,8 @@ from .keyring import KeysError, Keyring  # noqa: F401  (re-exported for the load
 
 KEY_BYTES = keyring.KEY_BYTES
 TAG_BYTES = keyring.SIGNATURE_BYTES      # /swarm/pbest and status: an Ed25519 signature
-CMD_TAG_BYTES = 16         # cmd_vel: truncated (128 bits) to keep frame_id short
-CMD_TAG_SEP = '#'
 NO_TAG = b'\x00' * TAG_BYTES
 PBEST, STATUS = b'pbest', b'status'      # signature labels
-_TWO_D = struct.Struct('<dd')
 
 
 def load_own(path: str, owner: str, auth_on: bool = True) -> Optional[Keyring]:
@@ -161,24 +153,3 @@ def status_verifier(ring: Keyring, robots, max_ahead: int,
                     clock: Callable[[], int] = time.time_ns) -> Verifier:
     """The verifier of these robots' status messages (their public keys from ``ring``)."""
     return Verifier({r: ring.public_key(r) for r in robots}, max_ahead, clock, STATUS, 'status')
-
-
-def _tag(key: bytes, data: bytes) -> bytes:
-    return hmac.digest(key, data, 'sha256')
-
-
-# ------------------------------------------------------------------ cmd_vel
-def command_tag(key: bytes, stamp: bytes, linear: float, angular: float) -> str:
-    """Hex tag of one wheel command (``stamp``: sec + nanosec as 8 little-endian bytes)."""
-    return _tag(key, bytes(stamp) + _TWO_D.pack(linear, angular))[:CMD_TAG_BYTES].hex()
-
-
-def command_ok(key: bytes, frame: str | bytes, stamp: bytes, linear: float,
-               angular: float) -> bool:
-    """True if ``frame`` (header.frame_id) carries the right tag for this command."""
-    if isinstance(frame, (bytes, bytearray, memoryview)):
-        frame = bytes(frame).decode('ascii', 'replace')
-    _, sep, tag = frame.rpartition(CMD_TAG_SEP)
-    if not sep or len(tag) != 2 * CMD_TAG_BYTES:
-        return False
-    return hmac.compare_digest(tag, command_tag(key, stamp, linear, angular))

@@ -80,6 +80,7 @@ class Keys:
     signer: Optional[auth.Signer]             # its /swarm/pbest signer (Ed25519)
     verifier: Optional[auth.Verifier]         # the other robots' /swarm/pbest (public keys)
     status_signer: Optional[auth.Signer] = None
+    track: Optional[bytes] = None             # its track key (the poses' tag for it)
 
 
 def robot_index(index: int, robots: int, namespace: str) -> int:
@@ -133,12 +134,13 @@ def keys(exp: dict[str, Any], keys_file: str, robot: str) -> Keys:
     try:
         ring = auth.load_own(keys_file, robot)
         auth.need(ring, links=(robot,), public=others, signing=True)
+        track = ring.track(robot)
     except auth.KeysError as exc:
         raise ConfigError(str(exc)) from None
     ahead = auth.max_ahead_ns(exp['max_clock_skew_s'])
     return Keys(ring.link(robot), auth.Signer(ring.signing_key(), auth.PBEST),
                 auth.Verifier({r: ring.public_key(r) for r in others}, ahead),
-                auth.Signer(ring.signing_key(), auth.STATUS))
+                auth.Signer(ring.signing_key(), auth.STATUS), track)
 
 
 class RobotFiles:

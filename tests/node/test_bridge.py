@@ -261,7 +261,7 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
     forged, unsigned and out-of-range commands are dropped and counted on /bridge/status."""
     from geometry_msgs.msg import TwistStamped
 
-    from swarm_pso_node import auth, keyring
+    from swarm_pso_node import keyring, links
     from swarm_pso_node.ros.qos import COMMAND_QOS
     rings = keyring.generate(2)
     paths = keyring.write_all(tmp_path, rings)
@@ -281,7 +281,8 @@ def test_commands_only_from_the_robots_own_learner(start, observer: Observer,
         cmd = TwistStamped()
         cmd.header.stamp = st
         cmd.twist.linear.x = linear
-        tag = auth.command_tag(key, stamp, linear, 0.0) if key else '0' * 32
+        session = bytes(observer.proximity[0][-1].session)     # the current one
+        tag = links.command_tag(key, session, stamp, linear, 0.0) if key else '0' * 32
         cmd.header.frame_id = f'robot_0/base_link#{tag}'
         forger.publish(cmd)
 
@@ -521,3 +522,120 @@ def test_the_launchers_params_file_configures_the_bridge(start, tmp_path: Path) 
     assert proc.proc.wait(timeout=90) == 0, proc.output()
     assert 'arena 1.5 m' in proc.output() and 'seed 7' in proc.output(), proc.output()
     assert summary_of(proc)['step'] == 3
+
+
+def test_old_commands_neither_revive_nor_count_and_an_outsider_hides_no_departure(
+        start, observer: Observer, tmp_path: Path) -> None:
+    """Issue 21: a dead robot came back to life on any valid old command (the bridge
+    then waited for it at every step), commands of an earlier session verified again,
+    and an outside publisher on /robot_k/cmd_vel hid a learner's departure. Now: an
+    authentic command of this session for an old step is counted (replayed_commands) and
+    revives nobody; one of another session is unauthenticated; and a learner that leaves
+    is seen to leave although an outsider keeps publishing on its topic."""
+    from geometry_msgs.msg import TwistStamped
+
+    from swarm_pso_node import keyring, links
+    from swarm_pso_node.ros.qos import COMMAND_QOS
+    rings = keyring.generate(3)
+    paths = keyring.write_all(tmp_path, rings)
+    keys = rings['bridge'].links
+    keys_file = paths['bridge']
+    bridge, responder = start
+    responder(0, f"keys_file:={paths['robot_0']}")
+    leaver = responder(2, f"keys_file:={paths['robot_2']}")
+    # Long timeouts: a robot revived by an old command would stall each step for 60 s.
+    proc = bridge('robots:=3', 'bridge.startup_timeout:=8.0', 'bridge.step_timeout:=60.0',
+                  'bridge.max_misses:=100', 'auth:=true', f'keys_file:={keys_file}')
+    proc.wait_for_output(r'start: 2/3 robot\(s\) live', timeout=120)
+    assert observer.spin_until(lambda: len(observer.proximity[1]) >= 3, 60)
+    forger = observer.node.create_publisher(TwistStamped, '/robot_1/cmd_vel', COMMAND_QOS)
+    outsider = observer.node.create_publisher(TwistStamped, '/robot_2/cmd_vel', COMMAND_QOS)
+    assert observer.spin_until(lambda: observer.node.count_subscribers('/robot_1/cmd_vel') > 0
+                               and observer.node.count_publishers('/robot_2/cmd_vel') >= 2)
+    old = observer.proximity[1][0]            # robot_1's (silent learner's) first reading
+    session = bytes(old.session)
+    stamp = struct.pack('<iI', old.header.stamp.sec, old.header.stamp.nanosec)
+
+    def command(sess: bytes) -> TwistStamped:
+        cmd = TwistStamped()
+        cmd.header.stamp = old.header.stamp
+        cmd.twist.linear.x = 0.05
+        cmd.header.frame_id = ('robot_1/base_link#'
+                               + links.command_tag(keys['robot_1'], sess, stamp, 0.05, 0.0))
+        return cmd
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step > old.step + 2)
+    for _ in range(5):
+        forger.publish(command(session))                    # authentic, an old step
+        forger.publish(command(keyring.new_session()))      # another session
+        observer.spin_for(0.1)
+
+    def counted() -> bool:
+        s = observer.latest_status()
+        return s is not None and s.replayed_commands >= 5 and s.unauthenticated_commands >= 5
+    assert observer.spin_until(counted, 30), observer.latest_status()
+    s = observer.latest_status()
+    assert list(s.stale_robots) == ['robot_1'] and s.timeouts == 0
+    before = observer.proximity[0][-1].step
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 30)
+
+    # robot_2's learner leaves while an outsider's publisher stays on its topic.
+    outsider.publish(TwistStamped())
+    leaver.send_signal(signal.SIGINT)
+    leaver.proc.wait(timeout=30)
+    proc.wait_for_output(r"\['robot_2'\]: learner left", timeout=30)
+    assert observer.node.count_publishers('/robot_2/cmd_vel') >= 1
+    before = observer.proximity[0][-1].step
+    assert observer.spin_until(lambda: observer.proximity[0][-1].step >= before + 20, 30)
+    proc.send_signal(signal.SIGINT)
+    assert proc.proc.wait(timeout=30) == 0, proc.output()
+    summary = summary_of(proc)
+    assert summary['replayed_commands'] >= 5 and summary['timeouts'] == 0
+    assert summary['departed'] >= 1
+
+
+def test_commands_captured_before_a_restart_do_not_verify_after_it(
+        start, observer: Observer, tmp_path: Path) -> None:
+    """Issue 21: after --resume the bridge started again at stamp 0 with the same keys, so
+    commands captured in the first session verified again (a replay won ~80 of 307
+    steps). The restarted bridge (same keys file, same seed, as on --resume) draws a new
+    session: every captured command is unauthenticated, none revives the robot."""
+    from geometry_msgs.msg import TwistStamped
+
+    from swarm_pso_node import keyring
+    from swarm_pso_node.ros.qos import COMMAND_QOS
+    paths = keyring.write_all(tmp_path, keyring.generate(1))
+    keys_file = paths['bridge']
+    captured: list[bytes] = []
+    observer.node.create_subscription(TwistStamped, '/robot_0/cmd_vel', captured.append,
+                                      COMMAND_QOS, raw=True)
+    bridge, responder = start
+    robot = responder(0, f"keys_file:={paths['robot_0']}")
+    params = ('robots:=1', 'bridge.step_timeout:=0.3', 'bridge.max_misses:=2', 'auth:=true',
+              f'keys_file:={keys_file}', 'seed:=5')
+    first = bridge(*params, 'bridge.startup_timeout:=90.0', name='bridge_first')
+    first.wait_for_output(r'start: 1/1 robot\(s\) live', timeout=90)
+    assert observer.spin_until(lambda: len(captured) >= 30 and observer.proximity[0], 60)
+    session = bytes(observer.proximity[0][-1].session)
+    first.send_signal(signal.SIGINT)
+    assert first.proc.wait(timeout=30) == 0, first.output()
+    robot.send_signal(signal.SIGINT)
+    robot.proc.wait(timeout=30)
+    replay = list(captured)
+
+    observer.proximity[0].clear()
+    second = bridge(*params, 'bridge.startup_timeout:=3.0', name='bridge_second')
+    second.wait_for_output(r'start: 0/1 robot\(s\) live', timeout=90)
+    assert observer.spin_until(lambda: observer.proximity[0], 30)
+    assert bytes(observer.proximity[0][-1].session) != session
+    forger = observer.node.create_publisher(TwistStamped, '/robot_0/cmd_vel', COMMAND_QOS)
+    assert observer.spin_until(lambda: observer.node.count_subscribers('/robot_0/cmd_vel') > 0)
+    for data in replay:                   # the first session's commands, stamps from 0
+        forger.publish(data)
+        observer.spin_for(0.02)
+
+    def counted() -> bool:
+        s = observer.latest_status()
+        return s is not None and s.unauthenticated_commands >= len(replay)
+    assert observer.spin_until(counted, 30), (observer.latest_status(), len(replay))
+    s = observer.latest_status()
+    assert s.replayed_commands == 0 and list(s.stale_robots) == ['robot_0']

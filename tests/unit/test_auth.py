@@ -4,7 +4,6 @@ ROS-free: messages here are plain byte strings."""
 from __future__ import annotations
 
 import os
-import struct
 
 import pytest
 
@@ -135,21 +134,6 @@ def test_sequence_numbers_grow_across_signers_of_one_robot(rings):
     assert seqs == sorted(set(seqs))
     restarted = auth.Signer(key)        # a restarted learner: never taken for a replay
     assert restarted.next_seq() > seqs[-1]
-
-
-def test_command_tags_bind_key_stamp_and_twist(rings):
-    k0, k1 = rings['robot_0'].link('robot_0'), rings['robot_1'].link('robot_1')
-    stamp = struct.pack('<iI', 12, 128_000_000)
-    tag = auth.command_tag(k0, stamp, 0.1, -0.5)
-    frame = f'robot_0/base_link{auth.CMD_TAG_SEP}{tag}'
-    assert auth.command_ok(k0, frame, stamp, 0.1, -0.5)
-    assert auth.command_ok(k0, frame.encode(), stamp, 0.1, -0.5)
-    assert not auth.command_ok(k1, frame, stamp, 0.1, -0.5)     # other key
-    assert not auth.command_ok(k0, frame, stamp, 0.1, 1e308)    # other twist
-    other = struct.pack('<iI', 12, 256_000_000)
-    assert not auth.command_ok(k0, frame, other, 0.1, -0.5)     # other step
-    assert not auth.command_ok(k0, 'robot_0/base_link', stamp, 0.1, -0.5)
-    assert not auth.command_ok(k0, frame[:-1], stamp, 0.1, -0.5)
 
 
 def test_max_clock_skew_is_one_validated_experiment_key():
