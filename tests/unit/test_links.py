@@ -98,11 +98,11 @@ def test_an_outside_publisher_does_not_hide_a_departure() -> None:
     assert watch.look([b'outsider'])
 
 
-def test_link_keys_come_from_keys_txt_or_a_key_file() -> None:
-    assert links.link_key({'robot_1': KEY}, 'robot_1') == KEY
+def test_a_learner_and_its_bridge_share_the_link_and_the_tracker_the_track_key() -> None:
     rings = keyring.generate(2)
-    assert links.link_key(rings['robot_1'], 'robot_1') == rings['bridge'].link('robot_1')
-    assert links.track_key(rings['robot_1'], 'robot_1') == rings['tracker'].track('robot_1')
+    assert rings['robot_1'].link('robot_1') == rings['bridge'].link('robot_1')
+    assert rings['robot_1'].track('robot_1') == rings['tracker'].track('robot_1')
+    assert rings['robot_1'].link('robot_1') != rings['robot_1'].track('robot_1')
 
 
 def test_the_cached_macs_are_keyrings() -> None:
