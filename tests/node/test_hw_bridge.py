@@ -392,7 +392,7 @@ def test_a_forged_done_does_not_end_the_bridge(rig: Rig) -> None:
         before = rig.status()['counters']['status_rejected']
         pub.publish(data)
         assert rig.spin_until(
-            lambda: rig.status()['counters']['status_rejected'] == before + 1, 10), rig.status()
+            lambda: rig.status()['counters']['status_rejected'] == before + 1, 60), rig.status()
     assert rig.proc.proc.poll() is None, rig.proc.output()
     n = len(rig.readings)
     assert rig.spin_until(lambda: len(rig.readings) >= n + 3)

@@ -573,8 +573,9 @@ def test_untagged_and_forged_poses_are_dropped_and_counted(learner, rclpy_contex
 
     from swarm_pso_node.ros.qos import TRACKING_QOS
     node, thread, out = learner
-    keys = keyring.load(keyring.path_for(out, 'bridge'), 'bridge').links
-    probe = FakeBridge(rclpy_context, keys['robot_0'])
+    ring = keyring.load(keyring.path_for(out, 'bridge'), 'bridge')
+    keys = ring.tracks                                   # the poses' keys
+    probe = FakeBridge(rclpy_context, ring.links['robot_0'])
     pub = probe.node.create_publisher(TrackedPoses, '/tracking/poses', TRACKING_QOS)
     assert probe.spin_until(lambda: pub.get_subscription_count() > 0)
     session = keyring.new_session()
