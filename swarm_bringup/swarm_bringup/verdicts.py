@@ -31,7 +31,8 @@ Rules (docs/reproduction/README.md, "How verdicts are computed"):
 * ``spread``: the standard deviation of a vs b (``expect: greater`` / ``less``), by the
   Brown-Forsythe test (Levene's around the median), e.g. "GWO is more stable";
 * ``drop``: a published relative drop 1 - mean(a) / mean(b) (e.g. "24 %") equivalent to
-  ours within ``margin`` (delta-method standard error, two one-sided z-tests).
+  ours within ``margin`` (delta-method standard error, two one-sided t-tests with
+  Welch-Satterthwaite degrees of freedom).
 * Quick runs (``--quick``) are never conclusive: their verdict says so and keeps what the
   numbers would give in ``would_be``.
 """
@@ -399,10 +400,14 @@ def measure(claim: dict[str, Any], select: Select, metric: str) -> dict[str, Any
         if few(a, b) or b.mean() == 0:
             return {**row, 'ours': row['why']}
         r = float(a.mean() / b.mean())
-        se = abs(r) * math.sqrt(a.var(ddof=1) / a.size / a.mean() ** 2
-                                + b.var(ddof=1) / b.size / b.mean() ** 2)
+        parts = [r * r * x.var(ddof=1) / x.size / x.mean() ** 2 for x in (a, b)]
+        se = math.sqrt(sum(parts))
         drop = 1.0 - r
-        z = stats.norm
+        # Student's t with Welch-Satterthwaite degrees of freedom over the two parts of the
+        # delta-method variance: a normal z would be anti-conservative with a few runs
+        df = (sum(parts) ** 2 / sum(v * v / (x.size - 1) for v, x in zip(parts, (a, b)))
+              if se > 0 else math.inf)
+        z = stats.t(df)
         support = max(z.sf((drop - (published - m)) / se), z.cdf((drop - (published + m)) / se))
         contra = min(z.sf((drop - (published + m)) / se), z.cdf((drop - (published - m)) / se))
         room = m - abs(drop - published)

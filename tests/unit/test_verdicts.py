@@ -184,6 +184,24 @@ def test_spread_and_drop_claims() -> None:
     assert evaluate(drop, small)['verdict'].startswith('inconclusive (~')
 
 
+def test_drop_is_judged_by_t_with_welch_satterthwaite_df() -> None:
+    # Hand computation of the delta-method drop test on 3 + 3 runs: with so few runs a
+    # normal z would give a far smaller p-value than Student's t on the pooled df.
+    a, b = np.array([0.40, 0.46, 0.43]), np.array([0.60, 0.55, 0.62])
+    results = runs({'v': 'limited'}, a) + runs({'v': 'full'}, b)
+    row = evaluate({'kind': 'drop', 'a': {'v': 'limited'}, 'b': {'v': 'full'},
+                    'published': 0.17, 'margin': 0.05}, results)
+    r = a.mean() / b.mean()
+    va, vb = (r * r * x.var(ddof=1) / x.size / x.mean() ** 2 for x in (a, b))
+    se, df = np.sqrt(va + vb), (va + vb) ** 2 / (va ** 2 / 2 + vb ** 2 / 2)
+    drop = 1 - r
+    assert row['drop'] == pytest.approx(drop)
+    support = max(stats.t.sf((drop - 0.12) / se, df), stats.t.cdf((drop - 0.22) / se, df))
+    contra = min(stats.t.sf((drop - 0.22) / se, df), stats.t.cdf((drop - 0.12) / se, df))
+    assert row['support'] == pytest.approx(support) and row['contra'] == pytest.approx(contra)
+    assert contra > stats.norm.sf((drop - 0.22) / se)                # t is the wider tail
+
+
 def test_bad_claims_are_one_line_errors_before_any_run() -> None:
     for claim, message in (({'kind': 'vibes'}, 'unknown kind'),
                            ({'kind': 'compare', 'a': {}, 'b': {}}, 'needs expect'),
