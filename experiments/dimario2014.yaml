@@ -6,9 +6,9 @@
 # best solution (40 runs of 20 s, in PyBullet). The paper's Fig. 6 claims are from
 # section 4.4; its numbers are only in the figure, so the claims are the significance
 # statements of the text, by the paper's test (Mann-Whitney U, 5 %, Sec. 4.3); "no
-# significant difference" by TOST within a margin of 0.03 (ours). Fig. 9's full-time
-# arm (Table I) is not run here (about 6 CPU minutes per run), so its drops (17 %, 17 %,
-# 14 %, 9 %) have no row yet.
+# significant difference" by TOST within a margin of 0.03 (ours). Fig. 9 (limited-time
+# vs the full-time arm of Table I, its drops of 17 %, 17 %, 14 %, 9 %) is
+# experiments/dimario2014_fig9.yaml.
 name: dimario2014
 paper: Di Mario & Martinoli 2014, Fig. 6 (section 4.4) at Table II scale
 description: >-
