@@ -405,11 +405,14 @@ def measure(claim: dict[str, Any], select: Select, metric: str) -> dict[str, Any
         drop = 1.0 - r
         # Student's t with Welch-Satterthwaite degrees of freedom over the two parts of the
         # delta-method variance: a normal z would be anti-conservative with a few runs
-        df = (sum(parts) ** 2 / sum(v * v / (x.size - 1) for v, x in zip(parts, (a, b)))
-              if se > 0 else math.inf)
-        z = stats.t(df)
-        support = max(z.sf((drop - (published - m)) / se), z.cdf((drop - (published + m)) / se))
-        contra = min(z.sf((drop - (published + m)) / se), z.cdf((drop - (published - m)) / se))
+        if se > 0:
+            df = sum(parts) ** 2 / sum(v * v / (x.size - 1) for v, x in zip(parts, (a, b)))
+            z = stats.t(df)
+            support = max(z.sf((drop - (published - m)) / se), z.cdf((drop - (published + m)) / se))
+            contra = min(z.sf((drop - (published + m)) / se), z.cdf((drop - (published - m)) / se))
+        else:                       # no spread at all: the drop is exact
+            inside = abs(drop - published) < m
+            support, contra = (0.0, 1.0) if inside else (1.0, 0.0)
         room = m - abs(drop - published)
         n0 = min(a.size, b.size)
         row.update(ours=f'{drop:.1%} (SE {se:.1%}; {name_a} {a.mean():.3f}, {name_b} {b.mean():.3f}, '

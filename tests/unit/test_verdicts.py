@@ -200,6 +200,10 @@ def test_drop_is_judged_by_t_with_welch_satterthwaite_df() -> None:
     contra = min(stats.t.sf((drop - 0.22) / se, df), stats.t.cdf((drop - 0.12) / se, df))
     assert row['support'] == pytest.approx(support) and row['contra'] == pytest.approx(contra)
     assert contra > stats.norm.sf((drop - 0.22) / se)                # t is the wider tail
+    exact = runs({'v': 'limited'}, [0.4] * 3) + runs({'v': 'full'}, [0.5] * 3)   # no spread
+    claim = {'kind': 'drop', 'a': {'v': 'limited'}, 'b': {'v': 'full'}, 'margin': 0.05}
+    assert evaluate({**claim, 'published': 0.2}, exact)['verdict'] == 'reproduced'
+    assert evaluate({**claim, 'published': 0.5}, exact)['verdict'] == 'contradicted'
 
 
 def test_bad_claims_are_one_line_errors_before_any_run() -> None:
