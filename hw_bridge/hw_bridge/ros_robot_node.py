@@ -4,7 +4,7 @@ Run one per robot, in the robot's learner namespace, naming the driver's preset 
 namespace::
 
     ros_robot --ros-args -r __ns:=/robot_0 -p driver:=epuck_ros2 -p namespace:=/epuck0 \\
-        -p keys_file:=RUN/keys.txt
+        -p keys_file:=RUN/keys/bridge_robot_0.keys
 
 Learner side: the same topics, parameters and authentication as the serial hw_bridge
 (``learner_side.py``): publishes ``proximity`` once per ``control_period`` (activations in
@@ -59,8 +59,8 @@ from swarm_pso_node.ros.qos import COMMAND_QOS, SENSOR_QOS, STATUS_QOS
 from swarm_pso_node.ros import qos
 
 from . import ros_driver as rd
-from .learner_side import (ConfigError, LearnerWatch, accept_command, declare_common,
-                           declare_learner_timeout, proximity, robot_key, robot_name, string)
+from .learner_side import (ConfigError, LearnerWatch, Link, declare_common,
+                           declare_learner_timeout, robot_keys, robot_name, string)
 from .pose_adapter_node import yaw_from_quaternion
 from .protocol import CalibrationError
 
@@ -159,13 +159,17 @@ class RosRobot(Node):
         if self.startup_timeout_s <= 0:
             raise ConfigError('startup_timeout_s must be > 0')
         self.robot = robot_name(self, common['robot_name'])
-        self.learner = LearnerWatch(self, self.robot, declare_learner_timeout(self))
-        self.key = robot_key(bool(common['auth']), str(common['keys_file']).strip(),
-                             self.robot)
+        self.key, status_check = robot_keys(bool(common['auth']),
+                                            str(common['keys_file']).strip(), self.robot,
+                                            float(common['max_clock_skew_s']))
+        self.link_side = Link(self.robot, self.key)             # session drawn per start
 
-        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0,
+        self.counters = dict(published=0, rejected_cmds=0, unauthenticated_cmds=0, replayed_cmds=0,
                              invalid_readings=0, frame_mismatches=0, stale_readings=0,
                              watchdog_stops=0)
+        self.learner = LearnerWatch(self, self.robot, declare_learner_timeout(self),
+                                    status_check, self.counters)
+        self.learner.link = self.link_side      # liveness by accepted commands
         self.last_error = ''
         self._warned: set[str] = set()
         self.step = 0
@@ -310,7 +314,7 @@ class RosRobot(Node):
 
     # ----- learner side --------------------------------------------------------------
     def _on_cmd(self, msg: TwistStamped) -> None:
-        twist = accept_command(msg, self.profile, self.key, self.counters)
+        twist = self.link_side.accept(msg, self.profile, self.counters)
         if twist is None:
             return
         now = time.monotonic()
@@ -324,9 +328,9 @@ class RosRobot(Node):
         values = self.readings.snapshot(now, self.stale_s)
         if values is not None:
             self.watchdog.reading(now)
-            self.pub.publish(proximity(self.robot, self.step,
-                                       rd.activations(self.calibration, values),
-                                       time.time_ns()))
+            self.pub.publish(self.link_side.reading(self.step,
+                                                    rd.activations(self.calibration, values),
+                                                    time.time_ns()))
             self.step += 1
             self.counters['published'] += 1
         elif self._was_fresh:

@@ -8,8 +8,10 @@ compose files (``prepare``), the chaos suite's multi-host runs and by hand (``co
     python -m swarm_bringup.run inprocess|batch DIR
 
 It only writes and reads files (it never imports rclpy). ``prepare`` writes the run's
-per-robot keys (``keys.txt``, kept when present so that a resumed node keeps its key)
-for the ros engine with ``auth`` on.
+key files for the ros engine with ``auth`` on: one per process, ``keys/<owner>.keys``
+(swarm_pso_node/keyring.py: a learner's holds its own keys and the others' public keys
+only), kept when present so that a resumed node keeps its keys, all made anew when robots
+were added.
 """
 from __future__ import annotations
 
@@ -21,7 +23,7 @@ from typing import Any, Callable
 
 import yaml
 
-from swarm_pso_node import auth
+from swarm_pso_node import keyring
 from swarm_pso_node.learning import experiment, plugins
 from swarm_pso_node.learning.results import (CheckpointError, atomic_write_text, read_records,
                                              records_complete)
@@ -75,13 +77,16 @@ def write(exp: dict[str, Any], out: Path, engine: str = 'ros',
     learner['optimiser'] = exp['optimiser']
     learner['faults'] = exp['faults']
     learner['output_dir'] = str(out.resolve())
-    keys_file = _keys(out, exp) if engine == 'ros' else ''
+    keys = _keys(out, exp) if engine == 'ros' else {}
     learner['auth'] = exp['auth']
-    learner['keys_file'] = keys_file
+    learner['max_clock_skew_s'] = exp['max_clock_skew_s']
+    # No keys_file here: every learner reads this file, so each gets ITS key file on its
+    # command line (bringup.learner).
     _write_params(params / 'learner.yaml', '/**', _flatten(learner))
     # The bridge takes its experiment keys under their own names (unset ones left out).
     bridge = bridge_params.params_from_experiment(
-        exp, publish_rab=plugins.needs_range_and_bearing(exp['learning']['task']), keys_file=keys_file)
+        exp, publish_rab=plugins.needs_range_and_bearing(exp['learning']['task']),
+        keys_file=keys.get('bridge', ''))
     _write_params(params / 'bridge.yaml', '/sim_bridge', bridge)
     if resume and Path(resume).resolve() != out.resolve():
         _copy_run_state(Path(resume), out, exp['robots'])
@@ -89,7 +94,9 @@ def write(exp: dict[str, Any], out: Path, engine: str = 'ros',
             'ITERATIONS': exp['learning']['iterations'], 'DIMENSION': cfg.dimension,
             'PARTICLES': cfg.optimiser.particles_total,
             'ALGORITHM': exp['optimiser']['algorithm'],
-            'AUTH': 'true' if exp['auth'] else 'false', 'KEYS_FILE': keys_file}
+            'AUTH': 'true' if exp['auth'] else 'false',
+            'KEYS_DIR': str(keyring.keys_dir(out).resolve()) if keys else '',
+            'OPERATOR_KEYS': keys.get('operator', '')}
 
 
 def prepare(args: argparse.Namespace) -> int:
@@ -101,21 +108,27 @@ def prepare(args: argparse.Namespace) -> int:
     return 0
 
 
-def _keys(out: Path, exp: dict[str, Any]) -> str:
-    """The run's keys file (made now if missing); '' when auth is off."""
+def _keys(out: Path, exp: dict[str, Any]) -> dict[str, str]:
+    """The run's key files, owner -> path ({} when auth is off): kept when every owner of
+    these robots has a usable file (a resumed node keeps its keys), all made anew when
+    robots were added or a file is missing (a new robot's public key must reach every
+    other file). ValueError (one line) for an unusable existing file."""
     if not exp['auth']:
-        return ''
-    path = out / 'keys.txt'
-    if path.is_file():
+        return {}
+    # A run folder of an older version: its keys.txt held every key; nobody reads it now.
+    (out / 'keys.txt').unlink(missing_ok=True)
+    owners = keyring.owners(exp['robots'])
+    paths = {o: keyring.path_for(out, o) for o in owners}
+    if all(p.is_file() for p in paths.values()):
         try:
-            auth.load_keys_file(path, exp['robots'])
-            return str(path.resolve())
-        except auth.KeysError as exc:
-            if 'no key for' not in str(exc):
-                raise ValueError(str(exc)) from None
-    # New, or more robots than before: every robot gets a (new) key.
-    auth.write_keys_file(path, auth.generate_keys(exp['robots']))
-    return str(path.resolve())
+            rings = {o: keyring.load(p, o) for o, p in paths.items()}
+        except keyring.KeysError as exc:
+            raise ValueError(str(exc)) from None
+        if set(rings['bridge'].links) == set(keyring.robot_names(exp['robots'])):
+            return {o: str(p.resolve()) for o, p in paths.items()}
+    # New, or other robots than before: every process gets new keys.
+    written = keyring.write_all(out, keyring.generate(exp['robots']))
+    return {o: str(p.resolve()) for o, p in written.items()}
 
 
 def _copy_run_state(src: Path, out: Path, robots: int) -> None:
@@ -283,7 +296,8 @@ def collect_run(out: Path, wall: float = float('nan'), exit_codes: Path | None =
     if bridge is not None:
         extra['bridge'] = {k: bridge.get(k) for k in ('steps', 'timeouts', 'invalid_commands',
                                                        'unauthenticated_commands',
-                                                       'departed', 'rtf')}
+                                                       'status_rejected', 'departed', 'rtf',
+                                                       'control_refused', 'replayed_commands')}
     summary = collect(out, robots_failed=failed, wall_time_s=wall,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])), extra=extra)
     print_summary(summary, out)
@@ -306,6 +320,18 @@ def collect_cmd(args: argparse.Namespace) -> int:
                                  args.incomplete))
 
 
+def _counted(best: dict[str, Any]) -> str:
+    """What the in-run best counts (own or confirmed estimates), for the summary line."""
+    how = best.get('counted')
+    if how is None:
+        return 'own and confirmed estimates'
+    text = f"{how}, {best.get('robot')}"
+    claimed = (best.get('claimed') or {}).get('estimate')
+    if claimed is not None and claimed == claimed and claimed > best['estimate']:
+        text += f"; unconfirmed claim {claimed:.3f} not counted"
+    return text
+
+
 def print_summary(summary: dict[str, Any], out: Path) -> None:
     fe = summary['final_evaluation']
     rtf = summary['real_time_factor']
@@ -320,7 +346,12 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
                if sel['by'] == 'retest' else 'chosen by its estimate')
         print(f"final test of the selected controller ({how}): {fe['runs']} runs of "
               f"{fe['eval_s']:g} s, fitness {fe['mean']:.3f}{std}; in-run best estimate "
-              f"{summary['in_run_best']['estimate']:.3f}")
+              f"{summary['in_run_best']['estimate']:.3f} ({_counted(summary['in_run_best'])})")
+        for c in fe.get('choices', [])[1:]:
+            # The robots disagreed on the choice: the others' tests, never averaged in.
+            print(f"  robots disagreed: {', '.join(c['robots'])} tested another controller: "
+                  f"{c['runs']} runs, fitness "
+                  + (f"{c['mean']:.3f}" if c['mean'] is not None else 'none'))
     fb = summary.get('final_evaluation_batch')
     if fb:
         print(f"  (final test in {fe.get('physics', 'pybullet')}; the batch engine's own: "
@@ -339,9 +370,12 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     rejected = sum(r.get('messages_rejected', 0) for r in per_robot)
     kinds = {k: sum(r.get(k, 0) for r in per_robot) for k in (
         'pbest_rejected', 'pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed',
+        'pbest_ahead',
         'readings_rejected', 'poses_rejected', 'own_name_rejected')}
     bridge = summary.get('bridge') or {}
-    cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands')}
+    cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands',
+                                            'status_rejected', 'replayed_commands',
+                                            'control_refused')}
     if rejected or flood or any(cmds.values()):
         detail = ', '.join(f'{v} {k}' for k, v in kinds.items() if v)
         print(f'rejected inputs: {rejected}' + (f' ({detail})' if detail else '')
@@ -352,30 +386,56 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
 
 
 
-def _progress_printer(exp: dict[str, Any], start: float) -> Callable[[dict], None]:
-    """A record sink that prints the progress line once every robot reported an iteration."""
+def _progress_printer(exp: dict[str, Any], start: float, feed: Any = None
+                      ) -> Callable[[dict], None]:
+    """A record sink that prints the progress line once every robot reported an iteration
+    (and with a live view, ``live.EngineFeed``: feeds it the record and the line)."""
     from swarm_pso_node.learning.results import iteration_table
     n, iterations = exp['robots'], exp['learning']['iterations']
     seen: dict[int, list[dict]] = {}
 
     def on_iteration(record: dict) -> None:
+        if feed is not None:
+            feed.on_record(record)
         rows = seen.setdefault(record['iteration'], [])
         rows.append(record)
         if len(rows) == n:
             row = iteration_table({r['robot']: [r] for r in rows})[0]
-            print(progress_line(row, iterations, time.monotonic() - start, n, n), flush=True)
+            line = progress_line(row, iterations, time.monotonic() - start, n, n)
+            print(line, flush=True)
+            if feed is not None:
+                feed.say(line)
     return on_iteration
+
+
+def _live_feed(args: argparse.Namespace, out: Path) -> Any:
+    """--live PORT: the live view of this process's engine (``live.EngineFeed``), or None."""
+    if getattr(args, 'live', None) is None:
+        return None
+    from .live import EngineFeed, LiveError, view_for_run
+    try:
+        view = view_for_run(out, port=args.live, host=args.live_host)
+    except LiveError as exc:
+        raise ValueError(str(exc)) from None
+    print(f'live view: ws://{args.live_host}:{view.port} (Foxglove: open connection, layout '
+          'viz/foxglove_layout.json)', flush=True)
+    return EngineFeed(view)
 
 
 def inprocess(args: argparse.Namespace) -> int:
     from sim_bridge.inprocess import run_in_process
     out = Path(args.dir)
     exp = read_run(out)
+    feed = _live_feed(args, out)
     start = time.monotonic()
     try:
-        run_in_process(exp, out, _progress_printer(exp, start), resume=args.resume)
+        run_in_process(exp, out, _progress_printer(exp, start, feed), resume=args.resume,
+                       on_step=feed.in_process_step if feed is not None else None)
     except CheckpointError as exc:
         raise ValueError(f'cannot resume: {exc}') from None
+    finally:
+        if feed is not None:
+            feed.view.close()
     summary = collect(out, wall_time_s=time.monotonic() - start,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])))
     print_summary(summary, out)
@@ -388,11 +448,18 @@ def batch(args: argparse.Namespace) -> int:
     out = Path(args.dir)
     exp = read_run(out)
     check_supported(exp)
+    feed = _live_feed(args, out)
     start = time.monotonic()
-    printer = _progress_printer(exp, start)
+    printer = _progress_printer(exp, start, feed)
     for k in range(exp['robots']):            # a fresh run: no records of an earlier one
         (out / f'robot_{k}.jsonl').unlink(missing_ok=True)
-    run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=lambda _run, r: printer(r))
+    try:
+        run_batch([(exp, exp['seed'])], out_dirs=[out], on_iteration=lambda _run, r: printer(r),
+                  on_step=None if feed is None else
+                  feed.batch_step(0, exp['arena']['control_period']))
+    finally:
+        if feed is not None:
+            feed.view.close()
     summary = collect(out, wall_time_s=time.monotonic() - start,
                       profile=_profile_dict(load_profile(exp['arena']['profile'])))
     print_summary(summary, out)
@@ -428,6 +495,12 @@ def main(argv: list[str] | None = None) -> int:
     b = sub.add_parser('batch', help='run a prepared experiment with the batch engine')
     b.add_argument('dir')
     b.set_defaults(func=batch)
+    from .live import DEFAULT_HOST
+    for engine in (i, b):
+        engine.add_argument('--live', type=int, metavar='PORT',
+                            help='serve the run to Foxglove on ws://HOST:PORT (docs/live-view.md)')
+        engine.add_argument('--live-host', default=DEFAULT_HOST, metavar='HOST',
+                            help=f'listen address of --live ({DEFAULT_HOST})')
     args = ap.parse_args(argv)
     try:
         return args.func(args)

@@ -17,6 +17,8 @@ import signal
 import subprocess
 from pathlib import Path
 
+import pytest
+
 from test_run_swarm import (ROOT, _Pause, _finish, _gone, _kill_launchers,  # noqa: F401
                             _launch, _learner_pids, _records, _wait_for, _env)
 
@@ -68,6 +70,9 @@ class _Status:
         self.node.destroy_node()
 
 
+# Its waits add up to more than pytest.ini's 300 s under heavy load (a reference run, then
+# the faulted one with waits of 180 + 300 + 600 s): the timeout covers them.
+@pytest.mark.timeout(1500)
 def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     # The reference: the same run without the fault.
     ref = tmp_path / 'ref'
@@ -78,7 +83,7 @@ def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     out = tmp_path / 'run'
     proc = _launch(out, ros_env, *SETS)
     pids = _learner_pids(out)
-    pause = _Pause(rclpy_context)
+    pause = _Pause(rclpy_context, out)
     status = _Status(rclpy_context)
     again = None
     again_log = tmp_path / 'robot_1.restarted.log'
@@ -129,7 +134,11 @@ def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     assert summary['robots_failed'] == [], summary['robots_failed']
     assert [r['robot'] for r in summary['restarts']] == ['robot_1']
     ref_summary = json.loads((ref / 'summary.json').read_text())
-    assert summary['final_evaluation']['runs'] == ref_summary['final_evaluation']['runs']
+    # Every final-test run was done (should the robots disagree on the choice, the other
+    # choices' runs are reported apart: summary final_evaluation.choices).
+    fe = summary['final_evaluation']
+    done = fe['runs'] + sum(c['runs'] for c in fe.get('choices', [])[1:])
+    assert done == ref_summary['final_evaluation']['runs'], fe
     bridge = [ln for ln in (out / 'logs' / 'bridge.log').read_text().splitlines()
               if ln.startswith('{"event": "bridge_summary"')]
     assert json.loads(bridge[-1])['end'] == 'learners_done', bridge

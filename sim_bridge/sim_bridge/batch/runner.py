@@ -59,11 +59,17 @@ from .per_robot import PerRobotCycle
 from .world import ArenaSpec, BatchWorld
 
 __all__ = ['BatchResult', 'run_batch', 'check_supported', 'BATCH_SUBSTEPS', 'BACKENDS',
-           'backend_of']
+           'backend_of', 'TIMINGS']
 
 BACKENDS = ('numba', 'numpy')   # batch.backend: compiled (kernel.py) or the numpy reference
+# Wall seconds of this process's batches by part (the bench prints the breakdown): set-up
+# (worlds, agents), noise draws, stepping (the compiled kernel or the numpy loop), the
+# exchanges (share, absorb, neighbourhoods, diversity, records), the final records; the
+# rest of a batch's wall time is the per-evaluation Python (next_task, tell, phases).
+TIMINGS = {'setup': 0.0, 'noise': 0.0, 'stepping': 0.0, 'exchange': 0.0, 'final': 0.0}
 BATCH_SUBSTEPS = 1            # motion/contact substeps per control period (see world.py; the
                               # cross-check agrees as well with 1 as with 2)
+ON_STEP_CHUNK = 8             # with an on_step hook: compiled steps per call at most
 
 
 @dataclass
@@ -110,14 +116,15 @@ class _Run:
         self.period = period = exp['arena']['control_period']
         self.change = experiment.wheel_change_per_step(profile.max_acceleration,
                                                        profile.max_speed, period)
-        self.configs = [experiment.learner_config(exp, k, profile.n_sensors,
-                                                  max_wheel_change=self.change)
-                        for k in range(n)]
+        # One validated config per run: the robots' configs differ only in robot_index,
+        # which nothing here reads (the agents take their index apart), and it is frozen.
+        self.config = experiment.learner_config(exp, 0, profile.n_sensors,
+                                                max_wheel_change=self.change)
         self.agents = []
         self.cycle_rngs = []
         for k, seq in enumerate(robot_seeds(self.seed, n)):
             seq_agent, seq_cycle = seq.spawn(2)
-            self.agents.append(make_agent(self.configs[k].optimiser, k,
+            self.agents.append(make_agent(self.config.optimiser, k,
                                           np.random.default_rng(seq_agent)))
             self.cycle_rngs.append(np.random.default_rng(seq_cycle))
         self.randomise_steps = steps_for(learn['randomise_s'], period)
@@ -132,7 +139,7 @@ class _Run:
         self.transfer_at = exp['transfer']['iteration']
         self.transfer_done = False
         self.transfer_due = False           # the world is to change before the next evaluation
-        self.model = self.configs[0].optimiser.neighbourhood
+        self.model = self.config.optimiser.neighbourhood
         self.on_record = on_record
         self.records: list[list[dict]] = [[] for _ in range(n)]
         self.phase = 'learning'
@@ -142,7 +149,7 @@ class _Run:
         self.last_msgs: dict[int, ShareMessage] = {}
         self.steps = 0                      # control steps of simulated time so far
         self.fitness_measured = learn['fitness_sensing'] == 'measured'
-        self.dim = self.configs[0].optimiser.dim
+        self.dim = self.config.optimiser.dim
         # Final-pool selection (lecture W11), then the final test: as RobotLearner.
         self.pool: list = []
         self.pool_slots: list[list[int | None]] = [[] for _ in range(n)]
@@ -157,8 +164,10 @@ class _Run:
     def sim_time(self) -> float:
         return self.steps * self.period
 
-    def next_slot(self, positions: np.ndarray) -> tuple[int, list[tuple[int, np.ndarray]]]:
-        """(evaluation steps, [(robot, weights), ...]) to evaluate next; no robots: done."""
+    def next_slot(self, positions: Callable[[], np.ndarray]
+                  ) -> tuple[int, list[tuple[int, np.ndarray]]]:
+        """(evaluation steps, [(robot, weights), ...]) to evaluate next; no robots: done.
+        ``positions()``: the robots' (N, 2) positions now (asked for at an exchange only)."""
         while self.phase == 'learning':
             slot = []
             for k, agent in enumerate(self.agents):
@@ -203,14 +212,22 @@ class _Run:
                 self.final_batch[k].append(f)
                 self.final_left[k] -= 1
 
-    def _exchange(self, positions: np.ndarray) -> None:
+    def _exchange(self, positions: Callable[[], np.ndarray]) -> None:
+        t0 = wall_clock.perf_counter()
+        try:
+            self._exchange_now(positions)
+        finally:
+            TIMINGS['exchange'] += wall_clock.perf_counter() - t0
+
+    def _exchange_now(self, positions: Callable[[], np.ndarray]) -> None:
         self.steps += self.exchange_steps
+        positions = positions()
         msgs = {}
         for k, agent in enumerate(self.agents):
             msg = agent.share()
             msg.epoch = 0
             msgs[k] = self._lie(msg)
-        c0 = self.configs[0]
+        c0 = self.config
         diversity = pbest_diversity(msgs, self.dim)
         for k, agent in enumerate(self.agents):
             neighbours = robot_neighbours(self.model, k, positions, n_robots=self.n,
@@ -228,7 +245,7 @@ class _Run:
 
     def _lie(self, msg: ShareMessage, pool_result: bool = False) -> ShareMessage:
         """A liar's message (fault injection, learning/faults.py), as RobotLearner sends it."""
-        c = self.configs[msg.sender_index]
+        c = self.config
         if msg.sender_index not in c.liars:
             return msg
         return lie(msg, c.lie, set(c.liars), c.optimiser.particles_per_robot, pool_result)
@@ -325,17 +342,21 @@ def _arena_spec(exp: dict[str, Any], profile: RobotProfile) -> ArenaSpec:
                      heterogeneity=a['heterogeneity'], heterogeneity_sigma=a['heterogeneity_sigma'])
 
 
-def _run_group(runs: list, substeps: int) -> None:
+def _run_group(runs: list, substeps: int, on_step: Callable | None = None) -> None:
     """Advance runs of one shape (profile, robots, control period) together to the end.
 
     A run is a `_Run` (learning) or a `_TestRun` (fixed controllers): anything with
     ``exp``, the step counts, ``change``, ``cycle_rngs``, ``next_slot`` and ``end_slot``.
+    ``on_step(step, world, runs)``: after every step (compiled: every ON_STEP_CHUNK steps
+    at most; splitting the calls changes no result).
     """
+    t_setup = wall_clock.perf_counter()
     exps = [r.exp for r in runs]
     profile = load_profile(exps[0]['arena']['profile'])
     n, s = exps[0]['robots'], profile.n_sensors
     world = BatchWorld(profile, n, [_arena_spec(e, profile) for e in exps],
                        exps[0]['arena']['control_period'], substeps)
+    TIMINGS['setup'] += wall_clock.perf_counter() - t_setup
     kind, task = exps[0]['controller']['kind'], exps[0]['learning']['task']
     if plugins.uses_plugins(exps[0]):      # no vectorised form: the per-robot path
         cycle = PerRobotCycle(world.m, s, runs[0].change, kind, n_robots=n, task=task)
@@ -378,8 +399,7 @@ def _run_group(runs: list, substeps: int) -> None:
                 run.transfer_due = False
             if run.scatter:
                 world.place(i)
-            centres = world.pos[i * n:(i + 1) * n]
-            eval_steps, tasks = run.next_slot(np.column_stack([centres.real, centres.imag]))
+            eval_steps, tasks = run.next_slot(partial(_centres, world, i))
             slot_rows[i] = [i * n + k for k, _w in tasks]
             if not tasks:
                 event[i] = never
@@ -388,6 +408,7 @@ def _run_group(runs: list, substeps: int) -> None:
         if not starts:
             return
         items = [(i, length) for i, _t, length in starts]
+        t0 = wall_clock.perf_counter()
         if pool is not None and len(items) > 1:
             # One task per thread (a task per run costs more than its draw).
             list(pool.map(lambda part: [draw(item) for item in part],
@@ -395,6 +416,7 @@ def _run_group(runs: list, substeps: int) -> None:
         else:
             for item in items:
                 draw(item)
+        TIMINGS['noise'] += wall_clock.perf_counter() - t0
         rows, weights, wheels, at_once = [], [], [], []
         for i, tasks, length in starts:
             run = runs[i]
@@ -438,9 +460,16 @@ def _run_group(runs: list, substeps: int) -> None:
             from .kernel import CompiledStepper
             stepper = CompiledStepper(world, cycle, by_measured)
             while (next_event := int(event.min())) < never:
-                # All arenas to the next phase change in one compiled call.
-                stepper.advance(step, next_event - step, ir_noise, slip)
-                step = next_event
+                # All arenas to the next phase change in one compiled call (a hook: chunks).
+                t0 = wall_clock.perf_counter()
+                while step < next_event:
+                    k = next_event - step if on_step is None else min(ON_STEP_CHUNK,
+                                                                      next_event - step)
+                    stepper.advance(step, k, ir_noise, slip)
+                    step += k
+                    if on_step is not None:
+                        on_step(step, world, runs)
+                TIMINGS['stepping'] += wall_clock.perf_counter() - t0
                 phase(np.flatnonzero(event == step).tolist())
             return
         fitness_input = ('measured' if by_measured.all() else 'true' if not by_measured.any()
@@ -448,6 +477,7 @@ def _run_group(runs: list, substeps: int) -> None:
         # Rays parallel to a wall and rays missing a disc give inf/nan that minima discard.
         with np.errstate(divide='ignore', invalid='ignore'):
             while (next_event := int(event.min())) < never:
+                t0 = wall_clock.perf_counter()
                 while step < next_event:
                     at = step % ring
                     measured, true = world.sense(ir_noise[:, at].reshape(world.m, s))
@@ -457,10 +487,19 @@ def _run_group(runs: list, substeps: int) -> None:
                     rab = world.range_and_bearing() if task == 'aggregation' else (None, None)
                     world.step(cycle.step(measured, fit, *rab), slip[:, at].reshape(world.m, 2))
                     step += 1
+                    if on_step is not None:
+                        on_step(step, world, runs)
+                TIMINGS['stepping'] += wall_clock.perf_counter() - t0
                 phase(np.flatnonzero(event == step).tolist())
     finally:
         if pool is not None:
             pool.shutdown()
+
+
+def _centres(world: BatchWorld, i: int) -> np.ndarray:
+    """(N, 2) positions of arena i's robots."""
+    centres = world.pos[i * world.n:(i + 1) * world.n]
+    return np.column_stack([centres.real, centres.imag])
 
 
 def _noise_threads(compiled: bool) -> int:
@@ -474,7 +513,9 @@ def _noise_threads(compiled: bool) -> int:
 def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = 'pybullet',
               out_dirs: list[str | Path | None] | None = None, substeps: int = BATCH_SUBSTEPS,
               on_iteration: Callable[[int, dict], None] | None = None,
-              workers: int = 1, threads: int | None = None) -> list[BatchResult]:
+              workers: int = 1, threads: int | None = None,
+              on_step: Callable[[int, Any, list[int], list], None] | None = None
+              ) -> list[BatchResult]:
     """Run every (resolved experiment, seed) to the end; one BatchResult each, in order.
 
     ``final_physics``: 'pybullet' (default, reference physics) or 'batch' for the
@@ -485,6 +526,9 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     ``workers``: processes to spread the runs over (each advances its share as one
     batch); the records do not depend on it. ``threads``: the compiled backend's threads
     per process (default: the cores, shared out between the workers); nor on this.
+    ``on_step(step, world, members, runs)`` (e.g. the live view, workers=1 only): after
+    the control steps of a group of runs, with its `BatchWorld` (arena j of it is run
+    ``members[j]``: rows j*robots to (j+1)*robots) and its runs (``.phase``).
     """
     if final_physics not in ('pybullet', 'batch'):
         raise ValueError(f"final_physics must be 'pybullet' or 'batch', got {final_physics!r}")
@@ -502,6 +546,8 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, int)
                                 or threads < 1):
         raise ValueError(f'threads must be an integer >= 1, got {threads!r}')
+    if on_step is not None and workers > 1:
+        raise ValueError('on_step watches the runs in this process: it needs workers=1')
     if workers > 1 and len(exps) > 1:
         return _run_parallel(exps, out_dirs, final_physics, substeps, on_iteration, workers,
                              threads)
@@ -530,17 +576,24 @@ def run_batch(items: list[tuple[dict[str, Any], int]], *, final_physics: str = '
             start = wall_clock.perf_counter()
             profile = load_profile(exps[members[0]]['arena']['profile'])
             runs = [_Run(exps[i], profile, partial(on_record, i)) for i in members]
-            _run_group(runs, substeps)
+            TIMINGS['setup'] += wall_clock.perf_counter() - start
+            _run_group(runs, substeps, None if on_step is None else
+                       partial(_watch, on_step, members))
             learn_wall = (wall_clock.perf_counter() - start) / len(members)
             for j, run in enumerate(runs):
                 i = members[j]
                 t0 = wall_clock.perf_counter()
                 results[i] = _finish(run, final_physics, writers, i)
+                TIMINGS['final'] += wall_clock.perf_counter() - t0
                 results[i].wall_time_s = learn_wall + wall_clock.perf_counter() - t0
     finally:
         for w in writers.values():
             w.close()
     return results
+
+
+def _watch(on_step: Callable, members: list[int], step: int, world: Any, runs: list) -> None:
+    on_step(step, world, members, runs)
 
 
 def _run_parallel(exps: list[dict[str, Any]], out_dirs: list, final_physics: str,
@@ -615,7 +668,8 @@ class _TestRun:
         self.left = runs
         self.samples: list[float] = []
 
-    def next_slot(self, _positions: np.ndarray) -> tuple[int, list[tuple[int, np.ndarray]]]:
+    def next_slot(self, _positions: Callable[[], np.ndarray]
+                  ) -> tuple[int, list[tuple[int, np.ndarray]]]:
         return self.eval_steps, [(k, self.weights) for k in range(min(self.n, self.left))]
 
     def end_slot(self, fitness: dict[int, float], _steps: int) -> None:
