@@ -52,13 +52,27 @@ def test_simulation_pool_continues_on_fake_robots(tmp_path, ros_env, ros_process
     pub = node.create_publisher(TrackedPoses, '/tracking/poses', TRACKING_QOS)
     stop = threading.Event()
 
+    from swarm_pso_node import keyring, links
+    from swarm_pso_node.ros.cdr import stamp_of
+    tracker_keys = hw / 'keys' / 'tracker.keys'     # the launcher writes it at start
+    session = keyring.new_session()
+
     def track() -> None:
+        tracks = None
         while not stop.is_set():
+            if tracks is None and tracker_keys.exists():
+                ring = keyring.load(tracker_keys, 'tracker')
+                tracks = [ring.track(f'robot_{k}') for k in range(3)]
             msg = TrackedPoses()
             msg.header.stamp = node.get_clock().now().to_msg()
             msg.header.frame_id = 'arena'
             msg.poses = [RobotPose2D(name=f'robot_{k}', x=0.3 * k, y=0.0, theta=0.0)
                          for k in range(3)]
+            if tracks is not None:      # tagged as a tracking host does (learners drop others)
+                msg.session = list(session)
+                msg.tags = list(links.poses_tags(tracks, session, links.poses_bytes(
+                    stamp_of(msg.header.stamp), [p.name for p in msg.poses],
+                    [(p.x, p.y, p.theta) for p in msg.poses])))
             pub.publish(msg)
             time.sleep(0.1)
     tracker = threading.Thread(target=track, daemon=True)

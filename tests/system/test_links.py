@@ -21,9 +21,11 @@ from test_run_swarm import _env, _finish, _kill_launchers, _launch  # noqa: F401
 
 IDENTICAL = ('best_controller.yaml', 'fitness.png', 'diversity.png')
 WALL = {'wall_time_s', 'real_time_factor'}
+# What depends on wall-clock timing, not on the run: also the count of an honest learner's
+# late second answers to a re-sent reading (replayed_commands; more under a flood's load).
 BRIDGE_WALL = {'rtf', 'steps', 'wall_time', 'ms_per_step', 'cpu_ms_per_step', 'arena_ms',
                'publish_ms', 'wait_ms', 'physics_ms', 'rays_ms', 'startup_s',
-               'unauthenticated_commands'}
+               'unauthenticated_commands', 'replayed_commands'}
 
 
 def _without_wall_time(path: Path, drop: tuple[str, ...] = ()) -> list[dict]:

@@ -98,6 +98,9 @@ def test_a_client_sees_an_in_process_run_at_the_engine_poses(tmp_path) -> None:
     def on_step(t: float, p: np.ndarray, prox: np.ndarray, learners: list) -> None:
         poses[_ns(t)] = np.array(p, dtype=float)       # the engine's own record
         feed.in_process_step(t, p, prox, learners)
+        # Scenes are throttled in wall time: at least 1 ms per step, so that a run that is
+        # fast on a quiet machine still spans enough scene periods for the count below.
+        time.sleep(0.001)
 
     got = _watch(lambda: run_in_process(exp, tmp_path, feed.on_record, on_step=on_step), view)
     assert {'/live/scene', '/live/tf', '/live/swarm', '/live/log', '/live/robot_0'} \

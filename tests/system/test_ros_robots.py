@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import re
 import subprocess
+import time
 import sys
 from pathlib import Path
 
@@ -39,22 +40,31 @@ def test_two_robots_learn_through_ros_driver_adapters(tmp_path, ros_env, ros_pro
             '--y', str(y), '--theta', str(theta)), name=f'fake_{k}'))
     for proc in fakes:
         proc.wait_for_output('driver in /epuck. up', timeout=60)
-    ros_process([str(POSE_ADAPTER), '--ros-args', '-p', 'num_robots:=2',
-                 '-p', 'topic_pattern:=/tracker/{robot}/pose'], name='pose_adapter')
     robots_file = tmp_path / 'robots.yaml'
     robots_file.write_text(yaml.safe_dump({'robots': [
         {'name': f'robot_{k}', 'backend': 'ros', 'namespace': f'/epuck{k}',
          'driver': 'epuck_ros2'} for k in range(2)]}))
     out = tmp_path / 'run'
-    res = subprocess.run(['bash', str(RUN), '--config', str(SMOKE), '--robots', '2',
-                          '--out', str(out), '--world', 'hardware',
-                          '--robots-file', str(robots_file),
-                          '--domain-id', ros_env['ROS_DOMAIN_ID'],
-                          '--set', 'arena.profile=epuck',
-                          '--set', 'optimiser.neighbourhood=radius',
-                          '--set', 'learning.neighbourhood_radius=5.0'],
-                         env=dict(ros_env, FASTDDS_BUILTIN_TRANSPORTS='UDPv4'),
-                         capture_output=True, text=True, timeout=900)
+    run = subprocess.Popen(['bash', str(RUN), '--config', str(SMOKE), '--robots', '2',
+                            '--out', str(out), '--world', 'hardware',
+                            '--robots-file', str(robots_file),
+                            '--domain-id', ros_env['ROS_DOMAIN_ID'],
+                            '--set', 'arena.profile=epuck',
+                            '--set', 'optimiser.neighbourhood=radius',
+                            '--set', 'learning.neighbourhood_radius=5.0'],
+                           env=dict(ros_env, FASTDDS_BUILTIN_TRANSPORTS='UDPv4'),
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    # The tracking host's pose adapter tags the poses with the run's track keys: it starts
+    # once the launcher has written its key file (learners drop untagged poses).
+    tracker_keys = out / 'keys' / 'tracker.keys'
+    deadline = time.monotonic() + 120
+    while not tracker_keys.exists() and run.poll() is None and time.monotonic() < deadline:
+        time.sleep(0.05)
+    ros_process([str(POSE_ADAPTER), '--ros-args', '-p', 'num_robots:=2',
+                 '-p', 'topic_pattern:=/tracker/{robot}/pose',
+                 '-p', f'keys_file:={tracker_keys}'], name='pose_adapter')
+    stdout, stderr = run.communicate(timeout=900)
+    res = subprocess.CompletedProcess(run.args, run.returncode, stdout, stderr)
     assert res.returncode == 0, res.stdout + res.stderr
     # The adapters were started, without a serial port.
     for k in range(2):
