@@ -15,7 +15,8 @@ Prepares the project in place (run from anywhere):
      changed since the last successful install (stamp: .venv/.swarm-requirements.stamp);
   4. rewrites the wheels' hard-coded /opt/python/cp311-cp311 include paths in the .venv
      CMake exports to this machine's paths (idempotent);
-  5. builds ros2_ws with colcon --symlink-install when msgs/ or a package's manifest
+  5. builds ros2_ws with colcon --symlink-install (with the vendored tf2_msgs only when
+     .venv has no tf2_msgs) when msgs/ or a package's manifest
      (package.xml, setup.py, setup.cfg, CMakeLists.txt, resource/, top-level entries)
      changed (stamp: ros2_ws/install/.swarm-build.stamp). New Python modules need no
      rebuild thanks to --symlink-install.
@@ -162,7 +163,18 @@ build_inputs() {
   done
 }
 [[ -d "$ws/src" ]] || die "$ws/src not found"
-want_build="$(build_inputs | sha256sum | cut -d' ' -f1)"
+# tf2_msgs (for /tf): the wheels have none, so ros2_ws builds the vendored copy
+# (msgs/vendor/tf2_msgs, linked as ros2_ws/src/tf2_msgs), unless the prefix the build and
+# scripts/env.sh use (.venv) has one already; then that one is used.
+colcon_skip=()
+if [[ -f "$venv/share/ament_index/resource_index/packages/tf2_msgs" ]]; then
+  colcon_skip=(--packages-ignore tf2_msgs)
+  rm -rf "$ws/build/tf2_msgs" "$ws/install/tf2_msgs"   # a stale vendored build must not shadow it
+  log "tf2_msgs: using the installed one"
+else
+  log "tf2_msgs: not installed; building the vendored TFMessage (msgs/vendor/tf2_msgs)"
+fi
+want_build="$({ build_inputs; echo "skip ${colcon_skip[*]}"; } | sha256sum | cut -d' ' -f1)"
 have_build="$(cat "$build_stamp" 2>/dev/null || true)"
 if ((force)) || [[ "$want_build" != "$have_build" ]] || [[ ! -f "$ws/install/setup.bash" ]]; then
   # A build tree configured in another checkout (copied tree) confuses CMake: start clean.
@@ -177,7 +189,7 @@ if ((force)) || [[ "$want_build" != "$have_build" ]] || [[ ! -f "$ws/install/set
   rm -f "$build_stamp"
   export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv"
   mkdir -p "$ws/log"
-  if ! (cd "$ws" && colcon build --symlink-install \
+  if ! (cd "$ws" && colcon build --symlink-install "${colcon_skip[@]}" \
         --event-handlers console_direct- console_stderr- \
         --cmake-args -DPython3_EXECUTABLE="$venv/bin/python" -DBUILD_TESTING=OFF \
         > "$ws/log/colcon-build.out" 2>&1); then

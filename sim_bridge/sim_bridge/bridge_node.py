@@ -12,6 +12,7 @@ name                       type                           meaning
 ``/tracking/poses``        swarm_msgs/TrackedPoses        all poses, every step, frame arena
 ``/bridge/status``         swarm_msgs/BridgeStatus        ~2 Hz wall and on changes
 ``/swarm/markers``         visualization_msgs/MarkerArray robots, IR rays; 10 Hz wall, if read
+``/tf``                    tf2_msgs/TFMessage             arena -> robot_<k>/base_link, as markers
 ``/bridge/reset``          swarm_msgs/Reset               new random poses (see below)
 ``/bridge/pause``          swarm_msgs/Pause               true pauses, false resumes
 =========================  =============================  =================================
@@ -128,7 +129,7 @@ from swarm_pso_node.ros.waitloop import WaitLoop
 from sim_bridge.arena import Arena, Readings
 from sim_bridge.bridge_params import EXPERIMENT_KEYS, OWN, BridgeConfig, robot_names, schema
 from sim_bridge.lockstep import STARTUP_RESEND_S, ExitsFile, RunClock, make_scheduler
-from sim_bridge.markers import MarkerPublisher
+from sim_bridge.markers import MarkerPublisher, TfPublisher
 
 NODE_NAME = 'sim_bridge'
 STATUS_PERIOD_S = 0.5          # ~2 Hz wall
@@ -242,6 +243,7 @@ class SimBridge(Node):
         self.markers = MarkerPublisher(self, self.names, self.profile.radius, self.cfg.arena_side,
                                        self.profile.height, self.profile.ir_bearings,
                                        self.profile.ir_range)
+        self.tf = TfPublisher(self, self.names)
         self.prox_pubs = [self.create_publisher(Proximity, f'{name}/{qos.PROXIMITY}', SENSOR_QOS)
                           for name in self.names]
         self.rab_pubs = ([self.create_publisher(RangeBearing, f'{name}/{qos.RANGE_BEARING}',
@@ -632,6 +634,8 @@ class SimBridge(Node):
         self.markers.maybe(time.monotonic(), *divmod(self.step * self.cfg.period_ns,
                                                      1_000_000_000), readings.poses,
                            readings.proximity)
+        self.tf.maybe(time.monotonic(), *divmod(self.step * self.cfg.period_ns, 1_000_000_000),
+                      readings.poses)
         self.clock.timed_step(t1 - t0, time.perf_counter() - t1)
 
     def _limit_reached(self) -> bool:

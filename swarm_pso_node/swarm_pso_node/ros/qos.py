@@ -15,6 +15,8 @@ STATUS = 'status'
 HW_STATUS = 'hw_status'
 # What viewers draw (RViz2, Foxglove): the robots as markers in the arena frame.
 MARKERS = '/swarm/markers'
+# ... and as TF frames: arena -> robot_<k>/base_link (tf2_msgs/TFMessage, the standard name).
+TF = '/tf'
 # The sim bridge's services.
 BRIDGE_PAUSE = '/bridge/pause'
 BRIDGE_RESET = '/bridge/reset'
@@ -74,6 +76,11 @@ MARKERS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                          reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.VOLATILE)
 
+# /tf as tf2_ros's broadcaster and listener use it (reliable, volatile, depth 100).
+TF_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=100,
+                    reliability=ReliabilityPolicy.RELIABLE,
+                    durability=DurabilityPolicy.VOLATILE)
+
 # /clock as rclpy's time source expects it.
 CLOCK_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                        reliability=ReliabilityPolicy.BEST_EFFORT,
@@ -92,6 +99,7 @@ CONTRACT = {
     TRACKING: ('swarm_msgs/msg/TrackedPoses', TRACKING_QOS),
     BRIDGE_STATUS: ('swarm_msgs/msg/BridgeStatus', STATUS_QOS),
     MARKERS: ('visualization_msgs/msg/MarkerArray', MARKERS_QOS),
+    TF: ('tf2_msgs/msg/TFMessage', TF_QOS),
     PBEST: ('swarm_msgs/msg/PersonalBests', PBEST_SUB_QOS),
     robot_topic('{robot}', PROXIMITY): ('swarm_msgs/msg/Proximity', SENSOR_QOS),
     robot_topic('{robot}', RANGE_BEARING): ('swarm_msgs/msg/RangeBearing', SENSOR_QOS),
