@@ -33,7 +33,6 @@ def test_tf_has_every_robot_at_its_tracked_pose_in_the_arena_frame(start, contex
     node.create_subscription(TrackedPoses, qos.TRACKING,
                              lambda m: poses.__setitem__(stamp_ns(m), m), qos.TRACKING_QOS)
     node.create_subscription(TFMessage, qos.TF, frames.append, qos.TF_QOS)
-    period_ns = None
     try:
         proc.wait_for_output(r'start: 3/3 robot\(s\) live', timeout=90)
         # /tf comes at most at 10 Hz wall; each must have its step's poses beside it.
@@ -41,16 +40,17 @@ def test_tf_has_every_robot_at_its_tracked_pose_in_the_arena_frame(start, contex
             ex, lambda: sum(stamp_ns(m.transforms[0]) in poses for m in frames) >= 5, 90), \
             (len(frames), len(poses))
         stamps = sorted(poses)
-        period_ns = min(b - a for a, b in zip(stamps, stamps[1:]))    # one control step
+        period_ns = math.gcd(*(b - a for a, b in zip(stamps, stamps[1:])))   # one control step
+        assert period_ns > 0
         checked = 0
         for msg in frames:
             assert len(msg.transforms) == 3                  # one per robot, every message
             decoded = tf_decode(msg)
             assert sorted(decoded) == [f'robot_{k}/base_link' for k in range(3)]
             t = stamp_ns(msg.transforms[0])
-            # Every transform carries the stamp of a published step (within one step of the
-            # tracked poses we saw, whatever was lost in between).
-            assert min(abs(t - s) for s in stamps) <= period_ns, (t, stamps[:3])
+            # Every message carries the stamp of a control step (the observer's depth-2
+            # /tracking/poses reader may have missed that step's poses under load).
+            assert t % period_ns == 0 and all(stamp_ns(tr) == t for tr in msg.transforms), t
             if t not in poses:
                 continue
             tracked = {p.name: p for p in poses[t].poses}
