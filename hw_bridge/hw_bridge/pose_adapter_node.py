@@ -19,6 +19,9 @@ message carries this node's session (drawn at start) and one tag per robot of
 robot's track key; a learner with ``auth`` uses only poses whose own tag verifies.
 Without ``keys_file`` the poses go out untagged (a warning says so) and such learners
 drop and count them.
+
+The same fresh poses go out as TF frames on ``/tf`` for RViz2 (``ros/tf_frames.py``:
+``frame_id`` -> ``<robot>/base_link``, 10 Hz wall at most, only while someone subscribes).
 """
 from __future__ import annotations
 
@@ -40,6 +43,7 @@ from swarm_msgs.msg import RobotPose2D, TrackedPoses
 from swarm_pso_node import auth, keyring, links
 from swarm_pso_node.ros.cdr import stamp_of
 from swarm_pso_node.ros.qos import TRACKING, TRACKING_QOS
+from swarm_pso_node.ros import tf_frames
 
 _NAME_CHARS = set('abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_')
 
@@ -132,6 +136,7 @@ class PoseAdapter(Node):
         self.pub = self.create_publisher(TrackedPoses,
                                          str(self.get_parameter('output_topic').value),
                                          TRACKING_QOS)
+        self.tf = tf_frames.TfPublisher(self)
         self.create_timer(1.0 / float(self.get_parameter('rate_hz').value), self._publish)
         self.get_logger().info(f'tracking {len(robots)} robots from '
                                f'{pattern.replace("{robot}", robots[0])}, ...')
@@ -177,6 +182,11 @@ class PoseAdapter(Node):
                                      [(p.x, p.y, p.theta) for p in poses])
             msg.tags = list(links.poses_tags(self.track_keys, self.session, data))
         self.pub.publish(msg)
+        if self.tf.due(time.monotonic()):
+            frames = tf_frames.build([p.name for p in poses], self.frame_id)
+            stamp = msg.header.stamp
+            self.tf.publish(tf_frames.fill(frames, stamp.sec, stamp.nanosec,
+                                           [(p.x, p.y, p.theta) for p in poses]))
 
 
 

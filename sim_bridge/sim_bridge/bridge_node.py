@@ -129,7 +129,7 @@ from swarm_pso_node.ros.waitloop import WaitLoop
 from sim_bridge.arena import Arena, Readings
 from sim_bridge.bridge_params import EXPERIMENT_KEYS, OWN, BridgeConfig, robot_names, schema
 from sim_bridge.lockstep import STARTUP_RESEND_S, ExitsFile, RunClock, make_scheduler
-from sim_bridge.markers import MarkerPublisher, TfPublisher
+from sim_bridge.markers import MarkerPublisher, TfFrames
 
 NODE_NAME = 'sim_bridge'
 STATUS_PERIOD_S = 0.5          # ~2 Hz wall
@@ -243,7 +243,7 @@ class SimBridge(Node):
         self.markers = MarkerPublisher(self, self.names, self.profile.radius, self.cfg.arena_side,
                                        self.profile.height, self.profile.ir_bearings,
                                        self.profile.ir_range)
-        self.tf = TfPublisher(self, self.names)
+        self.tf = TfFrames(self, self.names)
         self.prox_pubs = [self.create_publisher(Proximity, f'{name}/{qos.PROXIMITY}', SENSOR_QOS)
                           for name in self.names]
         self.rab_pubs = ([self.create_publisher(RangeBearing, f'{name}/{qos.RANGE_BEARING}',

@@ -10,9 +10,8 @@ show, so a reader can match them with ``/tracking/poses``. ``decode`` reads pose
 activations back (the live view's source: throttled here, at the bridge, so a viewer
 costs the run one message per period, not one per robot and step).
 
-The same poses as TF frames on ``/tf`` (``qos.TF``, ``tf2_msgs/TFMessage``): one transform
-per robot, parent ``arena``, child ``<name>/base_link`` (``TfPublisher``, ``tf_decode``).
-Where the wheels have no tf2_msgs, ros2_ws builds it (msgs/vendor/tf2_msgs).
+The same poses as TF frames on ``/tf`` (``TfFrames``; the frames and the message are
+``swarm_pso_node.ros.tf_frames``'s, shared with the hardware world's pose adapter).
 
 Throttled (``MARKER_PERIOD_S`` wall) and only built while someone subscribes: a run
 nobody watches pays one subscriber count per period.
@@ -22,15 +21,14 @@ from __future__ import annotations
 import math
 from typing import Any, Sequence
 
-from geometry_msgs.msg import Point, TransformStamped
+from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
-from tf2_msgs.msg import TFMessage
 from visualization_msgs.msg import Marker, MarkerArray
 
-from swarm_pso_node.ros import qos
+from swarm_pso_node.ros import qos, tf_frames
 
-MARKER_PERIOD_S = 0.1          # 10 Hz wall
-FRAME = 'arena'
+MARKER_PERIOD_S = tf_frames.PERIOD_S          # 10 Hz wall
+FRAME = tf_frames.FRAME                       # 'arena'
 
 
 def _colour(k: int) -> tuple[float, float, float]:
@@ -145,58 +143,14 @@ class MarkerPublisher:
         self.published += 1
 
 
-def child_frame(name: str) -> str:
-    """The TF frame of robot ``name`` (``robot_<k>/base_link``, REP 105's body frame)."""
-    return f'{name}/base_link'
-
-
-def tf_build(names: Sequence[str]) -> TFMessage:
-    """One transform ``arena`` -> ``<name>/base_link`` per robot, filled by ``tf_fill``."""
-    msg = TFMessage()
-    for name in names:
-        t = TransformStamped(child_frame_id=child_frame(name))
-        t.header.frame_id = FRAME
-        t.transform.rotation.w = 1.0
-        msg.transforms.append(t)
-    return msg
-
-
-def tf_fill(msg: TFMessage, sec: int, nsec: int, poses: Any) -> TFMessage:
-    """Put the poses ((N, 3): x, y, theta) of step ``sec.nsec`` into ``msg`` (z = 0: the
-    frame is the robot's footprint on the floor)."""
-    for t, (x, y, th) in zip(msg.transforms, poses.tolist()):
-        t.header.stamp.sec, t.header.stamp.nanosec = sec, nsec
-        t.transform.translation.x, t.transform.translation.y = x, y
-        t.transform.rotation.z, t.transform.rotation.w = math.sin(th / 2), math.cos(th / 2)
-    return msg
-
-
-def tf_decode(msg: TFMessage) -> dict[str, tuple[str, int, tuple[float, float, float]]]:
-    """child frame -> (parent frame, stamp ns, pose (x, y, theta)) of a TFMessage."""
-    out = {}
-    for t in msg.transforms:
-        q, p = t.transform.rotation, t.transform.translation
-        stamp = t.header.stamp.sec * 1_000_000_000 + t.header.stamp.nanosec
-        out[t.child_frame_id] = (t.header.frame_id, stamp,
-                                 (p.x, p.y, 2.0 * math.atan2(q.z, q.w)))
-    return out
-
-
-class TfPublisher:
-    """The bridge's /tf publisher: ``maybe(now, sec, nsec, poses)`` every step; throttled
-    like the markers (``MARKER_PERIOD_S`` wall, only while someone subscribes)."""
+class TfFrames:
+    """The sim bridge's /tf: ``maybe(now, sec, nsec, poses)`` every step, poses (N, 3)
+    in robot order (``tf_frames``: throttled like the markers)."""
 
     def __init__(self, node: Any, names: Sequence[str]) -> None:
-        self.pub = node.create_publisher(TFMessage, qos.TF, qos.TF_QOS)
-        self.msg = tf_build(names)
-        self.next = 0.0
-        self.published = 0
+        self.tf = tf_frames.TfPublisher(node)
+        self.msg = tf_frames.build(names)
 
     def maybe(self, now: float, sec: int, nsec: int, poses: Any) -> None:
-        if now < self.next:
-            return
-        self.next = now + MARKER_PERIOD_S
-        if self.pub.get_subscription_count() == 0:
-            return
-        self.pub.publish(tf_fill(self.msg, sec, nsec, poses))
-        self.published += 1
+        if self.tf.due(now):
+            self.tf.publish(tf_frames.fill(self.msg, sec, nsec, poses.tolist()))
