@@ -188,6 +188,8 @@ if ((force)) || [[ "$want_build" != "$have_build" ]] || [[ ! -f "$ws/install/set
   start=$SECONDS
   rm -f "$build_stamp"
   export CMAKE_PREFIX_PATH="$venv" AMENT_PREFIX_PATH="$venv"
+  # Nor another sourced workspace: colcon would chain it into install/setup.bash.
+  unset COLCON_PREFIX_PATH
   mkdir -p "$ws/log"
   if ! (cd "$ws" && colcon build --symlink-install "${colcon_skip[@]}" \
         --event-handlers console_direct- console_stderr- \
