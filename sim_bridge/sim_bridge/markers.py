@@ -10,6 +10,9 @@ show, so a reader can match them with ``/tracking/poses``. ``decode`` reads pose
 activations back (the live view's source: throttled here, at the bridge, so a viewer
 costs the run one message per period, not one per robot and step).
 
+The same poses as TF frames on ``/tf`` (``TfFrames``; the frames and the message are
+``swarm_pso_node.ros.tf_frames``'s, shared with the hardware world's pose adapter).
+
 Throttled (``MARKER_PERIOD_S`` wall) and only built while someone subscribes: a run
 nobody watches pays one subscriber count per period.
 """
@@ -22,10 +25,10 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from swarm_pso_node.ros import qos
+from swarm_pso_node.ros import qos, tf_frames
 
-MARKER_PERIOD_S = 0.1          # 10 Hz wall
-FRAME = 'arena'
+MARKER_PERIOD_S = tf_frames.PERIOD_S          # 10 Hz wall
+FRAME = tf_frames.FRAME                       # 'arena'
 
 
 def _colour(k: int) -> tuple[float, float, float]:
@@ -138,3 +141,16 @@ class MarkerPublisher:
             return
         self.pub.publish(fill(self.arr, sec, nsec, poses, proximity, **self.shape))
         self.published += 1
+
+
+class TfFrames:
+    """The sim bridge's /tf: ``maybe(now, sec, nsec, poses)`` every step, poses (N, 3)
+    in robot order (``tf_frames``: throttled like the markers)."""
+
+    def __init__(self, node: Any, names: Sequence[str]) -> None:
+        self.tf = tf_frames.TfPublisher(node)
+        self.msg = tf_frames.build(names)
+
+    def maybe(self, now: float, sec: int, nsec: int, poses: Any) -> None:
+        if self.tf.due(now):
+            self.tf.publish(tf_frames.fill(self.msg, sec, nsec, poses.tolist()))
