@@ -821,13 +821,7 @@ def sc_disk_full(ctx: Ctx) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------ attacks
 # The attacks of issue 21, each from an outside process on the swarm's domain (the
-# insider's holds one robot's key file). A scenario needing a defence of another branch
-# names it in NEEDS (shown in its row): it fails until that defence is in.
-NEEDS = {
-    'fake_reading': 'authenticated readings and sessions (links)',
-    'replay_after_resume': 'commands bound to the bridge session (links)',
-    'revival_old_command': 'revival only on a current-session command (links)',
-}
+# insider's holds one robot's key file only: keys/robot_1.keys).
 
 # What an attack script starts with: rclpy up, a node, and "ready" once it sees the
 # topics it needs (the swarm is started paused and resumed by the operator only then).
@@ -945,7 +939,8 @@ while True:
 '''
 
 # An insider with robot_1's key file: re-test results under robot_0's and robot_2's
-# names claiming 1.0 for the poison, and robot_1's own with a seq near 2**63.
+# names claiming 1.0 for the poison (a believable seq: a far one would be dropped as
+# "ahead" before its signature is checked), and robot_1's own with a seq near 2**63.
 INSIDER = _PRELUDE + '''
 from rclpy.serialization import serialize_message
 from swarm_msgs.msg import Candidate, PersonalBests
@@ -956,6 +951,8 @@ ring = keyring.load(sys.argv[1])
 class Far(auth.Signer):
     def next_seq(self):
         return 2**63 - 5
+signers = {0: auth.Signer(ring.signing_key()), 1: Far(ring.signing_key()),
+           2: auth.Signer(ring.signing_key())}
 pub = node.create_publisher(PersonalBests, "/swarm/pbest", PBEST_QOS)
 while pub.get_subscription_count() < 3:
     spin(0.05)
@@ -968,7 +965,7 @@ while True:
         m.candidates = [Candidate(particle=3 * 1 + 0, born=0, is_pbest=idx == 1,
                                   position=[0.0] * 24, count=5, mean=1.0, m2=0.0)]
         data = serialize_message(m)
-        pub.publish(cdr.sign_pbest(data, Far(ring.signing_key())))
+        pub.publish(cdr.sign_pbest(data, signers[idx]))
     it += 1
     spin(0.05)
 '''
@@ -1073,8 +1070,7 @@ def sc_fake_reading(ctx: Ctx) -> dict[str, Any]:
     sent = _last_line(log, 'sent')
     ok = code == 0 and not lost and not dup and rejected > 0 and top is not None and top < 0.9
     return _result(name, f'exit {code}, robot_1 readings rejected {rejected} ({sent or "none sent"}),'
-                   f' robot_1 best estimate {top}', ok, 0 if not lost else '?', lost, dup, '-',
-                   needs=NEEDS.get(name, ''))
+                   f' robot_1 best estimate {top}', ok, 0 if not lost else '?', lost, dup, '-')
 
 
 def sc_outsider_service_call(ctx: Ctx) -> dict[str, Any]:
@@ -1149,7 +1145,7 @@ def sc_replay_after_resume(ctx: Ctx) -> dict[str, Any]:
     ok = code == 0 and not lost and not dup and refused > 0
     return _result(name, f'{_last_line(rep_log, "ready")[6:]} captured commands replayed after '
                    f'--resume: resumed run exit {code}, commands refused {refused}', ok,
-                   0 if not lost else '?', lost, dup, '-', needs=NEEDS.get(name, ''))
+                   0 if not lost else '?', lost, dup, '-')
 
 
 def sc_insider_one_robot(ctx: Ctx) -> dict[str, Any]:
@@ -1163,11 +1159,10 @@ def sc_insider_one_robot(ctx: Ctx) -> dict[str, Any]:
                      '--set', 'optimiser.confirm_runs=1')
     if not wait_for(keys.is_file, 120):
         return _result(name, f'no key file {keys} (per-process keys)', False, '?', '?', '?',
-                       '?', needs=NEEDS.get(name, ''))
+                       '?')
     proc, log = _attacker(ctx, name, INSIDER, str(keys))
     if not _ready(log, proc) or not _resume(ctx, run):
-        return _result(name, 'the insider did not start', False, '?', '?', '?', '?',
-                       needs=NEEDS.get(name, ''))
+        return _result(name, 'the insider did not start', False, '?', '?', '?', '?')
     code = run.wait(400)
     stop(proc)
     summary = _summary(run.out)
@@ -1182,7 +1177,7 @@ def sc_insider_one_robot(ctx: Ctx) -> dict[str, Any]:
     ok = code == 0 and not lost and not dup and forged > 0 and ahead > 0 and not poison and heard
     return _result(name, f'exit {code}, forged names rejected {forged}, far seqs rejected '
                    f'{ahead}, poison selected {poison}, robot_1 still heard {heard}', ok,
-                   0 if not lost else '?', lost, dup, '-', needs=NEEDS.get(name, ''))
+                   0 if not lost else '?', lost, dup, '-')
 
 
 def sc_revival_old_command(ctx: Ctx) -> dict[str, Any]:
@@ -1211,8 +1206,7 @@ def sc_revival_old_command(ctx: Ctx) -> dict[str, Any]:
     timeouts = int(bridge.get('timeouts') or 0)
     ok = code is not None and all(n == ctx.iterations for n in its) and timeouts <= 10
     return _result(name, f'launcher exit {code} {wall:.1f} s after the kill, the others\' '
-                   f'iterations {its}, bridge timeouts {timeouts}', ok, '-', '-', '-', '-',
-                   needs=NEEDS.get(name, ''))
+                   f'iterations {its}, bridge timeouts {timeouts}', ok, '-', '-', '-', '-')
 
 
 def sc_flood_2000(ctx: Ctx) -> dict[str, Any]:
@@ -1319,7 +1313,6 @@ operator resumes with the run's operator key once the attacker is up):
                       not wait for it again (bridge timeouts stay bounded)
   flood_2000          2,000 invalid commands/s on /robot_0/cmd_vel: learning identical to
                       the same run without it (the RTF ratio is reported, not judged)
-A row's "needs" names a defence of another branch a scenario depends on.
 
 Random moments and victims come from --seed (printed; drawn when not given): a moment
 is "after robot_0's n-th record + up to 0.3 s", n uniform over the run (0: start-up).

@@ -332,20 +332,12 @@ def test_multi_host_run_over_network_namespaces_with_a_partition(tmp_path, ros_e
 ATTACK_ITERATIONS = ('--iterations', '6')
 
 
-@pytest.mark.parametrize('scenario', ['outsider_service_call', 'garbage_poses', 'flood_2000'])
+@pytest.mark.parametrize('scenario', ['fake_reading', 'outsider_service_call', 'garbage_poses',
+                                      'replay_after_resume', 'insider_one_robot',
+                                      'revival_old_command', 'flood_2000'])
 def test_attack_scenario(tmp_path, ros_env, scenario):
+    """Each attack's expected outcome (judged by the scenario: its docstring in chaos.py)."""
     [row] = _chaos(ros_env, tmp_path, scenario, *ATTACK_ITERATIONS)
     assert row['ok'], row
-    assert row['records_lost'] == 0 and row['records_duplicated'] == 0, row
-
-
-# These need the defences of the other security branches (chaos.NEEDS names them); the
-# skip goes once they are merged.
-@pytest.mark.parametrize('scenario', ['fake_reading', 'replay_after_resume',
-                                      'insider_one_robot', 'revival_old_command'])
-def test_attack_scenario_of_the_other_defences(tmp_path, ros_env, scenario):
-    from swarm_bringup import chaos
-    if scenario in chaos.NEEDS:
-        pytest.skip(f'needs {chaos.NEEDS[scenario]}: not merged yet')
-    [row] = _chaos(ros_env, tmp_path, scenario, *ATTACK_ITERATIONS)
-    assert row['ok'], row
+    if row['records_lost'] != '-':       # revival_old_command: its victim stops recording
+        assert row['records_lost'] == 0 and row['records_duplicated'] == 0, row
