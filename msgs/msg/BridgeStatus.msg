@@ -14,3 +14,6 @@ uint64 status_rejected       # learner statuses dropped: unsigned, wrongly signe
 uint64 departed              # robots no longer waited for because their learner left
 uint64 control_refused       # /bridge/pause and /bridge/reset calls refused: not the operator's tag, replayed or stale
 uint64 replayed_commands     # authentic (this session) but for another step than the one waited for: replayed or late
+# Last, so that the signature is the message's last 64 bytes (ros/cdr.py sign_status):
+uint64 seq                   # bridge's wall clock (ns), strictly increasing: replays and far-ahead seqs are dropped
+uint8[64] auth               # bridge's Ed25519 signature (label b'bridge_status') of the serialised message without these 64 bytes (all 0: unsigned)

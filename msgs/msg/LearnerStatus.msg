@@ -18,6 +18,7 @@ uint64 pbest_unauthenticated # /swarm/pbest messages without a tag (or from a se
 uint64 pbest_bad_tag         # /swarm/pbest messages whose tag does not verify (tampered, wrong key)
 uint64 pbest_replayed        # /swarm/pbest messages whose seq is not above the sender's last one
 uint64 pbest_ahead           # /swarm/pbest messages whose seq is more than max_clock_skew_s ahead of this clock
+uint64 bridge_status_rejected  # /bridge/status messages not signed by the bridge, replayed or far ahead (not taken as liveness)
 string[] flood_senders       # claimed senders of more than 10 /swarm/pbest messages in one control step
 # Last, so that the signature is the message's last 64 bytes (ros/cdr.py sign_status):
 uint64 seq                   # learner's wall clock (ns), strictly increasing: replays and far-ahead seqs are dropped

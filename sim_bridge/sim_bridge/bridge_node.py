@@ -111,6 +111,7 @@ from rclpy.exceptions import (InvalidParameterTypeException, InvalidParameterVal
                               ParameterException)
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.serialization import serialize_message
 from rosgraph_msgs.msg import Clock
 from swarm_msgs.msg import (BridgeStatus, LearnerStatus, Proximity, RangeBearing, RobotPose2D,
                              TrackedPoses)
@@ -180,6 +181,8 @@ class SimBridge(Node):
             self._keys = cfg.command_keys(ring)
             self._tracks = None if ring is None else [ring.track(r) for r in cfg.robot_names]
             self._status_check = cfg.status_verifier(ring)
+            # Its own status is signed: learners take only a verified one as liveness.
+            self._status_signer = cfg.status_signer(ring)
             # The control services' key: the operator's, which the bridge's file holds too.
             self._operator_key = ring.operator_key() if ring is not None else None
         except (ValueError, FileNotFoundError, OSError) as exc:
@@ -593,7 +596,12 @@ class SimBridge(Node):
         m.replayed_commands = self.replayed_commands
         m.departed = self.departed
         m.control_refused = self.control_refused
-        self.status_pub.publish(m)
+        if self._status_signer is not None:
+            # A few per second: serialising and signing here costs little (bench_auth).
+            self.status_pub.publish(cdr.sign_status(bytes(serialize_message(m)),
+                                                    self._status_signer))
+        else:
+            self.status_pub.publish(m)
         self._status_dirty = False
         self.sched.changed = False
 

@@ -148,7 +148,7 @@ class BridgeConfig:
         try:
             ring = auth.load_own(self.keys_file, 'bridge', self.auth)
             if ring is not None:
-                auth.need(ring, links=self.robot_names, public=self.robot_names)
+                auth.need(ring, links=self.robot_names, public=self.robot_names, signing=True)
         except auth.KeysError as exc:
             raise ValueError(str(exc)) from None
         return ring
@@ -158,6 +158,10 @@ class BridgeConfig:
         None with ``auth`` off. ValueError (one line) when a key cannot be had."""
         ring = ring if ring is not None else self.keyring()
         return None if ring is None else [ring.link(n) for n in self.robot_names]
+
+    def status_signer(self, ring: Optional[auth.Keyring]) -> Optional[auth.Signer]:
+        """The signer of /bridge/status (the bridge's Ed25519 key); None: auth off."""
+        return None if ring is None else auth.Signer(ring.signing_key(), auth.BRIDGE_STATUS)
 
     def status_verifier(self, ring: Optional[auth.Keyring]) -> Optional[auth.Verifier]:
         """The checker of the learners' signed status (their public keys); None: auth off."""

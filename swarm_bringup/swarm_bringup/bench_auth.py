@@ -16,6 +16,8 @@ the bridge do on their hot paths:
   first round's shared-key tags cost (for the comparison, in the same process);
 * ``status_sign`` / ``status_verify``: serialising + ``cdr.sign_status`` of a learner's
   status, and ``cdr.verified_status`` of it on a bridge (a few per iteration);
+* ``bridge_status``: serialising + ``cdr.sign_status`` of a /bridge/status on the bridge
+  plus ``cdr.bridge_status_ok`` of it on a learner (both ends of one status, ~2 Hz);
 * ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's key minus the same without
   (the tag alone, in the bridge's session), ``cmd_verify``: ``links.command_ok`` on the
   bridge;
@@ -49,7 +51,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from rclpy.serialization import serialize_message
-from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests
+from swarm_msgs.msg import BridgeStatus, Candidate, LearnerStatus, PersonalBests
 
 import numpy as np
 
@@ -143,6 +145,15 @@ def bench(particles: int, n: int, repeats: int, robots: int = 4) -> list[dict[st
         sv[0] = auth.status_verifier(rings['bridge'], ['robot_1'], skew)
         times.append(_per_call_us(verify_status, n, 1))
     row('status_verify', statistics.median(times), len(statuses[0]))
+
+    bstatus = BridgeStatus(mode='lockstep', step=1234, sim_time=157.9, real_time_factor=40.0,
+                           live_robots=[f'robot_{k}' for k in range(robots)])
+    b_signer = auth.Signer(rings['bridge'].signing_key(), auth.BRIDGE_STATUS)
+    bv = auth.bridge_status_verifier(rings['robot_1'], skew)
+
+    def bridge_status(i: int) -> None:
+        assert cdr.bridge_status_ok(bv, sign_status(bytes(serialize_message(bstatus)), b_signer))
+    row('bridge_status', _per_call_us(bridge_status, n, repeats), len(serialize_message(bstatus)))
 
     key = rings['robot_1'].link('robot_1')
     session = keyring.new_session()

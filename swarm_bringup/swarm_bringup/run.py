@@ -371,7 +371,7 @@ def print_summary(summary: dict[str, Any], out: Path) -> None:
     kinds = {k: sum(r.get(k, 0) for r in per_robot) for k in (
         'pbest_rejected', 'pbest_unauthenticated', 'pbest_bad_tag', 'pbest_replayed',
         'pbest_ahead',
-        'readings_rejected', 'poses_rejected', 'own_name_rejected')}
+        'readings_rejected', 'poses_rejected', 'own_name_rejected', 'bridge_status_rejected')}
     bridge = summary.get('bridge') or {}
     cmds = {k: bridge.get(k) or 0 for k in ('invalid_commands', 'unauthenticated_commands',
                                             'status_rejected', 'replayed_commands',

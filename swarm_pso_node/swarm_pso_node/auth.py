@@ -16,6 +16,9 @@ of ``keyring.py`` (one file per process, holding only what that process needs):
   (replayed), and with a ``seq`` more than ``max_clock_skew_s`` ahead of its own clock
   (``ahead``: ``keyring.SeqWindow``; such a seq does not advance the window, so a forged
   seq near 2**63 cannot silence the real sender).
+* ``/bridge/status``: the same layout (``seq``, ``auth`` last), signed by the sim
+  bridge's Ed25519 key (label ``b'bridge_status'``); a learner counts only a verified one
+  as a sign that the bridge is alive (the rest: ``bridge_status_rejected``).
 * Commands, readings and poses (per step, so MACs under pairwise keys, bound to the
   bridge's session): ``links.py``.
 
@@ -34,6 +37,8 @@ KEY_BYTES = keyring.KEY_BYTES
 TAG_BYTES = keyring.SIGNATURE_BYTES      # /swarm/pbest and status: an Ed25519 signature
 NO_TAG = b'\x00' * TAG_BYTES
 PBEST, STATUS = b'pbest', b'status'      # signature labels
+BRIDGE_STATUS = b'bridge_status'         # /bridge/status, signed by the bridge's key
+BRIDGE = 'bridge'                        # the owner (and public key name) of the sim bridge
 
 
 def load_own(path: str, owner: str, auth_on: bool = True) -> Optional[Keyring]:
@@ -153,3 +158,10 @@ def status_verifier(ring: Keyring, robots, max_ahead: int,
                     clock: Callable[[], int] = time.time_ns) -> Verifier:
     """The verifier of these robots' status messages (their public keys from ``ring``)."""
     return Verifier({r: ring.public_key(r) for r in robots}, max_ahead, clock, STATUS, 'status')
+
+
+def bridge_status_verifier(ring: Keyring, max_ahead: int,
+                           clock: Callable[[], int] = time.time_ns) -> Verifier:
+    """The verifier of the sim bridge's /bridge/status (its public key from ``ring``)."""
+    return Verifier({BRIDGE: ring.public_key(BRIDGE)}, max_ahead, clock, BRIDGE_STATUS,
+                    'bridge_status')

@@ -17,8 +17,9 @@ later session is a restarted bridge); commands are tagged in the session of the 
 they answer; poses are used only when this robot's tag verifies (else ``poses_rejected``).
 ``/clock`` decides nothing: the learner's time is the stamps of verified readings, and
 the clock (``use_sim_time``) only stamps a status sent before the first reading. Liveness
-still counts ``/bridge/status``, which is not yet signed: an outsider publishing it can
-delay a learner's exit on a dead bridge (not change what it learns).
+counts verified readings and ``/bridge/status`` messages signed by the bridge's Ed25519
+key (``cdr.bridge_status_ok``); the others are dropped and counted in
+``bridge_status_rejected``, so an outsider cannot keep a learner waiting on a dead bridge.
 
 Exit codes: 0 done (or SIGINT/SIGTERM: wheels stopped, records intact); 2 bad
 configuration or an unusable checkpoint; 3 lost the bridge (no readings or
@@ -94,6 +95,7 @@ class Learner(Node):
                 self.files.start_or_resume(own['resume'])
         k = keys(s.exp, own['keys_file'], self.robot)
         self.signer, self.verifier, self.status_signer = k.signer, k.verifier, k.status_signer
+        self.bridge_status = k.bridge_status      # None: auth off (any status is liveness)
         self.intake = Intake(self.index, s.exp['robots'], parse_pbest_header, self.verifier,
                              joined=s.deploy is not None)
 
@@ -112,8 +114,9 @@ class Learner(Node):
                       min_interval_s=PBEST_POLL_S)
         self.catch_up_sub = None       # the reliable, transient-local reader, while behind
         # Liveness: a paused bridge sends no readings but its status at ~2 Hz.
-        self.loop.add(self.create_subscription(BridgeStatus, qos.BRIDGE_STATUS, noop, STATUS_QOS,
-                                               raw=True), self._on_bridge_status)
+        self.loop.add(self.create_subscription(BridgeStatus, qos.BRIDGE_STATUS, noop,
+                                               qos.BRIDGE_STATUS_SUB_QOS, raw=True),
+                      self._on_bridge_status)
         config = self.learner.config
         self.need_rab = plugins.needs_range_and_bearing(config.task)
         self.rab: dict[bytes, tuple[np.ndarray, np.ndarray]] = {}   # stamp -> (ranges, bearings)
@@ -185,8 +188,10 @@ class Learner(Node):
             raise ConfigError(str(exc)) from None
 
     # ------------------------------------------------------------- handlers
-    def _on_bridge_status(self, _data: bytes) -> None:
-        self.last_input_wall = time.monotonic()
+    def _on_bridge_status(self, data: bytes) -> None:
+        # Signed by the bridge (a few per second): one Ed25519 verify each.
+        if self.bridge_status is None or cdr.bridge_status_ok(self.bridge_status, data):
+            self.last_input_wall = time.monotonic()
 
     def _on_proximity(self, data: bytes) -> None:
         try:
@@ -393,14 +398,16 @@ class Learner(Node):
         g = self.gate
         unauth, replayed = (g.unauthenticated, g.replayed) if g is not None else (0, 0)
         readings = self.readings_rejected + unauth + replayed
+        bs = self.bridge_status.rejected() if self.bridge_status is not None else 0
         return {'messages_rejected': pbest + readings + self.poses_rejected
-                + c['own_name_rejected'] + auth_drops,
+                + c['own_name_rejected'] + auth_drops + bs,
                 'pbest_rejected': pbest,
                 **{k: c[k] for k in auth.COUNT_KEYS},
                 'readings_rejected': readings,
                 'readings_unauthenticated': unauth,
                 'readings_replayed': replayed,
                 'poses_rejected': self.poses_rejected,
+                'bridge_status_rejected': bs,
                 **{k: c[k] for k in ('own_name_rejected', 'pbest_superseded', 'flood_senders',
                                      'catch_ups')}}
 
@@ -452,6 +459,7 @@ class Learner(Node):
         s.pbest_bad_tag = r['pbest_bad_tag']
         s.pbest_replayed = r['pbest_replayed']
         s.pbest_ahead = r['pbest_ahead']
+        s.bridge_status_rejected = r['bridge_status_rejected']
         s.flood_senders = r['flood_senders']
         if self.status_signer is not None:
             # Signed (seq, auth last): the bridges trust `done` only from a verified status.

@@ -81,6 +81,7 @@ class Keys:
     verifier: Optional[auth.Verifier]         # the other robots' /swarm/pbest (public keys)
     status_signer: Optional[auth.Signer] = None
     track: Optional[bytes] = None             # its track key (the poses' tag for it)
+    bridge_status: Optional[auth.Verifier] = None   # the sim bridge's signed /bridge/status
 
 
 def robot_index(index: int, robots: int, namespace: str) -> int:
@@ -133,14 +134,15 @@ def keys(exp: dict[str, Any], keys_file: str, robot: str) -> Keys:
     others = [f'robot_{k}' for k in range(exp['robots']) if f'robot_{k}' != robot]
     try:
         ring = auth.load_own(keys_file, robot)
-        auth.need(ring, links=(robot,), public=others, signing=True)
+        auth.need(ring, links=(robot,), public=others + [auth.BRIDGE], signing=True)
         track = ring.track(robot)
     except auth.KeysError as exc:
         raise ConfigError(str(exc)) from None
     ahead = auth.max_ahead_ns(exp['max_clock_skew_s'])
     return Keys(ring.link(robot), auth.Signer(ring.signing_key(), auth.PBEST),
                 auth.Verifier({r: ring.public_key(r) for r in others}, ahead),
-                auth.Signer(ring.signing_key(), auth.STATUS), track)
+                auth.Signer(ring.signing_key(), auth.STATUS), track,
+                auth.bridge_status_verifier(ring, ahead))
 
 
 class RobotFiles:

@@ -101,6 +101,9 @@ class Observer:
         self.node.create_subscription(Clock, '/clock', self.clock.append, CLOCK_QOS)
         self.node.create_subscription(BridgeStatus, '/bridge/status', self.status.append,
                                       STATUS_QOS)
+        self.status_raw: list[bytes] = []           # as received (signed with auth on)
+        self.node.create_subscription(BridgeStatus, '/bridge/status', self.status_raw.append,
+                                      STATUS_QOS, raw=True)
         # Unsigned unless given the operator key (the bridges here run with auth off).
         self.control = ControlClients(self.node, key)
         self.reset, self.pause = self.control.reset, self.control.pause
@@ -348,6 +351,27 @@ def test_pause_and_reset(start, observer: Observer) -> None:
     assert res.success
     assert observer.spin_until(lambda: observer.proximity[0][-1].step > paused_step + 10, 30)
     assert observer.spin_until(lambda: not observer.latest_status().paused, 10)
+
+
+def test_the_bridge_signs_its_status(start, observer: Observer, tmp_path: Path) -> None:
+    """With auth on, every /bridge/status is signed by the bridge's Ed25519 key: it
+    verifies under the public key a learner's file holds, and its seq grows (learners
+    take only verified statuses as a sign of life)."""
+    from swarm_pso_node import auth, keyring
+    from swarm_pso_node.ros import cdr
+
+    paths = keyring.write_all(tmp_path, keyring.generate(1))
+    bridge, responder = start
+    responder(0, f"keys_file:={paths['robot_0']}")
+    proc = bridge('robots:=1', 'bridge.startup_timeout:=60.0', 'auth:=true',
+                  f"keys_file:={paths['bridge']}")
+    proc.wait_for_output(r'start: 1/1 robot\(s\) live', timeout=90)
+    assert observer.spin_until(lambda: len(observer.status_raw) >= 3, 30)
+    v = auth.bridge_status_verifier(keyring.load(paths['robot_0']), auth.max_ahead_ns(30.0))
+    seqs = [cdr.parse_status_tail(d)[0] for d in observer.status_raw]
+    assert all(cdr.bridge_status_ok(v, d) for d in observer.status_raw), v.counts()
+    assert seqs == sorted(set(seqs))
+    assert not cdr.bridge_status_ok(v, observer.status_raw[-1])      # a replay
 
 
 def test_control_served_only_to_the_operator(start, context: Any, domain: int,

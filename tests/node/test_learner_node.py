@@ -14,10 +14,10 @@ from geometry_msgs.msg import TwistStamped
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests, Proximity
+from swarm_msgs.msg import BridgeStatus, Candidate, LearnerStatus, PersonalBests, Proximity
 
 from swarm_pso_node import auth, keyring, links
-from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest, verified_status
+from swarm_pso_node.ros.cdr import parse_pbest_header, sign_pbest, sign_status, verified_status
 from swarm_pso_node.learner_node import Learner
 from swarm_pso_node.ros.qos import COMMAND_QOS, PBEST_QOS, PBEST_SUB_QOS, SENSOR_QOS, STATUS_QOS
 
@@ -598,3 +598,52 @@ def test_untagged_and_forged_poses_are_dropped_and_counted(learner, rclpy_contex
     pub.publish(poses(keys['robot_0']))
     assert probe.spin_until(lambda: node.pose_session == session, 10)
     assert node.rejections()['poses_rejected'] >= 3
+
+
+@pytest.mark.parametrize('learner', [{'auth': True, 'keys_file': 'write'}], indirect=True)
+def test_only_a_bridge_signed_status_counts_as_the_bridge_alive(learner, rclpy_context):
+    """/bridge/status is signed by the bridge's Ed25519 key: unsigned ones, ones signed by
+    another key and replays are dropped and counted (bridge_status_rejected), and do not
+    count as liveness (an outsider could keep a learner waiting on a dead bridge); a
+    status signed by the bridge does."""
+    from rclpy.serialization import serialize_message
+    from swarm_pso_node.ros.qos import STATUS_QOS as QOS
+    node, thread, out = learner
+    bridge_key = keyring.load(keyring.path_for(out, 'bridge'), 'bridge').signing_key()
+    robot_key = keyring.load(keyring.path_for(out, 'robot_1'), 'robot_1').signing_key()
+    fake = Node('fake_status', context=rclpy_context)
+    pub = fake.create_publisher(BridgeStatus, '/bridge/status', QOS)
+    ex = SingleThreadedExecutor(context=rclpy_context)
+    ex.add_node(fake)
+
+    def spin_until(cond, timeout=10.0):
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            ex.spin_once(timeout_sec=0.02)
+            if cond():
+                return True
+        return False
+    assert spin_until(lambda: pub.get_subscription_count() > 0)
+    m = BridgeStatus(mode='lockstep', step=3)
+    raw = bytes(serialize_message(m))
+    good = auth.Signer(bridge_key, auth.BRIDGE_STATUS)
+    authentic = sign_status(raw, good)
+    forged = [raw,                                                      # unsigned
+              sign_status(raw, auth.Signer(robot_key, auth.BRIDGE_STATUS)),  # another key
+              sign_status(raw, auth.Signer(bridge_key, auth.STATUS)),   # another kind
+              authentic]                                                # replayed below
+    v = node.bridge_status
+    pub.publish(authentic)
+    assert spin_until(lambda: node.last_input_wall > 0 and v.window.last.get('bridge'))
+    for data in forged:
+        n, before = v.rejected(), node.last_input_wall
+        pub.publish(data)
+        assert spin_until(lambda: v.rejected() > n), data[:8]
+        assert node.last_input_wall == before          # not taken as a sign of life
+    assert v.unauthenticated >= 1 and v.bad_tag >= 2 and v.replayed >= 1
+    before = node.last_input_wall
+    pub.publish(sign_status(raw, good))
+    assert spin_until(lambda: node.last_input_wall > before)
+    assert node.rejections()['bridge_status_rejected'] == v.rejected() >= 4
+    assert thread.is_alive()
+    fake.destroy_node()

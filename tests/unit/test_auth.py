@@ -145,3 +145,21 @@ def test_max_clock_skew_is_one_validated_experiment_key():
         with pytest.raises(ValueError, match='max_clock_skew_s'):
             experiment.load(None, [f'max_clock_skew_s={bad}'])
     assert auth.max_ahead_ns(2.5) == 2_500_000_000
+
+
+def test_the_bridge_status_verifies_only_under_the_bridge_key(rings):
+    """/bridge/status: a learner holds the bridge's public key; a signature by a robot's
+    key, or one made for a learner status, does not verify; replays are dropped."""
+    bridge = auth.Signer(rings['bridge'].signing_key(), auth.BRIDGE_STATUS)
+    v = auth.bridge_status_verifier(rings['robot_0'], SKEW)
+    assert 'bridge' in rings['robot_0'].public and rings['bridge'].signing is not None
+    good = _signed(bridge, b'alive')
+    assert v.check(auth.BRIDGE, 10, good, 8) is None
+    assert v.check(auth.BRIDGE, 10, good, 8) == 'replayed'
+    robot = auth.Signer(rings['robot_1'].signing_key(), auth.BRIDGE_STATUS)
+    assert v.check(auth.BRIDGE, 11, _signed(robot, b'alive'), 8) == 'bad tag'
+    learner_kind = auth.Signer(rings['bridge'].signing_key(), auth.STATUS)
+    assert v.check(auth.BRIDGE, 12, _signed(learner_kind, b'alive'), 8) == 'bad tag'
+    assert v.check(auth.BRIDGE, 13, _msg(b'alive'), 8) == 'unauthenticated'
+    assert v.counts() == {'bridge_status_unauthenticated': 1, 'bridge_status_bad_tag': 2,
+                          'bridge_status_replayed': 1, 'bridge_status_ahead': 0}

@@ -493,12 +493,12 @@ def sign_pbest(data: bytes, signer: auth.Signer) -> bytes:
 
 # -------------------------------------------------------------------------- LearnerStatus
 def parse_status_tail(data: bytes) -> tuple[int, int]:
-    """(seq, tag_at) of a serialised LearnerStatus: ``seq`` and ``auth`` are its last
-    fields (LearnerStatus.msg), so the signature is the last 64 bytes and seq the 8
+    """(seq, tag_at) of a serialised LearnerStatus or BridgeStatus: ``seq`` and ``auth``
+    are their last fields (LearnerStatus.msg, BridgeStatus.msg), so the signature is the last 64 bytes and seq the 8
     before (uint8[64] needs no alignment, so no padding follows seq). ``tag_at`` -1: not
     little-endian CDR (never authentic). CdrError for a buffer too short to hold them."""
     if len(data) < 4 + 8 + auth.TAG_BYTES:
-        raise CdrError('truncated LearnerStatus')
+        raise CdrError('truncated status')
     tag_at = len(data) - auth.TAG_BYTES
     if bytes(data[:4]) != CDR_LE:
         return 0, -1
@@ -507,8 +507,9 @@ def parse_status_tail(data: bytes) -> tuple[int, int]:
 
 
 def sign_status(data: bytes, signer: auth.Signer) -> bytes:
-    """``data`` (a serialised LearnerStatus, little-endian, ``auth`` zero) with the next
-    ``seq`` of ``signer`` (label b'status') and its signature filled in."""
+    """``data`` (a serialised LearnerStatus or BridgeStatus, little-endian, ``auth`` zero)
+    with the next ``seq`` of ``signer`` (its label: b'status', b'bridge_status') and its
+    signature filled in."""
     _, tag_at = parse_status_tail(data)
     if tag_at < 0:
         raise CdrError('only little-endian CDR can be signed')
@@ -516,6 +517,16 @@ def sign_status(data: bytes, signer: auth.Signer) -> bytes:
     _U64.pack_into(buf, tag_at - 8, signer.next_seq())
     buf[tag_at:] = signer.tag(bytes(buf), tag_at)
     return bytes(buf)
+
+
+def bridge_status_ok(verifier: auth.Verifier, data: bytes) -> bool:
+    """True if ``data`` (a serialised BridgeStatus) is signed by the bridge and new;
+    otherwise False (counted in ``verifier``)."""
+    try:
+        seq, tag_at = parse_status_tail(data)
+    except CdrError:
+        seq, tag_at = 0, -1
+    return verifier.check(auth.BRIDGE, seq, data, tag_at) is None
 
 
 def verified_status(verifier: auth.Verifier, robot: str, data: bytes) -> Any:

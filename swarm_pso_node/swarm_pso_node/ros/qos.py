@@ -68,6 +68,12 @@ PBEST_HOT_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=4096,
 STATUS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
                         reliability=ReliabilityPolicy.RELIABLE,
                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# A learner's /bridge/status reader (liveness: only the bridge's signed status counts):
+# a deeper queue, so that forged statuses arriving between two takes do not push the
+# bridge's one out as easily as with depth 1.
+BRIDGE_STATUS_SUB_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=64,
+                                   reliability=ReliabilityPolicy.RELIABLE,
+                                   durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 # Markers: a viewer wants the latest picture; RViz2's default reader is reliable, volatile.
 MARKERS_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
