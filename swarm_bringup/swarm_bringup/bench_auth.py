@@ -12,6 +12,8 @@ the bridge do on their hot paths:
   message with the sender's public key (what intake does before anything else);
 * ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys),
   ``pbest_reject_ahead``: for one with a seq near 2**63 (dropped before the signature);
+  ``pbest_reject_replayed``: for captured authentic messages replayed (seq not above the
+  last accepted one: dropped before the signature too);
 * ``pbest_hmac_sign`` / ``pbest_hmac_verify``: HMAC-SHA256 of the same bytes, what the
   first round's shared-key tags cost (for the comparison, in the same process);
 * ``status_sign`` / ``status_verify``: serialising + ``cdr.sign_status`` of a learner's
@@ -118,6 +120,11 @@ def bench(particles: int, n: int, repeats: int, robots: int = 4) -> list[dict[st
         head = parse_pbest_header(ahead)
         assert v.check('robot_1', head[6], ahead, head[7]) == 'ahead'
     row('pbest_reject_ahead', _per_call_us(reject_ahead, n, repeats), len(raw))
+
+    def reject_replayed(i: int) -> None:        # signed[i] again, after the newest one
+        head = parse_pbest_header(signed[i])
+        assert verifier[0].check('robot_1', head[6], signed[i], head[7]) == 'replayed'
+    row('pbest_reject_replayed', _per_call_us(reject_replayed, n, repeats), len(raw))
     tag_at = parse_pbest_header(signed[0])[7]
     hkey = rings['robot_1'].link('robot_1')
     body = signed[0][:tag_at] + signed[0][tag_at + auth.TAG_BYTES:]

@@ -118,8 +118,9 @@ class Verifier:
         ``tag_at``) is authentic and new (then its seq is remembered); otherwise why it was
         dropped, counted unless ``count`` is false (a second copy of what another reader
         counts). ``tag_at`` < 0: the message could not be laid out (big-endian), so
-        unauthenticated. A seq too far ahead is dropped before the signature is checked
-        (cheap, and it cannot be accepted whoever signed it)."""
+        unauthenticated. A seq too far ahead, or not above the sender's last accepted one,
+        is dropped before the signature is checked (cheap, and it cannot be accepted
+        whoever signed it): only a fresh seq costs an Ed25519 verify."""
         tag = bytes(data[tag_at:tag_at + TAG_BYTES]) if tag_at >= 0 else NO_TAG
         public = self.public.get(sender)
         w = self.window
@@ -127,8 +128,13 @@ class Verifier:
             why = 'unauthenticated'
         elif seq > w.clock() + w.max_ahead_ns:
             why = 'ahead'            # whoever signed it, it cannot be accepted: unchecked
+        elif seq <= w.last.get(sender, 0):
+            # Nor can a seq at or below the sender's last accepted one (the window moves
+            # only on verified messages, so this hides no real message): no verify for
+            # replays of captured messages or forgeries with an old seq.
+            why = 'replayed'
         elif not keyring.verify(public, tag, _signed_bytes(self.label, data, tag_at)):
-            why = 'bad tag'          # before the replay check: a forgery is named one
+            why = 'bad tag'          # a fresh seq that does not verify: a forgery
         else:
             why = w.check(sender, seq)
             if why is None:

@@ -163,3 +163,23 @@ def test_the_bridge_status_verifies_only_under_the_bridge_key(rings):
     assert v.check(auth.BRIDGE, 13, _msg(b'alive'), 8) == 'unauthenticated'
     assert v.counts() == {'bridge_status_unauthenticated': 1, 'bridge_status_bad_tag': 2,
                           'bridge_status_replayed': 1, 'bridge_status_ahead': 0}
+
+
+def test_an_old_seq_is_dropped_as_replayed_without_a_verify(rings, monkeypatch):
+    """A seq at or below the sender's last accepted one cannot be accepted whoever signed
+    it: dropped as replayed before the (costly) Ed25519 check, and the real sender's next
+    message still passes."""
+    v = _verifier(rings)
+    s1 = auth.Signer(rings['robot_1'].signing_key())
+    seq = s1.next_seq()
+    assert v.check('robot_1', seq, _signed(s1, b'real'), 8) is None
+    calls = []
+    real_verify = keyring.verify
+    monkeypatch.setattr(keyring, 'verify', lambda *a: calls.append(a) or real_verify(*a))
+    forger = auth.Signer(rings['robot_2'].signing_key())
+    for old in (seq, seq - 1, 1):
+        assert v.check('robot_1', old, _signed(forger, b'forged'), 8) == 'replayed'
+    assert calls == [] and v.replayed == 3
+    assert v.check('robot_1', seq + 1, _signed(forger, b'forged'), 8) == 'bad tag'
+    assert len(calls) == 1
+    assert v.check('robot_1', s1.next_seq(), _signed(s1, b'next'), 8) is None
