@@ -12,10 +12,14 @@ the bridge do on their hot paths:
   message with the sender's public key (what intake does before anything else);
 * ``pbest_reject_unsigned``: the same for an unsigned message (a flood without keys),
   ``pbest_reject_ahead``: for one with a seq near 2**63 (dropped before the signature);
+  ``pbest_reject_replayed``: for captured authentic messages replayed (seq not above the
+  last accepted one: dropped before the signature too);
 * ``pbest_hmac_sign`` / ``pbest_hmac_verify``: HMAC-SHA256 of the same bytes, what the
   first round's shared-key tags cost (for the comparison, in the same process);
 * ``status_sign`` / ``status_verify``: serialising + ``cdr.sign_status`` of a learner's
   status, and ``cdr.verified_status`` of it on a bridge (a few per iteration);
+* ``bridge_status``: serialising + ``cdr.sign_status`` of a /bridge/status on the bridge
+  plus ``cdr.bridge_status_ok`` of it on a learner (both ends of one status, ~2 Hz);
 * ``cmd_sign``: ``TwistStampedTemplate.set`` with the robot's key minus the same without
   (the tag alone, in the bridge's session), ``cmd_verify``: ``links.command_ok`` on the
   bridge;
@@ -49,7 +53,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from rclpy.serialization import serialize_message
-from swarm_msgs.msg import Candidate, LearnerStatus, PersonalBests
+from swarm_msgs.msg import BridgeStatus, Candidate, LearnerStatus, PersonalBests
 
 import numpy as np
 
@@ -116,6 +120,11 @@ def bench(particles: int, n: int, repeats: int, robots: int = 4) -> list[dict[st
         head = parse_pbest_header(ahead)
         assert v.check('robot_1', head[6], ahead, head[7]) == 'ahead'
     row('pbest_reject_ahead', _per_call_us(reject_ahead, n, repeats), len(raw))
+
+    def reject_replayed(i: int) -> None:        # signed[i] again, after the newest one
+        head = parse_pbest_header(signed[i])
+        assert verifier[0].check('robot_1', head[6], signed[i], head[7]) == 'replayed'
+    row('pbest_reject_replayed', _per_call_us(reject_replayed, n, repeats), len(raw))
     tag_at = parse_pbest_header(signed[0])[7]
     hkey = rings['robot_1'].link('robot_1')
     body = signed[0][:tag_at] + signed[0][tag_at + auth.TAG_BYTES:]
@@ -143,6 +152,15 @@ def bench(particles: int, n: int, repeats: int, robots: int = 4) -> list[dict[st
         sv[0] = auth.status_verifier(rings['bridge'], ['robot_1'], skew)
         times.append(_per_call_us(verify_status, n, 1))
     row('status_verify', statistics.median(times), len(statuses[0]))
+
+    bstatus = BridgeStatus(mode='lockstep', step=1234, sim_time=157.9, real_time_factor=40.0,
+                           live_robots=[f'robot_{k}' for k in range(robots)])
+    b_signer = auth.Signer(rings['bridge'].signing_key(), auth.BRIDGE_STATUS)
+    bv = auth.bridge_status_verifier(rings['robot_1'], skew)
+
+    def bridge_status(i: int) -> None:
+        assert cdr.bridge_status_ok(bv, sign_status(bytes(serialize_message(bstatus)), b_signer))
+    row('bridge_status', _per_call_us(bridge_status, n, repeats), len(serialize_message(bstatus)))
 
     key = rings['robot_1'].link('robot_1')
     session = keyring.new_session()

@@ -16,6 +16,9 @@ of ``keyring.py`` (one file per process, holding only what that process needs):
   (replayed), and with a ``seq`` more than ``max_clock_skew_s`` ahead of its own clock
   (``ahead``: ``keyring.SeqWindow``; such a seq does not advance the window, so a forged
   seq near 2**63 cannot silence the real sender).
+* ``/bridge/status``: the same layout (``seq``, ``auth`` last), signed by the sim
+  bridge's Ed25519 key (label ``b'bridge_status'``); a learner counts only a verified one
+  as a sign that the bridge is alive (the rest: ``bridge_status_rejected``).
 * Commands, readings and poses (per step, so MACs under pairwise keys, bound to the
   bridge's session): ``links.py``.
 
@@ -34,6 +37,8 @@ KEY_BYTES = keyring.KEY_BYTES
 TAG_BYTES = keyring.SIGNATURE_BYTES      # /swarm/pbest and status: an Ed25519 signature
 NO_TAG = b'\x00' * TAG_BYTES
 PBEST, STATUS = b'pbest', b'status'      # signature labels
+BRIDGE_STATUS = b'bridge_status'         # /bridge/status, signed by the bridge's key
+BRIDGE = 'bridge'                        # the owner (and public key name) of the sim bridge
 
 
 def load_own(path: str, owner: str, auth_on: bool = True) -> Optional[Keyring]:
@@ -113,8 +118,9 @@ class Verifier:
         ``tag_at``) is authentic and new (then its seq is remembered); otherwise why it was
         dropped, counted unless ``count`` is false (a second copy of what another reader
         counts). ``tag_at`` < 0: the message could not be laid out (big-endian), so
-        unauthenticated. A seq too far ahead is dropped before the signature is checked
-        (cheap, and it cannot be accepted whoever signed it)."""
+        unauthenticated. A seq too far ahead, or not above the sender's last accepted one,
+        is dropped before the signature is checked (cheap, and it cannot be accepted
+        whoever signed it): only a fresh seq costs an Ed25519 verify."""
         tag = bytes(data[tag_at:tag_at + TAG_BYTES]) if tag_at >= 0 else NO_TAG
         public = self.public.get(sender)
         w = self.window
@@ -122,8 +128,13 @@ class Verifier:
             why = 'unauthenticated'
         elif seq > w.clock() + w.max_ahead_ns:
             why = 'ahead'            # whoever signed it, it cannot be accepted: unchecked
+        elif seq <= w.last.get(sender, 0):
+            # Nor can a seq at or below the sender's last accepted one (the window moves
+            # only on verified messages, so this hides no real message): no verify for
+            # replays of captured messages or forgeries with an old seq.
+            why = 'replayed'
         elif not keyring.verify(public, tag, _signed_bytes(self.label, data, tag_at)):
-            why = 'bad tag'          # before the replay check: a forgery is named one
+            why = 'bad tag'          # a fresh seq that does not verify: a forgery
         else:
             why = w.check(sender, seq)
             if why is None:
@@ -153,3 +164,10 @@ def status_verifier(ring: Keyring, robots, max_ahead: int,
                     clock: Callable[[], int] = time.time_ns) -> Verifier:
     """The verifier of these robots' status messages (their public keys from ``ring``)."""
     return Verifier({r: ring.public_key(r) for r in robots}, max_ahead, clock, STATUS, 'status')
+
+
+def bridge_status_verifier(ring: Keyring, max_ahead: int,
+                           clock: Callable[[], int] = time.time_ns) -> Verifier:
+    """The verifier of the sim bridge's /bridge/status (its public key from ``ring``)."""
+    return Verifier({BRIDGE: ring.public_key(BRIDGE)}, max_ahead, clock, BRIDGE_STATUS,
+                    'bridge_status')
