@@ -27,7 +27,7 @@ import hashlib
 import hmac
 import struct
 from functools import lru_cache
-from typing import Iterable, Mapping, Optional, Sequence, Union
+from typing import Iterable, Optional, Sequence, Union
 
 import numpy as np
 
