@@ -13,11 +13,14 @@ from __future__ import annotations
 
 import json
 import subprocess
-import pytest
 import sys
+import threading
+import time
 from pathlib import Path
 
-from test_run_swarm import _env, _finish, _kill_launchers, _launch  # noqa: F401
+import pytest
+
+from test_run_swarm import _Pause, _env, _finish, _kill_launchers, _launch  # noqa: F401
 
 IDENTICAL = ('best_controller.yaml', 'fitness.png', 'diversity.png')
 WALL = {'wall_time_s', 'real_time_factor'}
@@ -46,22 +49,53 @@ def _comparable_summary(path: Path, drop: tuple[str, ...] = ()) -> dict:
     return summary
 
 
+def _held_run(out: Path, ros_env: dict, context, ready=lambda: True) -> str:
+    """A smoke run started paused and resumed (by the operator) once ``ready()``: both the
+    plain and the flooded run go this way, so that on a loaded machine a short run cannot
+    end before a late flood has reached it."""
+    proc = _launch(out, ros_env, '--set', 'bridge.start_paused=true')
+    pause = _Pause(context, out)
+    try:
+        ready()
+        pause(False)
+    finally:
+        pause.close()
+    return _finish(proc, timeout=600)
+
+
 @pytest.mark.parametrize('topic', ['cmd_vel', 'proximity'])
-def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros_env, topic):
+def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros_env, topic,
+                                                                   rclpy_context):
     plain, flooded = tmp_path / 'plain', tmp_path / 'flooded'
     drop = ('rejections',) if topic == 'proximity' else ()
-    out = _finish(_launch(plain, ros_env), timeout=600)
+    out = _held_run(plain, ros_env, rclpy_context)
     assert 'results in' in out, out
     flood = subprocess.Popen(
         [sys.executable, '-m', 'swarm_bringup.flood', '--topic', topic, '--rate', '2000',
          '--duration', '600', '--senders', 'robot_0,robot_1,robot_2', '--dim', '9',
          '--wait-subscribers', '120'],
         env=_env(ros_env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    lines: list[str] = []
+    started = threading.Event()
+
+    def read() -> None:
+        for line in flood.stdout:
+            lines.append(line)
+            if '"flood_start"' in line:
+                started.set()
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+
+    def flooding() -> None:
+        assert started.wait(180), ''.join(lines)
+        time.sleep(5.0)            # held under the flood for a while before it runs
     try:
-        out = _finish(_launch(flooded, ros_env), timeout=600)
+        out = _held_run(flooded, ros_env, rclpy_context, flooding)
     finally:
         flood.terminate()
-        flood_out, _ = flood.communicate(timeout=30)
+        flood.wait(timeout=30)
+        reader.join(timeout=30)
+    flood_out = ''.join(lines)
     assert 'results in' in out, out
     assert '"flood_start"' in flood_out, flood_out
     for name in IDENTICAL:
@@ -74,8 +108,8 @@ def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros
     summary = json.loads((flooded / 'summary.json').read_text())
     bridge = summary['bridge']
     assert bridge['timeouts'] == 0, bridge
-    # The smoke run's bridge lives a few seconds (RTF 20-40): hundreds to thousands of
-    # forged messages reach it in that time, depending on the load.
+    # Held paused 5 s under the flood, then a few seconds of running: thousands of forged
+    # messages reach the swarm (fewer under load).
     if topic == 'cmd_vel':
         assert bridge['unauthenticated_commands'] > 100, bridge
     else:
