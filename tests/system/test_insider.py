@@ -12,8 +12,10 @@ import os
 import signal
 import subprocess
 import sys
+import time
 
-from test_run_swarm import _env, _finish, _kill_launchers, _launch, _records  # noqa: F401
+from test_run_swarm import (_Pause, _env, _finish, _kill_launchers, _launch,  # noqa: F401
+                            _records)
 
 # argv: run folder, iterations. It reads robot_1's own key file only.
 INSIDER = r'''
@@ -70,21 +72,34 @@ while time.monotonic() < end:
         status[k].publish(sign_status(done[k], st_far if n % 2 else st_now))
     pbest.publish(sign_pbest(retest(1), pb_far))        # itself, far ahead
     n += 1
+    if n == 20:
+        print('insider: sending', file=sys.stderr, flush=True)
     time.sleep(0.1)
 '''
 
 
-def test_an_insider_with_one_robots_keys_speaks_only_for_itself(tmp_path, ros_env):
+def test_an_insider_with_one_robots_keys_speaks_only_for_itself(tmp_path, ros_env,
+                                                               rclpy_context):
     out = tmp_path / 'run'
     iterations = 6
+    # Held paused until the insider is sending: on a loaded machine a short run could
+    # otherwise end before the insider has started.
     proc = _launch(out, ros_env, '--set', f'learning.iterations={iterations}',
                    '--set', 'faults.liars=[1]', '--set', 'faults.lie=poison',
-                   '--set', 'optimiser.confirm_runs=1')
+                   '--set', 'optimiser.confirm_runs=1', '--set', 'bridge.start_paused=true')
+    insider_log = tmp_path / 'insider.log'
     insider = subprocess.Popen([sys.executable, '-c', INSIDER, str(out), str(iterations)],
                                env=_env(ros_env), stdout=subprocess.DEVNULL,
-                               stderr=open(tmp_path / 'insider.log', 'w'),
-                               start_new_session=True)
+                               stderr=open(insider_log, 'w'), start_new_session=True)
     try:
+        pause = _Pause(rclpy_context, out)
+        deadline = time.monotonic() + 180
+        while ('insider: sending' not in insider_log.read_text()
+               and insider.poll() is None and time.monotonic() < deadline):
+            time.sleep(0.1)
+        assert 'insider: sending' in insider_log.read_text(), insider_log.read_text()
+        pause(False)
+        pause.close()
         log = _finish(proc, timeout=480)
     finally:
         os.killpg(insider.pid, signal.SIGKILL)

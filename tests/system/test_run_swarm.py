@@ -232,7 +232,8 @@ def test_recorded_bag_of_a_run(tmp_path, ros_env):
         # Every command answers a recorded reading. One per step only if the bridge never
         # stepped on without an answer: on a heavily loaded machine a robot can miss its
         # step deadline, go stale and be stepped without (bridge 'timeouts').
-        assert commands and commands <= set(readings), k
+        # (stamp 0: a stop the learner sends before its first reading or when it ends.)
+        assert commands - {0} and commands - {0} <= set(readings), k
         if bridge['timeouts'] == 0:
             assert len(commands) >= 0.9 * steps, (k, len(commands), steps)
     assert decoded['/swarm/pbest'] and all(m.candidates for _, m in decoded['/swarm/pbest'])
