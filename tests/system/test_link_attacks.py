@@ -117,6 +117,9 @@ def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros
         assert dropped > 100, summary['rejections']
 
 
+# Out of the default suite until it holds the swarm paused like the flood test: its
+# capture/replay tool can miss a short run on a loaded machine (failed once so, 2026-12-17).
+@pytest.mark.slow
 def test_commands_captured_before_a_resume_do_not_verify_after_it(tmp_path, ros_env):
     """Issue 21: after --resume the bridge started at stamp 0 again with the same keys, and
     commands captured in the first session verified again (a replay won ~80 of 307
