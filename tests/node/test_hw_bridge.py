@@ -65,6 +65,14 @@ class Rig:
     def status(self) -> dict:
         return json.loads(self.statuses[-1].data)
 
+    def fresh_status(self) -> dict:
+        """A status the bridge published after this call (it publishes every second): a
+        counter read as a test's baseline must not predate what other tests sent it while
+        this probe was not spinning."""
+        n = len(self.statuses)
+        assert self.spin_until(lambda: len(self.statuses) >= n + 2, 30), 'no hw_status'
+        return self.status()
+
     def send(self, linear: float, angular: float = 0.0, key: bytes | None | str = 'own',
              reading: Proximity | None = None, session: bytes | None = None) -> None:
         """A command tagged like the robot's learner does: answering the newest reading
@@ -166,7 +174,7 @@ def test_cmd_vel_drives_motors_then_watchdog_stops_them(rig: Rig) -> None:
 
 def test_only_the_robots_own_commands_drive_the_motors(rig: Rig) -> None:
     """Unsigned, wrongly keyed and out-of-range commands never move a wheel; counted."""
-    before = dict(rig.status()['counters']) if rig.statuses else {}
+    before = dict(rig.fresh_status()['counters'])
     rig.fake.reset_records()
     other = keyring.generate(1)['robot_0'].link('robot_0')
     end = time.monotonic() + 1.5
@@ -201,7 +209,7 @@ def test_replayed_and_other_session_commands_are_refused_and_counted(rig: Rig) -
     old = rig.readings[-1]
     assert len(bytes(old.session)) == 16 and any(bytes(old.auth))
     assert rig.spin_until(lambda: rig.readings[-1].step >= old.step + 3)
-    before = dict(rig.status()['counters'])
+    before = dict(rig.fresh_status()['counters'])
     end = time.monotonic() + 0.6
     while time.monotonic() < end:
         rig.send(0.064, reading=old)                         # stale: a replay
@@ -224,7 +232,7 @@ def test_replayed_and_other_session_commands_are_refused_and_counted(rig: Rig) -
 def test_garbled_and_dropped_answers_counted_never_published(rig: Rig) -> None:
     rig.fake.set_ir(IR)
     assert rig.spin_until(lambda: rig.status()['link_up'])
-    before = rig.status()['counters']
+    before = rig.fresh_status()['counters']
     rig.readings.clear()
     modes = ['digits', 'short', 'long', 'junk', 'empty_field']
     for mode in modes:
@@ -244,7 +252,7 @@ def test_garbled_and_dropped_answers_counted_never_published(rig: Rig) -> None:
 
 
 def test_reconnects_after_a_dropped_link(rig: Rig) -> None:
-    drops = rig.status()['counters']['link_drops']
+    drops = rig.fresh_status()['counters']['link_drops']
     rig.fake.disconnect()
     assert rig.spin_until(lambda: not rig.status()['link_up'], timeout=3.0)
     rig.spin_for(0.2)
@@ -389,7 +397,7 @@ def test_a_forged_done_does_not_end_the_bridge(rig: Rig) -> None:
     forged = (done, sign_status(done, auth.Signer(rig.rings['robot_6'].signing_key(), auth.STATUS)),
               sign_status(done, far))
     for data in forged:                     # one at a time: the status QoS keeps the last
-        before = rig.status()['counters']['status_rejected']
+        before = rig.fresh_status()['counters']['status_rejected']
         pub.publish(data)
         assert rig.spin_until(
             lambda: rig.status()['counters']['status_rejected'] == before + 1, 60), rig.status()
