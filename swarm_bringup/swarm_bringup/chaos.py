@@ -908,13 +908,16 @@ while True:
     spin(0.05)
 '''
 
-# Records every /robot_1/cmd_vel (raw) to FILE (one hex line each), until killed.
+# Records every /robot_1/cmd_vel (raw) to FILE (one hex line each), until killed; ready
+# once robot_1's learner publishes there (a paused run can then be resumed: nothing missed).
 CAPTURE = _PRELUDE + '''
 from geometry_msgs.msg import TwistStamped
 from swarm_pso_node.ros.qos import COMMAND_QOS
 out = open(sys.argv[1], "a")
 node.create_subscription(TwistStamped, "/robot_1/cmd_vel",
                          lambda d: (out.write(d.hex() + "\\n"), out.flush()), COMMAND_QOS, raw=True)
+while node.count_publishers("/robot_1/cmd_vel") < 1:
+    spin(0.05)
 print("ready", flush=True)
 while True:
     spin(0.1)
@@ -1115,17 +1118,28 @@ def sc_garbage_poses(ctx: Ctx) -> dict[str, Any]:
                    f'{printed}', ok, 0 if not lost else '?', lost, dup, '-')
 
 
+def _captured_run(ctx: Ctx, name: str, capture: Path
+                  ) -> tuple[Run | None, subprocess.Popen, Path]:
+    """A run started paused and resumed once robot_1's commands are being captured to
+    ``capture`` (run None if the capture or the resume did not start)."""
+    run = ctx.launch(name, '--set', 'bridge.start_paused=true')
+    cap, cap_log = _attacker(ctx, f'{name}_capture', CAPTURE, str(capture))
+    if not _ready(cap_log, cap) or not _resume(ctx, run):
+        run.kill()
+        stop(cap)
+        return None, cap, cap_log
+    return run, cap, cap_log
+
+
 def sc_replay_after_resume(ctx: Ctx) -> dict[str, Any]:
     """robot_1's commands captured in a first session, the run interrupted and resumed
     (--resume), the capture replayed into the new session: none is taken (counted), the
     records go on without a gap or a repeat."""
     name = 'replay_after_resume'
     capture = ctx.base / f'{name}.capture.txt'
-    cap, cap_log = _attacker(ctx, f'{name}_capture', CAPTURE, str(capture))
-    if not _ready(cap_log, cap):
+    run, cap, cap_log = _captured_run(ctx, name, capture)
+    if run is None:
         return _result(name, 'the capture did not start', False, '?', '?', '?', '?')
-    run = ctx.launch(name)
-    run.pids()
     if not wait_for(lambda: len(iterations(run.out, 1)) >= 3, 240):
         return _result(name, 'no progress before the fault', False, '?', '?', '?', '?')
     os.killpg(run.proc.pid, signal.SIGINT)
@@ -1185,10 +1199,9 @@ def sc_revival_old_command(ctx: Ctx) -> dict[str, Any]:
     bridge does not wait for robot_1 again; the others finish at their pace."""
     name = 'revival_old_command'
     capture = ctx.base / f'{name}.capture.txt'
-    cap, cap_log = _attacker(ctx, f'{name}_capture', CAPTURE, str(capture))
-    if not _ready(cap_log, cap):
+    run, cap, cap_log = _captured_run(ctx, name, capture)
+    if run is None:
         return _result(name, 'the capture did not start', False, '?', '?', '?', '?')
-    run = ctx.launch(name)
     pids = run.pids()
     if not wait_for(lambda: len(iterations(run.out, 1)) >= 2, 240):
         return _result(name, 'no progress before the fault', False, '?', '?', '?', '?')

@@ -109,12 +109,20 @@ def _capture(node, args, senders: list[str]) -> int:
         out.write(bytes(data).hex() + '\n')
         out.flush()
         count[0] += 1
-    for s in senders:
-        node.create_subscription(TwistStamped, qos.robot_topic(s, qos.CMD_VEL), got,
-                                 qos.COMMAND_QOS, raw=True)
-    print(json.dumps({'event': 'capture_start', 'file': args.capture}), flush=True)
+    topics = [qos.robot_topic(s, qos.CMD_VEL) for s in senders]
+    for topic in topics:
+        node.create_subscription(TwistStamped, topic, got, qos.COMMAND_QOS, raw=True)
     end = time.monotonic() + args.duration
     try:
+        # Started only once every sender's publisher is seen (its learner is up), so that
+        # whoever waits for capture_start can let the swarm run and nothing is missed.
+        deadline = time.monotonic() + args.wait_subscribers
+        while (min(node.count_publishers(t) for t in topics) == 0 and rclpy.ok()
+               and time.monotonic() < deadline):
+            rclpy.spin_once(node, timeout_sec=0.05)
+        print(json.dumps({'event': 'capture_start', 'file': args.capture,
+                          'publishers': min(node.count_publishers(t) for t in topics)}),
+              flush=True)
         while rclpy.ok() and time.monotonic() < end:
             rclpy.spin_once(node, timeout_sec=0.1)
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -148,7 +156,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--replay', metavar='FILE',
                     help='publish the commands recorded with --capture (cmd_vel)')
     ap.add_argument('--wait-subscribers', type=float, default=30.0,
-                    help='wait up to this long for a subscriber before flooding')
+                    help='wait up to this long for a subscriber before flooding (with '
+                         '--capture: for a publisher of each sender)')
     args = ap.parse_args(argv)
     if not 0 < args.duration <= MAX_DURATION_S:
         ap.error(f'--duration must be in (0, {MAX_DURATION_S:g}]')

@@ -332,14 +332,9 @@ def test_multi_host_run_over_network_namespaces_with_a_partition(tmp_path, ros_e
 ATTACK_ITERATIONS = ('--iterations', '6')
 
 
-# replay_after_resume is slow (--full) for now: its capture can miss the whole short first
-# run on a loaded machine (0 commands captured beside a CPU hog, 2026-12-17) until the
-# scenario holds the swarm paused while it captures.
 @pytest.mark.parametrize('scenario', ['fake_reading', 'outsider_service_call', 'garbage_poses',
-                                      pytest.param('replay_after_resume',
-                                                   marks=pytest.mark.slow),
-                                      'insider_one_robot', 'revival_old_command',
-                                      'flood_2000'])
+                                      'replay_after_resume', 'insider_one_robot',
+                                      'revival_old_command', 'flood_2000'])
 def test_attack_scenario(tmp_path, ros_env, scenario):
     """Each attack's expected outcome (judged by the scenario: its docstring in chaos.py)."""
     [row] = _chaos(ros_env, tmp_path, scenario, *ATTACK_ITERATIONS)

@@ -117,49 +117,92 @@ def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros
         assert dropped > 100, summary['rejections']
 
 
-# Out of the default suite until it holds the swarm paused like the flood test: its
-# capture/replay tool can miss a short run on a loaded machine (failed once so, 2026-12-17).
-@pytest.mark.slow
-def test_commands_captured_before_a_resume_do_not_verify_after_it(tmp_path, ros_env):
+class _Lines:
+    """A tool's output lines, read by a thread, so that a test can wait for one."""
+
+    def __init__(self, proc: subprocess.Popen) -> None:
+        self.proc, self.lines, self.seen = proc, [], threading.Condition()
+        self.thread = threading.Thread(target=self._read, daemon=True)
+        self.thread.start()
+
+    def _read(self) -> None:
+        for line in self.proc.stdout:
+            with self.seen:
+                self.lines.append(line)
+                self.seen.notify_all()
+
+    def wait(self, text: str, timeout: float) -> bool:
+        with self.seen:
+            return self.seen.wait_for(lambda: any(text in ln for ln in self.lines), timeout)
+
+    def text(self) -> str:
+        self.thread.join(timeout=30)
+        return ''.join(self.lines)
+
+
+def test_commands_captured_before_a_resume_do_not_verify_after_it(tmp_path, ros_env,
+                                                                  rclpy_context):
     """Issue 21: after --resume the bridge started at stamp 0 again with the same keys, and
     commands captured in the first session verified again (a replay won ~80 of 307
     steps). Now the resumed bridge has a new session: every replayed command is refused
-    (unauthenticated), no step times out, and the resumed run completes."""
+    (unauthenticated), no step times out, and the resumed run completes. Both sessions
+    are held paused until the capture (the replay) is under way: on a loaded machine a
+    short run could otherwise end before the tool reached it."""
     import os
     import signal
 
     from test_faults import _iterations, _pids
-    from test_run_swarm import RUN, _wait_for
+    from test_run_swarm import RUN, _STARTED, _wait_for
     out, capture = tmp_path / 'run', tmp_path / 'robot_1.cmd'
     flood = [sys.executable, '-m', 'swarm_bringup.flood', '--senders', 'robot_1',
-             '--duration', '600']
+             '--duration', '600', '--wait-subscribers', '180']
+    proc = _launch(out, ros_env, '--set', 'learning.iterations=60',
+                   '--set', 'bridge.start_paused=true')
+    pids = _pids(out)
     rec = subprocess.Popen(flood + ['--capture', str(capture)], env=_env(ros_env),
                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    rec_out = _Lines(rec)
     try:
-        proc = _launch(out, ros_env, '--set', 'learning.iterations=60')
-        pids = _pids(out)
-        _wait_for(lambda: len(_iterations(out, 0)) >= 2, 300, 'robot_0 to finish 2 iterations')
+        assert rec_out.wait('"capture_start"', 240), rec_out.lines
+        _resume(rclpy_context, out)
+        # About 40 of robot_1's commands an iteration: 5 give well over 100 to replay.
+        _wait_for(lambda: len(_iterations(out, 0)) >= 5, 300, 'robot_0 to finish 5 iterations')
         os.kill(pids[1], signal.SIGKILL)                     # the bridge
         log = _finish(proc, timeout=120)
         assert proc.returncode == 3 and f'--resume {out}' in log, log
     finally:
         rec.send_signal(signal.SIGINT)
-        rec.communicate(timeout=30)
+        rec.wait(timeout=30)
+    assert '"publishers": 1' in rec_out.text(), rec_out.text()
     captured = capture.read_text().split()
     assert len(captured) > 100, len(captured)
-    replay = subprocess.Popen(flood + ['--replay', str(capture), '--rate', '500',
-                                       '--wait-subscribers', '120'],
+    replay = subprocess.Popen(flood + ['--replay', str(capture), '--rate', '500'],
                               env=_env(ros_env), stdout=subprocess.PIPE,
                               stderr=subprocess.STDOUT, text=True)
+    replay_out = _Lines(replay)
     try:
-        again = subprocess.run(['bash', str(RUN), '--resume', str(out), '--domain-id',
-                                ros_env['ROS_DOMAIN_ID'], '--set', 'learning.iterations='
-                                + str(max(_iterations(out, 0)) + 2)],
-                               env=_env(ros_env), capture_output=True, text=True, timeout=600)
+        again = subprocess.Popen(
+            ['bash', str(RUN), '--resume', str(out), '--domain-id', ros_env['ROS_DOMAIN_ID'],
+             '--set', f'learning.iterations={max(_iterations(out, 0)) + 2}',
+             '--set', 'bridge.start_paused=true'],
+            env=_env(ros_env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+            start_new_session=True)
+        _STARTED.append(again)
+        assert replay_out.wait('"flood_start"', 240), replay_out.lines
+        time.sleep(5.0)                    # the resumed bridge held under the replay
+        _resume(rclpy_context, out)
+        again_log = _finish(again, timeout=600)
     finally:
         replay.terminate()
-        replay_out, _ = replay.communicate(timeout=30)
-    assert again.returncode == 0, again.stdout + again.stderr
-    assert '"flood_start"' in replay_out, replay_out
+        replay.wait(timeout=30)
+    assert again.returncode == 0, again_log
     bridge = json.loads((out / 'summary.json').read_text())['bridge']
     assert bridge['unauthenticated_commands'] > 100 and bridge['timeouts'] == 0, bridge
+
+
+def _resume(context, out: Path) -> None:
+    pause = _Pause(context, out)
+    try:
+        pause(False, timeout=120)
+    finally:
+        pause.close()

@@ -365,11 +365,17 @@ class _Pause:
         self.client = self.control.pause
         assert self.client.wait_for_service(timeout_sec=timeout), '/bridge/pause not served'
 
-    def __call__(self, paused: bool, timeout: float = 60.0) -> None:
-        future = self.client.call_async(self.control.pause_request(paused))
+    def __call__(self, paused: bool, timeout: float = 60.0, resend_s: float = 10.0) -> None:
+        # Sent again (newly signed) every resend_s: a request that went only to a server
+        # the graph still lists but that is gone (a SIGKILLed bridge, until its lease
+        # ends) is never answered; pausing or resuming twice is harmless.
         deadline = time.monotonic() + timeout
-        while not future.done() and time.monotonic() < deadline:
-            self.executor.spin_once(timeout_sec=0.1)
+        future = None
+        while time.monotonic() < deadline and not (future is not None and future.done()):
+            future = self.client.call_async(self.control.pause_request(paused))
+            again = min(deadline, time.monotonic() + resend_s)
+            while not future.done() and time.monotonic() < again:
+                self.executor.spin_once(timeout_sec=0.1)
         assert future.done() and future.result().success, f'/bridge/pause {paused}: no answer'
 
     def close(self) -> None:
