@@ -33,7 +33,7 @@ EXIT_INTERRUPTED = 130
 PROCESSES_PER_CORE = 4
 STOP_GRACE_S = 3.0         # SIGTERM -> SIGKILL
 POLL_S = 0.2               # learners' and bridges' exits
-STALE_GRACE_S = 10.0       # the bridge ended the run: learners still exiting get this long
+STALE_GRACE_S = 10.0       # learners still exiting after the bridge ended (or the reverse) get this long
 RESTARTED_QUIET_S = 30.0   # a restarted learner whose records stop this long is given up
 PROGRESS_S = 0.5           # the progress lines
 SHM_SNAPSHOT_S = 2.0       # which /dev/shm files the processes use (shm.py)
@@ -549,19 +549,18 @@ class Supervisor:
         records (a 'resume' record of this run, not yet complete) keep growing, wait; the
         bridge steps it alone (and, where it can, ends the run by itself)."""
         n, iterations = self.plan.exp['robots'], self.plan.exp['learning']['iterations']
-        waited = False
         while any(p.poll() is None for p in self.bridges) and not self.interrupted:
             late = [k for k in range(n) if run.restarted_and_working(
                 self.out / f'robot_{k}.jsonl', iterations, self.t0_wall, RESTARTED_QUIET_S)]
             if not late:
                 break
-            waited = True
             progress.poll(len(late))
             time.sleep(PROGRESS_S)
-        # Its final record is written before the late learner leaves: give the bridges a
-        # moment to see it leave and end the run by themselves, rather than by a signal.
+        # A learner writes its final record before it leaves, and the bridges see it leave
+        # a moment later (a restarted one, not ours, may have just finished too): give
+        # them that moment to end the run by themselves, rather than by a signal.
         deadline = time.monotonic() + STALE_GRACE_S
-        while (waited and not self.interrupted and time.monotonic() < deadline
+        while (not self.interrupted and time.monotonic() < deadline
                and any(p.poll() is None for p in self.bridges)):
             time.sleep(POLL_S)
 

@@ -26,7 +26,11 @@ from swarm_bringup import bringup
 
 ITERATIONS = 14
 AHEAD = 3                 # iterations the others run while robot_1 is down
-SETS = ('--set', f'learning.iterations={ITERATIONS}')
+# Held paused from the start until the test's service client is up (a quiet machine runs
+# the whole smoke run in 2 s, before a client finds the service), with longer
+# evaluations, so that the test's polls pause the swarm well before its end.
+SETS = ('--set', f'learning.iterations={ITERATIONS}', '--set', 'learning.eval_s=5.0',
+        '--set', 'bridge.start_paused=true')
 # Wall-clock fields; everything else of a record is the same in two lockstep runs.
 WALL = ('wall_time',)
 
@@ -73,14 +77,14 @@ class _Status:
 # Its waits add up to more than pytest.ini's 300 s under heavy load (a reference run, then
 # the faulted one with waits of 180 + 300 + 600 s): the timeout covers them.
 @pytest.mark.timeout(1500)
-# Out of the default suite: intermittently the bridge ends by the launcher's signal, not by
-# itself ("end": "signal" instead of "learners_done"), about 1 run in 3 on 2026-12-17: a
-# defect of the end-of-run detection with a restarted learner, not yet found.
-@pytest.mark.slow
 def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     # The reference: the same run without the fault.
     ref = tmp_path / 'ref'
-    log = _finish(_launch(ref, ros_env, *SETS))
+    ref_proc = _launch(ref, ros_env, *SETS)
+    pause = _Pause(rclpy_context, ref)
+    pause(False)
+    pause.close()
+    log = _finish(ref_proc, timeout=600)
     ref_records = {k: _records(ref, k) for k in range(3)}
     assert all(_iterations(ref, k) == list(range(ITERATIONS)) for k in range(3)), log
 
@@ -92,6 +96,7 @@ def test_a_restarted_learner_finishes_its_run(tmp_path, ros_env, rclpy_context):
     again = None
     again_log = tmp_path / 'robot_1.restarted.log'
     try:
+        pause(False)
         _wait_for(lambda: len(_iterations(out, 1)) >= 3, 180, 'robot_1 to record 3 iterations')
         pause(True)
         cmd = _command(out, 'robot_1')
