@@ -254,8 +254,10 @@ class Lockstep(_Scheduler):
         return min(self.resend_at, self.deadline)
 
     def resume(self, now: float) -> None:
-        # A fresh timeout: nobody is penalised for the pause.
-        self.deadline = now + self.step_timeout
+        # A fresh timeout: nobody is penalised for the pause. In start-up that is a whole
+        # start-up window (a bridge started paused and resumed at once must still wait for
+        # learners that are slow to come up, not one step timeout).
+        self.deadline = now + (self.startup_timeout if self.startup else self.step_timeout)
         self.resend_at = now
 
     def _drop(self, k: int) -> None:
@@ -342,6 +344,9 @@ class FreeRun(_Scheduler):
 
     def resume(self, now: float) -> None:
         self.next_step = now
+        if self.startup:                 # the start-up window counts from the resume
+            self._startup_end = now + self.startup_timeout
+            self.resend_at = now
 
 
 def make_scheduler(cfg: Any, now: float, log: Log = _no_log) -> 'Lockstep | FreeRun':

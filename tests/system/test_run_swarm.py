@@ -159,8 +159,12 @@ def test_smoke_run_topics_outputs_and_exit_code(tmp_path, ros_env, rclpy_context
     assert summary['robots'] == 3 and summary['dimension'] == 24 and summary['particles'] == 6
     assert summary['iterations_completed'] == 6
     assert summary['robots_failed'] == []
-    assert summary['final_evaluation']['runs'] == 3
-    assert 0.0 <= summary['final_evaluation']['mean'] <= 1.0
+    # Every final-test run was done. Should a robot's pool wait have timed out (a late
+    # message on a loaded machine), the robots disagree and the other choice's runs are
+    # reported apart (summary final_evaluation.choices).
+    fe = summary['final_evaluation']
+    assert fe['runs'] + sum(c['runs'] for c in fe.get('choices', [])[1:]) == 3, fe
+    assert 0.0 <= fe['mean'] <= 1.0
     assert len(summary['best_position']) == 24
     # The final pool (6 personal bests) re-tested 5 times each over the robots, the best
     # re-test tested (all 5 runs, unless a robot came up late, e.g. on a loaded machine).

@@ -138,6 +138,29 @@ def test_resume_gives_a_fresh_timeout() -> None:
     assert s.resend(clock()) == [0, 1, 2]
 
 
+def test_a_resume_in_start_up_gives_a_whole_start_up_window() -> None:
+    # A bridge started paused and resumed at once: a learner still coming up is waited for
+    # (it was cut to one step timeout, and the slow robot started stale, unseen by
+    # the timeout counters, so a held run differed from an unheld one).
+    clock, log = Clock(), Log()
+    s = Lockstep(NAMES, 0.5, 3, startup_timeout=10.0, now=clock(), log=log)
+    clock.advance(30.0)                              # paused, longer than start-up
+    s.resume(clock())
+    s.command(0, True, clock())
+    s.command(1, True, clock())
+    assert not s.due(clock.advance(9.0))
+    assert s.resend(clock()) == [2]
+    s.command(2, True, clock())
+    assert s.due(clock())
+    assert s.close_step(clock()).started and all(s.live) and log == []
+    f = FreeRun(NAMES, 0.5, 2, startup_timeout=3.0, period_wall=0.1, now=clock(), log=log)
+    clock.advance(30.0)
+    f.resume(clock())
+    f.command(0, False, clock())
+    assert not f.due(clock.advance(2.0)) and f.resend(clock()) == [1, 2]
+    assert f.due(clock.advance(1.5))
+
+
 def test_free_run_steps_on_its_period_with_a_watchdog() -> None:
     clock, log = Clock(), Log()
     s = FreeRun(NAMES[:2], 0.5, 2, startup_timeout=3.0, period_wall=0.1, now=clock(), log=log)
