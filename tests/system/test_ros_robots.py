@@ -76,6 +76,9 @@ def test_two_robots_learn_through_ros_driver_adapters(tmp_path, ros_env, ros_pro
     assert summary['config']['world'] == 'hardware' and summary['iterations_completed'] == 2
     assert summary['final_evaluation']['runs'] == 3
     assert 0.0 <= summary['final_evaluation']['mean'] <= 1.0
+    # Robot time (steps x control period; the stamps are wall-clock) is at most the run's
+    # wall time: a real robot does not run faster than real time.
+    assert 0.0 < summary['sim_time_s'] <= summary['wall_time_s'], summary
     for k in range(2):
         recs = _records(out / f'robot_{k}.jsonl')
         its = [r for r in recs if r['type'] == 'iteration']

@@ -102,6 +102,23 @@ def test_collect_reports_disagreement_in_the_summary(tmp_path) -> None:
     assert summary['in_run_best']['estimate'] < 1.0
 
 
+@pytest.mark.parametrize('world', ['sim', 'hardware'])
+def test_robot_time_is_steps_of_the_control_period(tmp_path, world) -> None:
+    # Hardware readings carry wall-clock stamps: an epoch time as the run's sim time gave
+    # an RTF of 25 million on the fake-driver run; steps x control period is robot time.
+    from swarm_pso_node.learning import experiment
+    from swarm_pso_node.learning.run_folder import collect, write_run
+    exp = experiment.load(None, ['robots=1', 'learning.iterations=1', f'world={world}'])
+    write_run(exp, tmp_path)
+    t0 = 1.8e9 if world == 'hardware' else 0.0
+    rec = iteration('robot_0', 0, [(0.2, HONEST)])
+    rec.update(step=500, sim_time=t0 + 500 * 0.128)
+    (tmp_path / 'robot_0.jsonl').write_text(json.dumps(rec) + '\n')
+    summary = collect(tmp_path, wall_time_s=80.0)
+    assert summary['sim_time_s'] == pytest.approx(64.0)
+    assert summary['real_time_factor'] == pytest.approx(0.8)
+
+
 # ----------------------------------------------------------------------- floods
 class Verifier:
     """A stand-in verifier: messages whose body says 'forged' do not authenticate."""

@@ -86,8 +86,15 @@ def collect(out_dir: str | Path, *, robots_failed: Iterable[str] = (),
     samples = [s for f in testers for s in f['samples']]
     # The batch engine also records its own final test beside the reference physics'.
     batch_samples = [s for f in testers for s in f.get('batch_samples', [])]
-    sim_time = max([float(r.get('sim_time', 0.0)) for recs in records.values() for r in recs],
-                   default=0.0)
+    if exp['world'] == 'hardware':
+        # Readings are stamped with the wall clock (no /clock), so a record's sim_time is
+        # an epoch time: the robot time of the run is the steps its bridges counted, one
+        # control period each (in simulation the two are the same number).
+        sim_time = max([int(r.get('step', 0)) for recs in records.values() for r in recs],
+                       default=0) * float(exp['arena']['control_period'])
+    else:
+        sim_time = max([float(r.get('sim_time', 0.0)) for recs in records.values()
+                        for r in recs], default=0.0)
     summary = {
         'robots': n,
         'algorithm': exp['optimiser']['algorithm'],
