@@ -4,6 +4,7 @@ that the report never imports the reproductions."""
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -44,7 +45,9 @@ def main(argv: list[str] | None = None) -> int:
             claims, metric, title = current_claims(loaded[0])
             judge(out, claims, metric, title=args.title or title, report_metric=args.metric,
                   loaded=loaded)
-            print(f'report: {len(claims)} claims judged -> {out / "report.md"}')
+            configs = {json.dumps(r.get('config', {}), sort_keys=True) for r in loaded[1]}
+            print(f'report: {len(configs)} configurations, {len(claims)} claims judged -> '
+                  f'{out / "report.md"}')
             return 0
         result = report.report(out, args.metric, args.title, loaded=loaded)
     except ValueError as exc:
