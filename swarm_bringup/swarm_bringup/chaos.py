@@ -1010,13 +1010,22 @@ def _ready(log: Path, proc: subprocess.Popen, timeout: float = 180) -> bool:
                     timeout, 0.1)
 
 
-def _resume(ctx: Ctx, run: Run) -> bool:
-    """The operator resumes the paused swarm (signed with the run's operator key)."""
+def _resume(ctx: Ctx, run: Run, tries: int = 3) -> bool:
+    """The operator resumes the paused swarm (signed with the run's operator key, which
+    the launcher writes before it starts any process). A call that fails is tried again
+    (once, in CI, a signed resume was refused as unauthenticated; the cause is not
+    known) and what the tool said goes to BASE/NAME.resume.log."""
     keys = run.out / 'keys' / 'operator.keys'
-    res = subprocess.run([sys.executable, '-m', 'swarm_bringup.ros2cli', 'bridge', 'resume',
-                          '--timeout', '120'] + (['--keys', str(keys)] if keys.is_file() else []),
-                         env=ctx.env, capture_output=True, text=True, timeout=300)
-    return res.returncode == 0
+    wait_for(keys.is_file, 60, 0.1)
+    argv = [sys.executable, '-m', 'swarm_bringup.ros2cli', 'bridge', 'resume', '--timeout',
+            '120'] + (['--keys', str(keys)] if keys.is_file() else [])
+    with open(run.out.parent / f'{run.out.name}.resume.log', 'a') as log:
+        for _ in range(tries):
+            res = subprocess.run(argv, env=ctx.env, capture_output=True, text=True, timeout=300)
+            log.write(f'exit {res.returncode}: {res.stdout}{res.stderr}\n')
+            if res.returncode == 0:
+                return True
+    return False
 
 
 def _summary(out: Path) -> dict[str, Any]:
