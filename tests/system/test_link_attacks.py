@@ -54,12 +54,7 @@ def _held_run(out: Path, ros_env: dict, context, ready=lambda: True) -> str:
     plain and the flooded run go this way, so that on a loaded machine a short run cannot
     end before a late flood has reached it."""
     proc = _launch(out, ros_env, '--set', 'bridge.start_paused=true')
-    pause = _Pause(context, out)
-    try:
-        ready()
-        pause(False)
-    finally:
-        pause.close()
+    _resume(context, out, ready)
     return _finish(proc, timeout=600)
 
 
@@ -75,27 +70,17 @@ def test_a_flood_of_invalid_commands_or_readings_changes_no_record(tmp_path, ros
          '--duration', '600', '--senders', 'robot_0,robot_1,robot_2', '--dim', '9',
          '--wait-subscribers', '120'],
         env=_env(ros_env), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-    lines: list[str] = []
-    started = threading.Event()
-
-    def read() -> None:
-        for line in flood.stdout:
-            lines.append(line)
-            if '"flood_start"' in line:
-                started.set()
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
+    flood_lines = _Lines(flood)
 
     def flooding() -> None:
-        assert started.wait(180), ''.join(lines)
+        assert flood_lines.wait('"flood_start"', 180), flood_lines.lines
         time.sleep(5.0)            # held under the flood for a while before it runs
     try:
         out = _held_run(flooded, ros_env, rclpy_context, flooding)
     finally:
         flood.terminate()
         flood.wait(timeout=30)
-        reader.join(timeout=30)
-    flood_out = ''.join(lines)
+    flood_out = flood_lines.text()
     assert 'results in' in out, out
     assert '"flood_start"' in flood_out, flood_out
     for name in IDENTICAL:
@@ -200,9 +185,12 @@ def test_commands_captured_before_a_resume_do_not_verify_after_it(tmp_path, ros_
     assert bridge['unauthenticated_commands'] > 100 and bridge['timeouts'] == 0, bridge
 
 
-def _resume(context, out: Path) -> None:
+def _resume(context, out: Path, ready=lambda: None) -> None:
+    """The operator resumes the paused run in ``out`` once ``ready()`` has returned (the
+    service is found first, so the resume itself takes one call)."""
     pause = _Pause(context, out)
     try:
+        ready()
         pause(False, timeout=120)
     finally:
         pause.close()
