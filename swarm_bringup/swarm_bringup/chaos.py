@@ -829,10 +829,14 @@ _PRELUDE = '''
 import sys, time, struct, rclpy
 rclpy.init()
 node = rclpy.create_node("attacker")
+from rclpy.executors import ExternalShutdownException
 def spin(s):
     end = time.monotonic() + s
-    while time.monotonic() < end:
-        rclpy.spin_once(node, timeout_sec=min(0.02, max(0.0, end - time.monotonic())))
+    try:
+        while time.monotonic() < end:
+            rclpy.spin_once(node, timeout_sec=min(0.02, max(0.0, end - time.monotonic())))
+    except ExternalShutdownException:       # stopped by the suite (SIGTERM/SIGINT)
+        sys.exit(0)
 '''
 
 # Fake readings for robot_1: one with step 0 (a "restarted bridge"), then, 20 times a
@@ -841,9 +845,11 @@ FAKE_READING = _PRELUDE + '''
 from swarm_msgs.msg import Proximity
 from swarm_pso_node.ros.qos import SENSOR_QOS
 seen = []
-node.create_subscription(Proximity, "/robot_1/proximity", seen.append, SENSOR_QOS)
+reader = node.create_subscription(Proximity, "/robot_1/proximity", seen.append, SENSOR_QOS)
 pub = node.create_publisher(Proximity, "/robot_1/proximity", SENSOR_QOS)
-while pub.get_subscription_count() < 2:         # robot_1's learner and our own reader
+# Ready once robot_1's learner hears us and we hear the bridge (and ourselves): a reader
+# matched late under load would send nothing in a short run.
+while pub.get_subscription_count() < 2 or reader.get_publisher_count() < 2:
     spin(0.05)
 print("ready", flush=True)
 while not seen or seen[-1].step == 0:
@@ -864,7 +870,7 @@ while True:
     m.header.stamp.sec, m.header.stamp.nanosec = divmod((last.step + 1) * period, 10**9)
     pub.publish(m)
     sent += 1
-    if sent % 100 == 0:
+    if sent in (2, 10) or sent % 100 == 0:
         print(f"sent {sent}", flush=True)
 '''
 
