@@ -1019,14 +1019,18 @@ def _ready(log: Path, proc: subprocess.Popen, timeout: float = 180) -> bool:
 def _resume(ctx: Ctx, run: Run, tries: int = 3) -> bool:
     """The operator resumes the paused swarm (signed with the run's operator key, which
     the launcher writes before it starts any process). A call that fails is tried again
-    (once, in CI, a signed resume was refused as unauthenticated; the cause is not
-    known) and what the tool said goes to BASE/NAME.resume.log."""
+    after a pause: once, in CI, a signed resume was refused as unauthenticated, which is
+    what another bridge of the same domain (other keys) answers when it is the one the
+    client matched first; the tool now waits for a single server. What the tool said goes
+    to BASE/NAME.resume.log."""
     keys = run.out / 'keys' / 'operator.keys'
     wait_for(keys.is_file, 60, 0.1)
     argv = [sys.executable, '-m', 'swarm_bringup.ros2cli', 'bridge', 'resume', '--timeout',
             '120'] + (['--keys', str(keys)] if keys.is_file() else [])
     with open(run.out.parent / f'{run.out.name}.resume.log', 'a') as log:
-        for _ in range(tries):
+        for attempt in range(tries):
+            if attempt:
+                time.sleep(10)
             res = subprocess.run(argv, env=ctx.env, capture_output=True, text=True, timeout=300)
             log.write(f'exit {res.returncode}: {res.stdout}{res.stderr}\n')
             if res.returncode == 0:

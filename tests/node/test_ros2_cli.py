@@ -198,6 +198,48 @@ def test_topic_pub_reaches_a_subscriber(rclpy_context: Any, ros_env: dict[str, s
     assert "publishing #3: std_msgs.msg.String(data='hello')" in out
 
 
+def test_bridge_control_waits_while_two_nodes_serve_it(tool_env: dict[str, str]) -> None:
+    """Two servers of /bridge/pause (another run on the domain): the first answer would
+    win, so the verb fails naming both; once one has left, it calls the other."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.signals import SignalHandlerOptions
+    from swarm_msgs.srv import Pause
+
+    def on_pause(request: Any, response: Any) -> Any:
+        response.success, response.message = True, f'paused={request.data} (fake bridge)'
+        return response
+
+    context = Context()
+    rclpy.init(context=context, domain_id=int(tool_env['ROS_DOMAIN_ID']),
+               signal_handler_options=SignalHandlerOptions.NO)
+    executor = SingleThreadedExecutor(context=context)
+    nodes = [Node(name, namespace='/cli_test', context=context)
+             for name in ('bridge_a', 'bridge_b')]
+    for node in nodes:
+        node.create_service(Pause, '/bridge/pause', on_pause)
+        executor.add_node(node)
+    thread = _spin_in_thread(executor)
+    try:
+        two = ros2(tool_env, 'bridge', 'pause', '--timeout', '5')
+        assert two.returncode == 1, two.stdout + two.stderr
+        assert "2 nodes serve '/bridge/pause'" in two.stderr, two.stderr
+        assert '/cli_test/bridge_a, /cli_test/bridge_b' in two.stderr, two.stderr
+        executor.remove_node(nodes[1])
+        nodes.pop().destroy_node()
+        one = ros2(tool_env, 'bridge', 'pause', '--timeout', '60')
+        assert one.returncode == 0 and 'paused=True (fake bridge)' in one.stdout, \
+            one.stdout + one.stderr
+    finally:
+        executor.shutdown()
+        thread.join(timeout=10)
+        for node in nodes:
+            node.destroy_node()
+        context.try_shutdown()
+
+
 @pytest.fixture
 def target(rclpy_context: Any) -> Iterator[dict[str, Any]]:
     """A node /cli_test/cli_target with parameters, a Trigger and a SetBool service,

@@ -9,13 +9,15 @@ file and prints the bridge's answer (a refusal says why, exit 1):
     scripts/ros2 bridge reset --keys RUN/keys/operator.keys
 
 Without ``--keys`` the requests go unsigned: only a bridge run with ``auth`` off serves them.
+While more than one node serves the service (another run on the same ROS_DOMAIN_ID), the
+verb waits (``--timeout``) and then fails naming them: the first answer would win.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
-from typing import Optional, Sequence
+from typing import Any, Optional, Sequence
 
 from .common import EXIT_ERROR, EXIT_OK, Session, ToolError, nonnegative_float, operator_key, run
 
@@ -32,6 +34,16 @@ def cmd_control(args: argparse.Namespace) -> int:
             raise ToolError(f"service '{client.srv_name}' is not available (waited "
                             f'{args.timeout:g} s): is the sim bridge running on this '
                             'ROS_DOMAIN_ID?')
+        # Every server gets the request and the first answer wins: another run's bridge
+        # (other keys) would answer in this one's place. One just stopped may still be
+        # listed for some seconds, so wait for it to leave the graph.
+        def single() -> bool:
+            return session.node.count_services(client.srv_name) <= 1
+        if not session.spin_for(args.timeout, single):
+            raise ToolError(f"{session.node.count_services(client.srv_name)} nodes serve "
+                            f"'{client.srv_name}' on this ROS_DOMAIN_ID "
+                            f'({_servers(session.node, client.srv_name)}): another run is '
+                            'on this domain; stop it, or use another ROS_DOMAIN_ID')
         request = (clients.reset_request() if args.command == 'reset'
                    else clients.pause_request(args.command == 'pause'))
         future = client.call_async(request)
@@ -44,6 +56,19 @@ def cmd_control(args: argparse.Namespace) -> int:
         return EXIT_ERROR
     print(res.message)
     return EXIT_OK
+
+
+def _servers(node: Any, service: str) -> str:
+    """The nodes that serve ``service``, as this node sees the graph."""
+    names = []
+    for name, ns in node.get_node_names_and_namespaces():
+        try:
+            served = node.get_service_names_and_types_by_node(name, ns)
+        except Exception:         # the node left between the two graph queries
+            continue
+        if any(srv == service for srv, _types in served):
+            names.append(f"{ns.rstrip('/')}/{name}")
+    return ', '.join(sorted(set(names))) or 'names unknown'
 
 
 def build_parser(prog: str = PROG) -> argparse.ArgumentParser:
