@@ -55,14 +55,13 @@ import numpy as np
 from scipy import stats
 
 from swarm_pso_node.learning.results import atomic_write_text
-from .sweep import METRICS, ROOT
+from .sweep import METRICS, ROOT, RUNS_FILE
 
 
 #: The complete per-run results of a sweep folder, one JSON object per line: everything its
 #: report and claims need (configuration, seed, status, metrics, learning curve, diversity
 #: per iteration), so that a copy without the run folders (docs/reproduction/NAME) can be
 #: reported and judged again.
-RUNS_FILE = 'runs.jsonl'
 
 #: Per-run metrics computed here from the robots' records (Pugh & Martinoli 2009 Sec. 6:
 #: diversity of the population members, normalised by the first iteration's; ``early`` is
@@ -154,25 +153,33 @@ def _from_run_folders(out: Path) -> list[dict[str, Any]]:
     return results
 
 
+def _runs_file(out: Path) -> list[dict[str, Any]]:
+    try:
+        lines = (out / RUNS_FILE).read_text().splitlines()
+    except OSError:
+        raise ValueError(f'{out}: no runs (neither runs/*/result.json nor {RUNS_FILE})') from None
+    try:
+        return [json.loads(line) for line in lines if line.strip()]
+    except ValueError:
+        raise ValueError(f'{out}/{RUNS_FILE}: not JSON lines') from None
+
+
 def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]], str]:
     """(sweep.json, every run's result, where they came from: 'runs' or RUNS_FILE) of a
-    sweep folder: its run folders when it has them, else its RUNS_FILE. ValueError (one
-    line) if it is no sweep folder or holds no runs."""
+    sweep folder: its run folders when it has them (with the runs of its RUNS_FILE that
+    have no folder: a sweep grown from a committed reproduction), else its RUNS_FILE.
+    ValueError (one line) if it is no sweep folder or holds no runs."""
     try:
         meta = json.loads((out / 'sweep.json').read_text())
     except (OSError, ValueError):
         raise ValueError(f'{out}: not a sweep folder (no readable sweep.json)') from None
     results = _from_run_folders(out)
     source = 'runs'
+    if results and (out / RUNS_FILE).is_file():
+        folders = {r['key'] for r in results}
+        results += [r for r in _runs_file(out) if r.get('key') not in folders]
     if not results:
-        try:
-            lines = (out / RUNS_FILE).read_text().splitlines()
-        except OSError:
-            raise ValueError(f'{out}: no runs (neither runs/*/result.json nor {RUNS_FILE})') from None
-        try:
-            results = [json.loads(line) for line in lines if line.strip()]
-        except ValueError:
-            raise ValueError(f'{out}/{RUNS_FILE}: not JSON lines') from None
+        results = _runs_file(out)
         if not results:
             raise ValueError(f'{out}/{RUNS_FILE}: no runs')
         source = RUNS_FILE

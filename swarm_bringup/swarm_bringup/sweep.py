@@ -29,6 +29,10 @@ best_controller.yaml) and ``result.json`` (status, metrics, the grid values). A 
 folder is written under a temporary name and renamed when complete, so a sweep killed
 at any point and started again with ``--resume`` skips finished runs and redoes the
 rest; a failed run is recorded with its error (status 'failed') and retried on resume.
+A folder without run folders but with the RUNS_FILE its report wrote (a committed
+reproduction) grows with ``--resume`` too: its runs count as done once one run per
+configuration, run again first, repeats every metric (else the sweep stops, naming the
+run: the code changed its results), and the report keeps every line of it.
 DIR/sweep.json holds the resolved spec, the git commit, the package versions and the
 sweep's wall time (summed over resumed invocations).
 
@@ -101,6 +105,7 @@ PACKAGES = ('numpy', 'scipy', 'pybullet', 'ray', 'matplotlib', 'PyYAML', 'ros-ja
 #: project's packages, its configurations and scripts, the pinned requirements).
 SOURCE_PARTS = ('swarm_pso_node', 'sim_bridge', 'swarm_bringup', 'hw_bridge', 'msgs', 'configs',
                 'scripts', 'requirements.txt')
+RUNS_FILE = 'runs.jsonl'       # every run's result and curves, one JSON line each (report.py)
 PIECE_BYTES = 8 << 20            # a run's archive travels to the driver in pieces of this size
 
 
@@ -412,18 +417,35 @@ def metrics(summary: dict[str, Any], records: dict[str, list[dict]] | None = Non
 
 
 # ---------------------------------------------------------------------- the sweep
-def pending(spec: dict[str, Any], out: Path, resume: bool) -> tuple[list[Run], list[Run]]:
-    """(all runs, runs still to do); without ``resume`` an existing sweep is an error."""
+def committed_runs(out: Path) -> dict[str, dict[str, Any]]:
+    """The finished runs of DIR/RUNS_FILE by key: what a committed reproduction keeps of
+    its runs (it has no run folders)."""
+    path = out / RUNS_FILE
+    if not path.is_file():
+        return {}
+    try:
+        rows = [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+    except ValueError:
+        raise SpecError(f'{path}: not JSON lines') from None
+    return {r['key']: r for r in rows if isinstance(r, dict) and r.get('status') == 'ok'
+            and isinstance(r.get('key'), str)}
+
+
+def pending(spec: dict[str, Any], out: Path, resume: bool
+            ) -> tuple[list[Run], list[Run], list[Run]]:
+    """(all runs, runs still to do, runs taken from DIR/RUNS_FILE); without ``resume`` an
+    existing sweep is an error."""
     runs = expand(spec)
     root = out / 'runs'
-    if not resume and root.is_dir() and any(root.iterdir()):
+    if not resume and ((root.is_dir() and any(root.iterdir())) or (out / RUNS_FILE).is_file()):
         raise SpecError(f'{out} already holds a sweep; use --resume to continue it')
     for tmp in root.glob('.*.tmp') if root.is_dir() else []:
         if tmp.is_dir():                                  # half-written runs: redone
             shutil.rmtree(tmp, ignore_errors=True)
         else:                                             # half-received archives
             tmp.unlink(missing_ok=True)
-    todo = []
+    committed = committed_runs(out) if resume else {}
+    todo, reused = [], []
     for run in runs:
         result = root / run.key / 'result.json'
         try:
@@ -431,8 +453,32 @@ def pending(spec: dict[str, Any], out: Path, resume: bool) -> tuple[list[Run], l
         except (OSError, ValueError):
             done = False
         if not done:
-            todo.append(run)
-    return runs, todo
+            (reused if run.key in committed else todo).append(run)
+    return runs, todo, reused
+
+
+#: Metrics a re-run need not repeat (everything else must, to the last digits).
+CHECK_IGNORED = ('wall_time_s',)
+
+
+def spot_checks(reused: list[Run]) -> list[Run]:
+    """The runs re-run before a sweep grows on runs of RUNS_FILE: of each configuration
+    its lowest seed (the code may have changed since they ran)."""
+    first: dict[str, Run] = {}
+    for run in sorted(reused, key=lambda r: r.seed):
+        first.setdefault(run.label, run)
+    return list(first.values())
+
+
+def differences(fresh: dict[str, Any], committed: dict[str, Any]) -> list[str]:
+    """The metrics of a re-run that differ from the committed run's (relative 1e-9)."""
+    def same(a: Any, b: Any) -> bool:
+        if isinstance(a, (int, float)) and isinstance(b, (int, float)):
+            return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-12)
+        return a == b
+    old = committed.get('metrics') or {}
+    return [f'{k} {v!r} (committed {old.get(k)!r})' for k, v in (fresh.get('metrics') or {}).items()
+            if k not in CHECK_IGNORED and not same(v, old.get(k))]
 
 
 def chunks(spec: dict[str, Any], runs: list[Run], workers: int) -> list[list[Run]]:
@@ -535,14 +581,25 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
     if store is not None and not on_ray:
         raise SpecError('--store needs --ray (a local sweep writes into --out directly)')
     store_dir = check_store_uri(store) if store is not None else None
-    runs, todo = pending(spec, out, resume)
+    runs, todo, reused = pending(spec, out, resume)
     out.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
     try:                                # a resumed sweep's wall time adds up over invocations
-        before = float(json.loads((out / 'sweep.json').read_text()).get('wall_time_s', 0.0))
+        previous = json.loads((out / 'sweep.json').read_text())
+        before = float(previous.get('wall_time_s', 0.0))
     except (OSError, ValueError, TypeError, AttributeError):
-        before = 0.0
+        previous, before = {}, 0.0
     meta = {**provenance(spec), 'workers': workers, 'ray': on_ray}
+    # Runs kept from RUNS_FILE that other code ran are checked (spot_checks) and their
+    # provenance kept; by this code (a grown sweep resumed again) they are not.
+    same_code = previous.get('source') == meta['source']
+    checks = spot_checks(reused) if not same_code else []
+    if same_code and previous.get('checked_runs'):
+        meta['checked_runs'] = previous['checked_runs']
+    if reused or previous.get('earlier'):
+        meta['earlier'] = previous.get('earlier', []) + (
+            [] if same_code else [{k: previous.get(k) for k in ('git_commit', 'source',
+                                                              'command', 'wall_time_s')}])
     if command:
         meta['command'] = command
 
@@ -551,14 +608,18 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
         atomic_write_text(out / 'sweep.json', json.dumps(meta, indent=2))
     save_meta()
 
+    batch: list[Run] = []                       # what the executor runs now
+
     def work(cpus: int) -> list[tuple]:        # chunks sized for this many CPUs
         return [(spec['engine'], [(r.key, r.config, r.exp, r.seed) for r in unit], str(out))
-                for unit in chunks(spec, todo, cpus)]
-    counts = {'runs': len(runs), 'done': 0, 'failed': 0, 'skipped': len(runs) - len(todo),
-              'retried': 0}
-    bar = _progress(len(todo), progress, spec['name'])
+                for unit in chunks(spec, batch, cpus)]
+    counts = {'runs': len(runs), 'done': 0, 'failed': 0, 'retried': 0, 'checked': len(checks),
+              'skipped': len(runs) - len(todo) - len(checks)}
+    bar = _progress(len(todo) + len(checks), progress, spec['name'])
+    finished: list[dict] = []
 
     def account(results: list[dict]) -> None:
+        finished.extend(results)
         for r in results:
             counts['done' if r['status'] == 'ok' else 'failed'] += 1
             if r['status'] != 'ok':
@@ -566,13 +627,18 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
         bar.update(len(results))
         bar.set_postfix(done=counts['done'], failed=counts['failed'])
 
-    if not todo:
-        bar.close()
-        return counts
-    try:
+    def execute(these: list[Run]) -> None:
+        batch[:] = these
+        if not these:
+            return
         if on_ray:
             transfer = _run_on_ray(work, spec, ray_address, workers, account, counts,
                                    store_dir=store_dir, max_retries=max_retries)
+            if 'transfer' in meta:               # the spot checks moved some already
+                last = meta['transfer']
+                transfer = {**transfer, 'runs': last['runs'] + transfer['runs'],
+                            'bytes': last['bytes'] + transfer['bytes'],
+                            'max_run_bytes': max(last['max_run_bytes'], transfer['max_run_bytes'])}
             meta['transfer'] = transfer
             if transfer['runs']:
                 log(f"sweep: {transfer['runs']} run folders moved to the driver, "
@@ -581,6 +647,25 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
                     f"{counts['retried']} task attempts retried")
         else:
             _run_on_pool(work(workers), workers, account)
+
+    try:
+        if checks:
+            # Runs of RUNS_FILE count as done only if the code still gives them: one per
+            # configuration runs again first and must repeat every metric.
+            log(f'sweep: {len(reused)} runs from {out / RUNS_FILE}; re-running {len(checks)} '
+                'of them (one per configuration) to check that this code repeats them')
+            execute(checks)
+            committed = committed_runs(out)
+            for r in finished:
+                diff = (differences(r, committed[r['key']]) if r['status'] == 'ok'
+                        else [f"failed: {r['error']}"])
+                if diff:
+                    raise SpecError(
+                        f"run {r['key']} ({r['config']}, seed {r['seed']}) of {RUNS_FILE} does "
+                        f"not repeat on this code: {'; '.join(diff[:3])}; run the sweep from "
+                        'scratch (a new --out, without --resume)')
+            meta['checked_runs'] = [r['key'] for r in finished]
+        execute(todo)
     finally:
         bar.close()
         save_meta()
@@ -1002,7 +1087,8 @@ def main(argv: list[str] | None = None) -> int:
     except SpecError as exc:
         print(f'sweep: {exc}', file=sys.stderr)
         return 2
-    print(f"sweep {spec['name']}: {counts['runs']} runs, {counts['done']} done now, "
+    checked = f" (of them {counts['checked']} re-run as a check)" if counts['checked'] else ''
+    print(f"sweep {spec['name']}: {counts['runs']} runs, {counts['done']} done now{checked}, "
           f"{counts['skipped']} already done, {counts['failed']} failed, "
           f"{counts['retried']} retried -> {args.out}")
     return 1 if counts['failed'] else 0

@@ -190,6 +190,61 @@ def test_functions_engine_runs_are_deterministic_and_spend_the_budget(tmp_path: 
         assert (tmp_path / 'a' / 'runs' / r['key'] / 'benchmark.json').is_file()
 
 
+def test_a_committed_folder_grows_with_resume_after_its_runs_repeat(tmp_path: Path) -> None:
+    """A folder holding only sweep.json and runs.jsonl (a committed reproduction) grows
+    with --resume: its runs count as done; when another code ran them, one run per
+    configuration runs again first and must repeat them, else the sweep stops."""
+    import shutil
+    path = write_spec(tmp_path, base='configs/lecture_noise.yaml', engine='functions',
+                      set=['benchmark.dim=4', 'benchmark.budget=12', 'optimiser.population=4',
+                           'robots=2'], grid={'optimiser.algorithm': ['pso', 'pso_nr']}, seeds=2)
+    first = tmp_path / 'first'
+    sweep.sweep(sweep.load_spec(path), first, workers=1, progress=False)
+    report.report(first)
+    committed = tmp_path / 'committed'
+    committed.mkdir()
+    for name in ('sweep.json', report.RUNS_FILE):
+        shutil.copy(first / name, committed / name)
+    lines = (committed / report.RUNS_FILE).read_text().splitlines()
+    grown = sweep.load_spec(path, seeds=4)
+    with pytest.raises(sweep.SpecError, match='already holds a sweep'):
+        sweep.sweep(grown, committed, workers=1, progress=False)
+
+    def copy(name: str, source: str | None = None, tamper: bool = False) -> Path:
+        folder = tmp_path / name
+        shutil.copytree(committed, folder)
+        meta = json.loads((folder / 'sweep.json').read_text())
+        if source is not None:                     # as if other code had run them
+            meta['source'] = source
+            (folder / 'sweep.json').write_text(json.dumps(meta))
+        if tamper:
+            rows = [json.loads(ln) for ln in lines]
+            rows[0]['metrics']['true_value'] += 0.01
+            (folder / report.RUNS_FILE).write_text(''.join(json.dumps(r) + '\n' for r in rows))
+        return folder
+
+    same = copy('same')             # the same code ran them: no check
+    counts = sweep.sweep(grown, same, workers=1, progress=False, resume=True)
+    assert (counts['done'], counts['skipped'], counts['checked']) == (4, 4, 0)
+    meta, results, source = report.load_results(same)
+    assert source == 'runs' and len(results) == 8
+    assert sorted(r['seed'] for r in results) == [1, 1, 2, 2, 3, 3, 4, 4]
+    report.report(same)
+    assert set(lines) <= set((same / report.RUNS_FILE).read_text().splitlines())
+
+    other = copy('other', source='0123456789abcdef')
+    counts = sweep.sweep(grown, other, workers=1, progress=False, resume=True)
+    assert (counts['done'], counts['skipped'], counts['checked']) == (6, 2, 2)
+    meta = json.loads((other / 'sweep.json').read_text())
+    assert meta['earlier'][0]['source'] == '0123456789abcdef' and len(meta['checked_runs']) == 2
+    assert len(report.load_results(other)[1]) == 8
+
+    tampered = copy('tampered', source='0123456789abcdef', tamper=True)
+    with pytest.raises(sweep.SpecError, match=r'does not repeat on this code: true_value'):
+        sweep.sweep(grown, tampered, workers=1, progress=False, resume=True)
+    assert len(list((tampered / 'runs').iterdir())) == 2       # only the checks ran
+
+
 def test_run_keys_survive_a_key_added_to_the_schema(monkeypatch) -> None:
     from swarm_pso_node.learning import experiment
     exp = experiment.load(helpers.REPO_ROOT / 'configs' / 'smoke.yaml', ['robots=5'])
