@@ -16,7 +16,8 @@ name: pugh2009
 paper: Pugh & Martinoli 2009, Figs. 3, 4, 6, 8-11
 description: >-
   PSO vs GA on 20 heterogeneous e-puck robots (sensor offset s = 0, 0.05, 0.1, 0.2, 0.5;
-  sensor scaling s = 0.2, 0.5): final performance and diversity of the population members.
+  sensor scaling s = 0.05, 0.1, 0.2, 0.5): final performance and diversity of the population
+  members.
 base: configs/pugh2009_heterogeneous.yaml
 variants:
   homogeneous: [arena.heterogeneity=none, arena.heterogeneity_sigma=0.0]
@@ -24,6 +25,8 @@ variants:
   offset_0.1: [arena.heterogeneity=offset, arena.heterogeneity_sigma=0.1]
   offset_0.2: [arena.heterogeneity=offset, arena.heterogeneity_sigma=0.2]
   offset_0.5: [arena.heterogeneity=offset, arena.heterogeneity_sigma=0.5]
+  scale_0.05: [arena.heterogeneity=scale, arena.heterogeneity_sigma=0.05]
+  scale_0.1: [arena.heterogeneity=scale, arena.heterogeneity_sigma=0.1]
   scale_0.2: [arena.heterogeneity=scale, arena.heterogeneity_sigma=0.2]
   scale_0.5: [arena.heterogeneity=scale, arena.heterogeneity_sigma=0.5]
 grid:
@@ -84,6 +87,16 @@ claims:
   - {id: F6b-ga, kind: compare, expect: less, source: "Sec. 5.2, Fig. 6 left", quote: "The performance here is impacted less than for the case of sensor offsets; good performance is maintained even for a scaling factor standard deviation of 0.5, though we do see an observable decrease here.",
      text: "GA: an observable decrease with scaling s = 0.5",
      a: {variant: scale_0.5, optimiser.algorithm: ga_nr, optimiser.neighbourhood: global}, b: {variant: homogeneous, optimiser.algorithm: ga_nr, optimiser.neighbourhood: global}}
+  - {id: F6a-pso-0.2, kind: compare, expect: greater, source: "Sec. 5.2, Fig. 6 left", quote: "The performance here is impacted less than for the case of sensor offsets; good performance is maintained even for a scaling factor standard deviation of 0.5, though we do see an observable decrease here.",
+     text: "PSO: scaling (s = 0.2) impacts performance less than offsets (s = 0.2)",
+     a: {variant: scale_0.2, optimiser.algorithm: pso_nr}, b: {variant: offset_0.2, optimiser.algorithm: pso_nr}}
+  - {id: F6a-ga-0.2, kind: compare, expect: greater, source: "Sec. 5.2, Fig. 6 left", quote: "The performance here is impacted less than for the case of sensor offsets; good performance is maintained even for a scaling factor standard deviation of 0.5, though we do see an observable decrease here.",
+     text: "GA: scaling (s = 0.2) impacts performance less than offsets (s = 0.2)",
+     a: {variant: scale_0.2, optimiser.algorithm: ga_nr, optimiser.neighbourhood: global}, b: {variant: offset_0.2, optimiser.algorithm: ga_nr, optimiser.neighbourhood: global}}
+  - {id: F6c, kind: compare, expect: not_less, margin: 0.05, source: "Sec. 5.2, Fig. 6 left",
+     quote: "We again see the same trend in both GA and PSO, and GA again performs relatively better with large scaling variations.",
+     text: "GA performs relatively better with large scaling variations (s = 0.5: not worse than PSO)",
+     a: {variant: scale_0.5, optimiser.algorithm: ga_nr, optimiser.neighbourhood: global}, b: {variant: scale_0.5, optimiser.algorithm: pso_nr}}
   - {id: F8-euclidean, kind: compare, expect: greater, metric: pop_diversity_euclidean_final, source: "Sec. 6.3, Fig. 8", quote: "For both metrics, the diversity in GA drops quickly in the initial iterations and maintains a stable lower value for the rest of the evolution. In contrast, the diversity of PSO actually *increases* initially and maintains a higher value.",
      text: "homogeneous: PSO keeps a higher euclidean diversity than GA (final, normalised)",
      a: {variant: homogeneous, optimiser.algorithm: pso_nr}, b: {variant: homogeneous, optimiser.algorithm: ga_nr, optimiser.neighbourhood: global}}

@@ -37,7 +37,8 @@ physics), ``final_batch_mean`` (the batch engine's own final test), ``best_estim
 (the in-run estimate of the best: Fan et al.'s Table 1 measure), ``selected_retest_mean``
 (the final-pool re-test of the selected controller), ``diversity_*`` (of the personal
 bests), ``pop_diversity_{euclidean,entropic,eu_minus_en}_{early,final}`` (of the
-population members, computed here), ``iterations_to_80pct`` (convergence speed),
+population members, computed here), ``first_mean`` / ``first_best`` (the first
+iteration's population mean and best: random controllers), ``iterations_to_80pct`` (convergence speed),
 ``iterations``, ``evaluations``, ``sim_time_s``, ``wall_time_s``; of the functions engine
 (lower is better): ``true_value`` (noise-free value of the returned best), ``estimate``,
 ``overestimation`` (true value - estimate), ``iterations``, ``evaluations``.
@@ -55,7 +56,7 @@ import numpy as np
 from scipy import stats
 
 from swarm_pso_node.learning.results import atomic_write_text
-from .sweep import METRICS, ROOT, RUNS_FILE
+from .sweep import METRICS, RUNS_FILE, repo_relative
 
 
 #: The complete per-run results of a sweep folder, one JSON object per line: everything its
@@ -72,18 +73,23 @@ POPULATION_METRICS = tuple(f'pop_diversity_{kind}_{when}' for kind in ('euclidea
 #: Convergence speed (Pugh 2006 Figs. 4, 7, 10): the first iteration (1-based) at which the
 #: population's average fitness, as a 5-iteration running mean, reaches 80 % of its final
 #: level (the mean over the last tenth of the run), from the run's learning curve.
-CURVE_METRICS = ('iterations_to_80pct',)
+CURVE_METRICS = ('first_mean', 'first_best', 'iterations_to_80pct')
 ALL_METRICS = METRICS + POPULATION_METRICS + CURVE_METRICS
 
 
 def curve_metrics(curve: list[dict[str, Any]]) -> dict[str, float | None]:
+    """From a robot run's learning curve: the first iteration's population mean and best
+    (the random initial controllers' level) and the convergence speed."""
+    first = curve[0] if curve and curve[0].get('iteration') == 0 else {}
+    out = {'first_mean': first.get('mean'), 'first_best': first.get('best'),
+           'iterations_to_80pct': None}
     y = np.array([c['mean'] for c in curve if c.get('mean') is not None], dtype=float)
     if y.size < 10:
-        return {'iterations_to_80pct': None}
+        return out
     smooth = np.convolve(y, np.ones(5) / 5, mode='valid')          # smooth[i]: y[i .. i + 4]
     final = float(y[-max(1, y.size // 10):].mean())
     reached = np.nonzero(smooth >= 0.8 * final)[0] if final > 0 else []
-    return {'iterations_to_80pct': float(reached[0] + 5) if len(reached) else None}
+    return {**out, 'iterations_to_80pct': float(reached[0] + 5) if len(reached) else None}
 
 
 def population_diversity(run_dir: Path) -> list[dict[str, Any]]:
@@ -159,9 +165,13 @@ def _runs_file(out: Path) -> list[dict[str, Any]]:
     except OSError:
         raise ValueError(f'{out}: no runs (neither runs/*/result.json nor {RUNS_FILE})') from None
     try:
-        return [json.loads(line) for line in lines if line.strip()]
+        results = [json.loads(line) for line in lines if line.strip()]
     except ValueError:
         raise ValueError(f'{out}/{RUNS_FILE}: not JSON lines') from None
+    for r in results:                # the curve's metrics as of today's definitions
+        if r.get('curve') and r.get('engine') != 'functions':
+            r['metrics'] = {**r.get('metrics', {}), **curve_metrics(r['curve'])}
+    return results
 
 
 def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]], str]:
@@ -289,14 +299,6 @@ def pairwise(data: dict[str, np.ndarray],
     return rows
 
 
-def relative(path: str) -> str:
-    """A path under the repository as relative to it (committed files hold no machine paths)."""
-    try:
-        return str(Path(path).resolve().relative_to(ROOT)) if path else path
-    except ValueError:
-        return path
-
-
 def write_csv(results: list[dict[str, Any]], path: Path) -> None:
     keys = list(dict.fromkeys(k for r in results for k in r['config']))
     header = ['key', *keys, 'seed', 'status', *ALL_METRICS, 'error']
@@ -348,6 +350,7 @@ BETTER: dict[str, str | None] = {
     'true_value': 'lower', 'estimate': 'lower', 'overestimation': 'zero',
     # convergence speed
     'iterations_to_80pct': 'lower',
+    'first_mean': None, 'first_best': None,       # the random initial controllers
     # descriptive: diversity, neighbourhoods, budgets and times of the run
     **{m: None for m in (*POPULATION_METRICS, 'diversity_euclidean_early',
                          'diversity_euclidean_final', 'diversity_entropic_early',
@@ -358,8 +361,10 @@ BETTER: dict[str, str | None] = {
 METRIC_TEXT = {'final_mean': 'final-test fitness F', 'final_batch_mean':
                'final-test fitness F (batch engine)', 'best_estimate':
                'in-run best estimate of F', 'selected_retest_mean': 're-test fitness F of the choice',
-               'true_value': 'true value of the best', 'iterations_to_80pct':
-               'iterations to 80 % of the final level'}
+               'true_value': 'true value of the best',
+               'first_mean': 'first iteration: population mean F',
+               'first_best': 'first iteration: best F',
+               'iterations_to_80pct': 'iterations to 80 % of the final level'}
 _BETTER_TEXT = {'higher': 'higher is better', 'lower': 'lower is better',
                 'zero': 'closer to 0 is better', None: 'descriptive: neither is better'}
 #: What the learning curves show, per engine: the metric they are a curve of.
@@ -664,7 +669,7 @@ def report(out: Path, metric: str | None = None, title: str | None = None,
         lines += [spec['description'], '']
     if meta.get('note'):
         lines += [f"Note: {meta['note']}.", '']
-    lines += [f"Sweep `{relative(spec.get('spec_file', ''))}` on the `{spec['engine']}` engine, "
+    lines += [f"Sweep `{repo_relative(spec.get('spec_file', ''))}` on the `{spec['engine']}` engine, "
               f"{len(spec['seeds'])} seeds per configuration; commit {meta.get('git_commit')}"
               f"{' (uncommitted changes)' if meta.get('git_dirty') else ''}; "
               f"{sum(1 for r in results if r.get('status') == 'ok')} runs finished, "

@@ -101,16 +101,6 @@ def spec_path(name: str) -> Path:
     return path
 
 
-def relativise(out: Path) -> None:
-    """sweep.json with the repository's paths relative to it (it is committed)."""
-    meta = json.loads((out / 'sweep.json').read_text())
-    spec = meta['spec']
-    fixed = {k: report_tool.relative(spec[k]) for k in ('base', 'spec_file') if spec.get(k)}
-    if any(spec[k] != v for k, v in fixed.items()):
-        atomic_write_text(out / 'sweep.json', json.dumps({**meta, 'spec': {**spec, **fixed}},
-                                                         indent=2))
-
-
 def judge(out: Path, claims: list[dict[str, Any]], metric: str, *, command: str | None = None,
           title: str | None = None, report_metric: str | None = None,
           loaded: tuple | None = None) -> list[dict[str, Any]]:
@@ -163,7 +153,6 @@ def reproduce(name: str, out: Path, *, quick: bool, engine: str | None, workers:
     sweep_tool.sweep(spec, out, workers=workers, use_ray=use_ray, ray_address=ray_address,
                      resume=resume, progress=progress, log=lambda m: print(m, file=sys.stderr),
                      command=command)
-    relativise(out)
     return judge(out, spec['claims'], spec['metric'], command=command, title=title_of(spec))
 
 
@@ -176,7 +165,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument('--engine', choices=sweep_tool.ENGINES)
     ap.add_argument('--workers', type=int, default=os.cpu_count() or 1)
     ap.add_argument('--ray', nargs='?', const='', default=None, metavar='ADDRESS')
-    ap.add_argument('--resume', action='store_true')
+    ap.add_argument('--resume', action='store_true',
+                    help='continue the sweep in --out; on a copy of a committed reproduction '
+                         '(with more --seeds) only the runs it lacks, after checking that this '
+                         'code repeats its runs (docs/reproduction/README.md)')
     ap.add_argument('--seeds', type=int)
     ap.add_argument('--no-progress', action='store_true', help='no progress bar')
     ap.add_argument('--report-only', action='store_true',

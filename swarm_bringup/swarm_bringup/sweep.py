@@ -32,7 +32,7 @@ rest; a failed run is recorded with its error (status 'failed') and retried on r
 A folder without run folders but with the RUNS_FILE its report wrote (a committed
 reproduction) grows with ``--resume`` too: its runs count as done once one run per
 configuration, run again first, repeats every metric (else the sweep stops, naming the
-run: the code changed its results), and the report keeps every line of it.
+run: the code changed its results), and the report keeps every run of it.
 DIR/sweep.json holds the resolved spec, the git commit, the package versions and the
 sweep's wall time (summed over resumed invocations).
 
@@ -500,7 +500,17 @@ def chunks(spec: dict[str, Any], runs: list[Run], workers: int) -> list[list[Run
     return out
 
 
+def repo_relative(path: str) -> str:
+    """A path under the repository as relative to it (sweep.json and the report are
+    committed with the reproductions: no machine paths)."""
+    try:
+        return str(Path(path).resolve().relative_to(ROOT)) if path else path
+    except ValueError:
+        return path
+
+
 def provenance(spec: dict[str, Any]) -> dict[str, Any]:
+    spec = {**spec, **{k: repo_relative(spec[k]) for k in ('base', 'spec_file') if spec.get(k)}}
     version = project_version()
     try:
         dirty = bool(subprocess.run(['git', '-C', str(ROOT), 'status', '--porcelain'],

@@ -376,6 +376,26 @@ def test_committed_reproduction_verdicts_follow_from_its_files(name: str) -> Non
             assert root not in text, (f, root)
 
 
+CALIBRATIONS = sorted((helpers.REPO_ROOT / 'experiments' / 'calibration').glob('*.yaml'))
+
+
+@pytest.mark.parametrize('path', CALIBRATIONS, ids=lambda p: p.stem)
+def test_committed_calibration_folders_are_their_specs_runs(path: Path) -> None:
+    """A calibration spec (no claims: what one modelling choice changes) and its committed
+    folder: every run of the spec, finished, and no path of the machine it ran on."""
+    spec = sweep.load_spec(path)
+    assert not spec.get('claims')
+    folder = helpers.REPO_ROOT / 'docs' / 'reproduction' / 'calibration' / path.stem
+    meta, results, source = report.load_results(folder)
+    assert source == report.RUNS_FILE and not (folder / 'runs').exists()
+    assert sorted(r['key'] for r in results) == sorted(r.key for r in sweep.expand(spec))
+    assert all(r['status'] == 'ok' for r in results)
+    for f in ('sweep.json', 'report.md'):
+        text = (folder / f).read_text()
+        for root in ('/work/', '/tmp/', '/home/', '/root/', str(helpers.REPO_ROOT)):
+            assert root not in text, (f, root)
+
+
 @pytest.mark.slow
 @pytest.mark.parametrize('name', REPRODUCTIONS)
 def test_report_only_on_a_copy_of_a_committed_reproduction(tmp_path: Path, name: str) -> None:

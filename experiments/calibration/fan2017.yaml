@@ -1,0 +1,27 @@
+# Calibration (issue 18): why Fan et al. 2017's NR trend is inverted here (Table 3: PSO
+# and BA best at NR 10, GWO at 20; ours: every algorithm best at NR 4). Fan's PSO at CR 0.8
+# (configs/fan2017_pso.yaml: 1.5 m arena, population 20, 50 iterations, t_e 20 s, our
+# choice) for NR 4, 10, 20, as run and with one choice changed: a 3 m arena (a quarter of
+# the density: does crowding cause the inversion?) and t_e 40 s (Fan gives no evaluation
+# span). Measured by Fan's measure (best_estimate) and the final test. No claims: these
+# are our hypotheses, not the paper's (docs/reproduction/README.md, Calibration).
+name: calibration_fan2017
+paper: Fan et al. 2017 set-up, one modelling choice at a time
+description: >-
+  Fan's PSO (CR 0.8) for NR 4, 10 and 20 as run, in a 3 m arena, and with 40 s
+  evaluations.
+base: configs/fan2017_pso.yaml
+variants:
+  as_run: []
+  arena_3m: [arena.side=3.0]
+  eval_40s: [learning.eval_s=40.0]
+grid:
+  robots: [4, 10, 20]
+metric: best_estimate
+lines: robots
+seeds: 10
+chunk: 100
+quick:
+  set: [learning.iterations=2, learning.final_runs=4, learning.pool_size=2, learning.pool_runs=1,
+        learning.eval_s=2.0, learning.final_eval_s=2.0]
+  seeds: 2
