@@ -18,6 +18,7 @@ variants:
 grid:
   robots: [4, 10, 20]
 metric: best_estimate
+also: [final_mean, first_mean, first_best]
 lines: robots
 seeds: 10
 chunk: 100

@@ -29,6 +29,7 @@ variants:
   random_speed_3s: [learning.randomise_s=3.0, arena.scatter_s=0.0]     # instead of re-placement
 grid:
   optimiser.algorithm: [pso_nr]
+also: [first_mean, first_best, iterations_to_80pct]
 lines: variant
 seeds: 8
 chunk: 60

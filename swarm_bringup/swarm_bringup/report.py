@@ -56,25 +56,7 @@ import numpy as np
 from scipy import stats
 
 from swarm_pso_node.learning.results import atomic_write_text
-from .sweep import METRICS, RUNS_FILE, repo_relative
-
-
-#: The complete per-run results of a sweep folder, one JSON object per line: everything its
-#: report and claims need (configuration, seed, status, metrics, learning curve, diversity
-#: per iteration), so that a copy without the run folders (docs/reproduction/NAME) can be
-#: reported and judged again.
-
-#: Per-run metrics computed here from the robots' records (Pugh & Martinoli 2009 Sec. 6:
-#: diversity of the population members, normalised by the first iteration's; ``early`` is
-#: the iteration at a tenth of the run, as the personal-best ``diversity_*`` metrics).
-POPULATION_METRICS = tuple(f'pop_diversity_{kind}_{when}' for kind in ('euclidean', 'entropic',
-                                                                      'eu_minus_en')
-                           for when in ('early', 'final'))
-#: Convergence speed (Pugh 2006 Figs. 4, 7, 10): the first iteration (1-based) at which the
-#: population's average fitness, as a 5-iteration running mean, reaches 80 % of its final
-#: level (the mean over the last tenth of the run), from the run's learning curve.
-CURVE_METRICS = ('first_mean', 'first_best', 'iterations_to_80pct')
-ALL_METRICS = METRICS + POPULATION_METRICS + CURVE_METRICS
+from .sweep import ALL_METRICS, POPULATION_METRICS, RUNS_FILE, repo_relative
 
 
 def curve_metrics(curve: list[dict[str, Any]]) -> dict[str, float | None]:
@@ -631,6 +613,26 @@ def _fmt(x: Any, digits: int = 3) -> str:
     return str(x)
 
 
+def _statistics(metric: str, table: dict[str, dict[str, float]], pairs: list[dict[str, Any]],
+                heading: bool = False) -> list[str]:
+    """report.md's per-configuration table and pairwise comparisons of one metric."""
+    lines = [f'## {metric} per configuration', '',
+             '| configuration | n | mean | std | min | max | 95 % CI |', '|---|---|---|---|---|---|---|']
+    for name, d in table.items():
+        lines.append(f"| {name} | {d['n']} | {_fmt(d['mean'])} | {_fmt(d['std'])} | "
+                     f"{_fmt(d['min'])} | {_fmt(d['max'])} | [{_fmt(d['ci_low'])}, {_fmt(d['ci_high'])}] |")
+    if pairs:
+        lines += ['', f"## Pairwise comparisons{f' of {metric}' if heading else ''}", '',
+                  'Pairs of configurations that differ in one value. Welch\'s t-test and '
+                  'Mann-Whitney U (two-sided), p-values Holm-corrected over these pairs; A12 = P(a > b) (0.5: no effect; 0.56 / 0.64 / 0.71: small / medium '
+                  '/ large).', '',
+                  '| a | b | Welch t | p (Holm) | U | p (Holm) | A12 |', '|---|---|---|---|---|---|---|']
+        for p in pairs:
+            lines.append(f"| {p['a']} | {p['b']} | {p['welch_t']:.2f} | {_fmt(p['welch_p_holm'])} | "
+                         f"{p['mwu_u']:.0f} | {_fmt(p['mwu_p_holm'])} | {p['a12']:.2f} |")
+    return lines
+
+
 def report(out: Path, metric: str | None = None, title: str | None = None,
            loaded: tuple[dict[str, Any], list[dict[str, Any]], str] | None = None) -> dict[str, Any]:
     """Write results.csv, report.md and the figures (and RUNS_FILE when the runs came from
@@ -673,21 +675,12 @@ def report(out: Path, metric: str | None = None, title: str | None = None,
               f"{len(spec['seeds'])} seeds per configuration; commit {meta.get('git_commit')}"
               f"{' (uncommitted changes)' if meta.get('git_dirty') else ''}; "
               f"{sum(1 for r in results if r.get('status') == 'ok')} runs finished, "
-              f"{len(failed)} failed.", '',
-              f'## {metric} per configuration', '',
-              '| configuration | n | mean | std | min | max | 95 % CI |', '|---|---|---|---|---|---|---|']
-    for name, d in table.items():
-        lines.append(f"| {name} | {d['n']} | {_fmt(d['mean'])} | {_fmt(d['std'])} | "
-                     f"{_fmt(d['min'])} | {_fmt(d['max'])} | [{_fmt(d['ci_low'])}, {_fmt(d['ci_high'])}] |")
-    if pairs:
-        lines += ['', '## Pairwise comparisons', '',
-                  'Pairs of configurations that differ in one value. Welch\'s t-test and '
-                  'Mann-Whitney U (two-sided), p-values Holm-corrected over these pairs; A12 = P(a > b) (0.5: no effect; 0.56 / 0.64 / 0.71: small / medium '
-                  '/ large).', '',
-                  '| a | b | Welch t | p (Holm) | U | p (Holm) | A12 |', '|---|---|---|---|---|---|---|']
-        for p in pairs:
-            lines.append(f"| {p['a']} | {p['b']} | {p['welch_t']:.2f} | {_fmt(p['welch_p_holm'])} | "
-                         f"{p['mwu_u']:.0f} | {_fmt(p['mwu_p_holm'])} | {p['a12']:.2f} |")
+              f"{len(failed)} failed.", '']
+    lines += _statistics(metric, table, pairs)
+    for extra in spec.get('also') or []:          # the spec's other metrics, the same way
+        extra_data = groups(results, extra)
+        lines += ['', *_statistics(extra, {n: describe(x) for n, x in extra_data.items()},
+                                   pairwise(extra_data, configs), heading=True)]
     if curves or (out / 'learning_curves.png').is_file():
         lines += ['', '![learning curves](learning_curves.png)', '']
     if data:

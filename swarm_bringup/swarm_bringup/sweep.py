@@ -20,6 +20,7 @@ seeds; every key is an experiment key as for ``--set`` (validated the same way):
     quick: {set: [learning.iterations=2, learning.final_runs=4], seeds: 2}   # --quick
     engine: batch                        # default engine (--engine overrides)
     metric: final_mean                   # what the report and the claims compare by default
+    also: [first_mean]                   # more metrics the report tabulates and compares
     lines: variant                       # figures: one line (box) per value of this key, one
                                          # panel per combination of the others (default: last key)
 
@@ -88,7 +89,7 @@ from swarm_pso_node.learning.run_folder import collect, write_run
 ROOT = Path(__file__).resolve().parents[2]      # the repository (packages are symlinked)
 ENGINES = ('batch', 'inprocess', 'ros', 'functions')
 SPEC_KEYS = {'name', 'description', 'paper', 'base', 'set', 'variants', 'grid', 'exclude', 'seeds',
-             'quick', 'engine', 'chunk', 'metric', 'lines', 'claims'}
+             'quick', 'engine', 'chunk', 'metric', 'also', 'lines', 'claims'}
 #: Per-run metrics in result.json: of the robot engines (see ``metrics``) and of the
 #: functions engine (``swarm_driver.run_benchmark``; lower is better there).
 ROBOT_METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_retest_mean',
@@ -98,6 +99,19 @@ ROBOT_METRICS = ('final_mean', 'final_batch_mean', 'best_estimate', 'selected_re
                  'iterations', 'evaluations', 'sim_time_s', 'wall_time_s')
 FUNCTION_METRICS = ('true_value', 'estimate', 'overestimation', 'iterations', 'evaluations')
 METRICS = tuple(dict.fromkeys(ROBOT_METRICS + FUNCTION_METRICS))
+#: Per-run metrics the report computes from the robots' records (Pugh & Martinoli 2009
+#: Sec. 6: diversity of the population members, normalised by the first iteration's;
+#: ``early`` is the iteration at a tenth of the run, as the personal-best ``diversity_*``).
+POPULATION_METRICS = tuple(f'pop_diversity_{kind}_{when}' for kind in ('euclidean', 'entropic',
+                                                                      'eu_minus_en')
+                           for when in ('early', 'final'))
+#: ... and from a run's learning curve (report.curve_metrics): the first iteration's
+#: population mean and best (random controllers), and the convergence speed (Pugh 2006
+#: Figs. 4, 7, 10): the first iteration (1-based) at which the population's average
+#: fitness, as a 5-iteration running mean, reaches 80 % of its final level (the mean over
+#: the last tenth of the run).
+CURVE_METRICS = ('first_mean', 'first_best', 'iterations_to_80pct')
+ALL_METRICS = METRICS + POPULATION_METRICS + CURVE_METRICS
 PACKAGES = ('numpy', 'scipy', 'pybullet', 'ray', 'matplotlib', 'PyYAML', 'ros-jazzy-rclpy')
 
 
@@ -105,7 +119,11 @@ PACKAGES = ('numpy', 'scipy', 'pybullet', 'ray', 'matplotlib', 'PyYAML', 'ros-ja
 #: project's packages, its configurations and scripts, the pinned requirements).
 SOURCE_PARTS = ('swarm_pso_node', 'sim_bridge', 'swarm_bringup', 'hw_bridge', 'msgs', 'configs',
                 'scripts', 'requirements.txt')
-RUNS_FILE = 'runs.jsonl'       # every run's result and curves, one JSON line each (report.py)
+#: The complete per-run results of a sweep folder, one JSON object per line (written by
+#: the report): everything its report and claims need (configuration, seed, status,
+#: metrics, learning curve, diversity per iteration), so that a copy without the run
+#: folders (docs/reproduction/NAME) can be reported, judged and grown again.
+RUNS_FILE = 'runs.jsonl'
 PIECE_BYTES = 8 << 20            # a run's archive travels to the driver in pieces of this size
 
 
@@ -184,6 +202,11 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
     if metric not in allowed:
         raise SpecError(f'{path}: metric {metric!r} is not one of the {engine} engine\'s '
                         f'({", ".join(allowed)})')
+    also = spec.get('also', []) or []
+    known = FUNCTION_METRICS if engine == 'functions' else ROBOT_METRICS + POPULATION_METRICS + CURVE_METRICS
+    if not isinstance(also, list) or any(m not in known for m in also):
+        raise SpecError(f'{path}: also must be a list of metrics to report beside {metric} '
+                        f'(of {", ".join(known)}), got {also!r}')
     lines = spec.get('lines')
     if lines is not None and lines not in set(grid) | ({'variant'} if variants else set()):
         raise SpecError(f'{path}: lines must be a grid key or variant, got {lines!r}')
@@ -194,7 +217,7 @@ def load_spec(path: str | Path, *, seeds: int | None = None, quick: bool = False
     resolved = {'name': spec.get('name', path.stem), 'description': spec.get('description', ''),
                 'paper': spec.get('paper', ''), 'base': str(base), 'set': fixed,
                 'variants': variants, 'grid': grid, 'exclude': exclude,
-                'claims': spec.get('claims', []) or [], 'metric': metric,
+                'claims': spec.get('claims', []) or [], 'metric': metric, 'also': also,
                 'lines': spec.get('lines'),
                 'seeds': seed_list, 'engine': engine, 'quick': quick,
                 'chunk': int(spec.get('chunk', 16)), 'spec_file': str(path.resolve())}

@@ -41,6 +41,7 @@ def test_spec_expands_into_keyed_runs() -> None:
     ({'seeds': 0}, 'seeds must be'),
     ({'engine': 'warp'}, "unknown engine 'warp'"),
     ({'colour': 'red'}, "unknown key(s) ['colour']"),
+    ({'also': ['colour']}, 'also must be a list of metrics'),
     ({'base': 'configs/nothing.yaml'}, 'not found'),
 ])
 def test_bad_specs_are_one_line_errors(tmp_path: Path, spec: dict, message: str) -> None:
@@ -243,6 +244,20 @@ def test_a_committed_folder_grows_with_resume_after_its_runs_repeat(tmp_path: Pa
     with pytest.raises(sweep.SpecError, match=r'does not repeat on this code: true_value'):
         sweep.sweep(grown, tampered, workers=1, progress=False, resume=True)
     assert len(list((tampered / 'runs').iterdir())) == 2       # only the checks ran
+
+
+def test_the_report_tabulates_the_specs_other_metrics_too(tmp_path: Path) -> None:
+    path = write_spec(tmp_path, base='configs/lecture_noise.yaml', engine='functions',
+                      set=['benchmark.dim=4', 'benchmark.budget=12', 'optimiser.population=4',
+                           'robots=2'], grid={'optimiser.algorithm': ['pso', 'pso_nr']}, seeds=3,
+                      also=['estimate', 'overestimation'])
+    out = tmp_path / 'out'
+    sweep.sweep(sweep.load_spec(path), out, workers=1, progress=False)
+    report.report(out)
+    text = (out / 'report.md').read_text()
+    for metric in ('true_value', 'estimate', 'overestimation'):
+        assert f'## {metric} per configuration' in text
+    assert text.count('## Pairwise comparisons') == 3 and '## Pairwise comparisons of estimate' in text
 
 
 def test_run_keys_survive_a_key_added_to_the_schema(monkeypatch) -> None:
