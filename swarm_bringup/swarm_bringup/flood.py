@@ -27,7 +27,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import signal
 import sys
 import time
 from pathlib import Path
@@ -181,11 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     senders = [s for s in args.senders.split(',') if s]
     if args.capture or args.replay:
         args.topic = 'cmd_vel'
-    # SIGTERM (how the suites stop it) ends it as Ctrl-C does, with its summary line: under
-    # rclpy's own handler the context shut down under a wait loop, with a traceback.
-    from rclpy.signals import SignalHandlerOptions
-    signal.signal(signal.SIGTERM, signal.default_int_handler)
-    rclpy.init(signal_handler_options=SignalHandlerOptions.NO)
+    rclpy.init()
     node = Node(f'{args.topic}_flood')
     if args.capture:
         return _capture(node, args, senders)
