@@ -455,9 +455,9 @@ def committed_runs(out: Path) -> dict[str, dict[str, Any]]:
 
 
 def pending(spec: dict[str, Any], out: Path, resume: bool
-            ) -> tuple[list[Run], list[Run], list[Run]]:
-    """(all runs, runs still to do, runs taken from DIR/RUNS_FILE); without ``resume`` an
-    existing sweep is an error."""
+            ) -> tuple[list[Run], list[Run], list[Run], dict[str, dict[str, Any]]]:
+    """(all runs, runs still to do, runs taken from DIR/RUNS_FILE, their rows there by
+    key); without ``resume`` an existing sweep is an error."""
     runs = expand(spec)
     root = out / 'runs'
     if not resume and ((root.is_dir() and any(root.iterdir())) or (out / RUNS_FILE).is_file()):
@@ -477,7 +477,7 @@ def pending(spec: dict[str, Any], out: Path, resume: bool
             done = False
         if not done:
             (reused if run.key in committed else todo).append(run)
-    return runs, todo, reused
+    return runs, todo, reused, {r.key: committed[r.key] for r in reused}
 
 
 #: Metrics a re-run need not repeat (everything else must, to the last digits).
@@ -614,7 +614,7 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
     if store is not None and not on_ray:
         raise SpecError('--store needs --ray (a local sweep writes into --out directly)')
     store_dir = check_store_uri(store) if store is not None else None
-    runs, todo, reused = pending(spec, out, resume)
+    runs, todo, reused, committed = pending(spec, out, resume)
     out.mkdir(parents=True, exist_ok=True)
     start = time.monotonic()
     try:                                # a resumed sweep's wall time adds up over invocations
@@ -641,11 +641,9 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
         atomic_write_text(out / 'sweep.json', json.dumps(meta, indent=2))
     save_meta()
 
-    batch: list[Run] = []                       # what the executor runs now
-
-    def work(cpus: int) -> list[tuple]:        # chunks sized for this many CPUs
+    def work(these: list[Run], cpus: int) -> list[tuple]:     # chunks sized for `cpus`
         return [(spec['engine'], [(r.key, r.config, r.exp, r.seed) for r in unit], str(out))
-                for unit in chunks(spec, batch, cpus)]
+                for unit in chunks(spec, these, cpus)]
     counts = {'runs': len(runs), 'done': 0, 'failed': 0, 'retried': 0, 'checked': len(checks),
               'skipped': len(runs) - len(todo) - len(checks)}
     bar = _progress(len(todo) + len(checks), progress, spec['name'])
@@ -660,45 +658,40 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
         bar.update(len(results))
         bar.set_postfix(done=counts['done'], failed=counts['failed'])
 
-    def execute(these: list[Run]) -> None:
-        batch[:] = these
-        if not these:
-            return
+    def verify_checks() -> None:
+        # Runs of RUNS_FILE count as done only if the code still gives them: one per
+        # configuration ran again first and must repeat every metric.
+        for r in finished:
+            diff = (differences(r, committed[r['key']]) if r['status'] == 'ok'
+                    else [f"failed: {r['error']}"])
+            if diff:
+                raise SpecError(
+                    f"run {r['key']} ({r['config']}, seed {r['seed']}) of {RUNS_FILE} does "
+                    f"not repeat on this code: {'; '.join(diff[:3])}; run the sweep from "
+                    'scratch (a new --out, without --resume)')
+        meta['checked_runs'] = [r['key'] for r in finished]
+
+    # Phases run in order on one executor (one Ray session): the checks, then the rest.
+    phases = [(checks, verify_checks)] if checks else []
+    phases.append((todo, None))
+    if checks:
+        log(f'sweep: {len(reused)} runs from {out / RUNS_FILE}; re-running {len(checks)} '
+            'of them (one per configuration) to check that this code repeats them')
+    try:
         if on_ray:
-            transfer = _run_on_ray(work, spec, ray_address, workers, account, counts,
-                                   store_dir=store_dir, max_retries=max_retries)
-            if 'transfer' in meta:               # the spot checks moved some already
-                last = meta['transfer']
-                transfer = {**transfer, 'runs': last['runs'] + transfer['runs'],
-                            'bytes': last['bytes'] + transfer['bytes'],
-                            'max_run_bytes': max(last['max_run_bytes'], transfer['max_run_bytes'])}
-            meta['transfer'] = transfer
+            meta['transfer'] = _run_on_ray(work, phases, spec, ray_address, workers, account,
+                                           counts, store_dir=store_dir, max_retries=max_retries)
+            transfer = meta['transfer']
             if transfer['runs']:
                 log(f"sweep: {transfer['runs']} run folders moved to the driver, "
                     f"{transfer['bytes'] / transfer['runs'] / 1024:.1f} kB per run compressed "
                     f"(largest {transfer['max_run_bytes'] / 1024:.1f} kB), "
                     f"{counts['retried']} task attempts retried")
         else:
-            _run_on_pool(work(workers), workers, account)
-
-    try:
-        if checks:
-            # Runs of RUNS_FILE count as done only if the code still gives them: one per
-            # configuration runs again first and must repeat every metric.
-            log(f'sweep: {len(reused)} runs from {out / RUNS_FILE}; re-running {len(checks)} '
-                'of them (one per configuration) to check that this code repeats them')
-            execute(checks)
-            committed = committed_runs(out)
-            for r in finished:
-                diff = (differences(r, committed[r['key']]) if r['status'] == 'ok'
-                        else [f"failed: {r['error']}"])
-                if diff:
-                    raise SpecError(
-                        f"run {r['key']} ({r['config']}, seed {r['seed']}) of {RUNS_FILE} does "
-                        f"not repeat on this code: {'; '.join(diff[:3])}; run the sweep from "
-                        'scratch (a new --out, without --resume)')
-            meta['checked_runs'] = [r['key'] for r in finished]
-        execute(todo)
+            for these, after in phases:
+                _run_on_pool(work(these, workers), workers, account)
+                if after:
+                    after()
     finally:
         bar.close()
         save_meta()
@@ -963,10 +956,13 @@ def unpack_run(archive: Path, root: Path, key: str) -> None:
         shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _run_on_ray(work: Callable[[int], list[tuple]], spec: dict[str, Any], address: str | None,
-                workers: int,
+def _run_on_ray(work: Callable[[list[Run], int], list[tuple]],
+                phases: list[tuple[list[Run], Callable[[], None] | None]], spec: dict[str, Any],
+                address: str | None, workers: int,
                 account: Callable[[list[dict]], None], counts: dict[str, int], *,
                 store_dir: Path | None = None, max_retries: int = 3) -> dict[str, Any]:
+    """Run the phases' runs in order in one Ray session (each phase's callback, if any,
+    after its runs); returns what moved to the driver."""
     import ray
     # The tasks by their module's name: run as ``python -m`` this file is __main__, whose
     # functions Ray would pickle by value, with the driver's ROOT and caches in them.
@@ -979,7 +975,7 @@ def _run_on_ray(work: Callable[[int], list[tuple]], spec: dict[str, Any], addres
     else:
         ray.init(address=address, log_to_driver=False, configure_logging=False)
     store_run = None
-    cpus = workers
+    cluster_cpus = workers
     receivers: list[Receiver] = []
     try:
         driver = project_version()
@@ -988,42 +984,13 @@ def _run_on_ray(work: Callable[[int], list[tuple]], spec: dict[str, Any], addres
             store_run.mkdir()
         _probe_nodes(ray, driver, store_run)
         # Chunks sized for the cluster's CPUs (a local instance: --workers).
-        cpus = int(ray.cluster_resources().get('CPU', 0)) or workers
+        cluster_cpus = int(ray.cluster_resources().get('CPU', 0)) or workers
         remote = ray.remote(mod.remote_chunk)
-        gens = {}
-        for engine, items, out in work(cpus):
-            cpus = max(task_cpus(engine, exp) for _k, _c, exp, _s in items)
-            gen = remote.options(num_cpus=cpus, max_retries=max_retries, retry_exceptions=False,
-                                 name=f"sweep:{spec['name']}").remote(
-                engine, items, driver, str(store_run) if store_run else None)
-            receivers.append(Receiver(Path(out), items, store_run, account))
-            gens[gen] = receivers[-1]
-        while gens:
-            ready, _ = ray.wait(list(gens), num_returns=1)
-            gen = ready[0]
-            receiver = gens[gen]
-            try:
-                ref = next(gen)
-            except StopIteration:
-                receiver.close()
-                del gens[gen]
-                continue
-            try:
-                item = ray.get(ref)
-            except ray.exceptions.RayError as exc:
-                problem = _cluster_problem(exc)
-                if problem:                        # another version: stop everything now
-                    for other in gens:
-                        try:
-                            ray.cancel(other, force=True)
-                        except Exception:          # noqa: BLE001 (already finished)
-                            pass
-                    raise ClusterError(problem) from None
-                receiver.close(_one_line(exc))
-                del gens[gen]
-                continue
-            del ref
-            receiver.receive(item)
+        for these, after in phases:
+            _run_phase(ray, remote, work(these, cluster_cpus), spec, driver, store_run,
+                       receivers, account, max_retries)
+            if after:
+                after()
     finally:
         counts['retried'] += sum(r.retried for r in receivers)
         if store_run is not None:
@@ -1031,7 +998,47 @@ def _run_on_ray(work: Callable[[int], list[tuple]], spec: dict[str, Any], addres
         ray.shutdown()
     sizes = [s for r in receivers for s in r.sizes]
     return {'runs': len(sizes), 'bytes': sum(sizes), 'max_run_bytes': max(sizes, default=0),
-            'store': bool(store_dir), 'retried': counts['retried'], 'cluster_cpus': cpus}
+            'store': bool(store_dir), 'retried': counts['retried'], 'cluster_cpus': cluster_cpus}
+
+
+def _run_phase(ray, remote, items_by_chunk: list[tuple], spec: dict[str, Any],
+               driver: dict[str, Any], store_run: Path | None, receivers: list['Receiver'],
+               account: Callable[[list[dict]], None], max_retries: int) -> None:
+    """Submit the chunks and receive their runs as they finish."""
+    gens = {}
+    for engine, items, out in items_by_chunk:
+        cpus = max(task_cpus(engine, exp) for _k, _c, exp, _s in items)
+        gen = remote.options(num_cpus=cpus, max_retries=max_retries, retry_exceptions=False,
+                             name=f"sweep:{spec['name']}").remote(
+            engine, items, driver, str(store_run) if store_run else None)
+        receivers.append(Receiver(Path(out), items, store_run, account))
+        gens[gen] = receivers[-1]
+    while gens:
+        ready, _ = ray.wait(list(gens), num_returns=1)
+        gen = ready[0]
+        receiver = gens[gen]
+        try:
+            ref = next(gen)
+        except StopIteration:
+            receiver.close()
+            del gens[gen]
+            continue
+        try:
+            item = ray.get(ref)
+        except ray.exceptions.RayError as exc:
+            problem = _cluster_problem(exc)
+            if problem:                        # another version: stop everything now
+                for other in gens:
+                    try:
+                        ray.cancel(other, force=True)
+                    except Exception:          # noqa: BLE001 (already finished)
+                        pass
+                raise ClusterError(problem) from None
+            receiver.close(_one_line(exc))
+            del gens[gen]
+            continue
+        del ref
+        receiver.receive(item)
 
 
 def _cluster_problem(exc: BaseException) -> str | None:

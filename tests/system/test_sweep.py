@@ -90,6 +90,31 @@ def test_pool_and_ray_cluster_give_identical_results(tmp_path: Path, ray_head: s
     assert 'git_commit' in meta
 
 
+
+@pytest.mark.timeout(1300)     # three sweeps under heavy load
+def test_a_committed_folder_grows_on_ray_in_one_session(tmp_path: Path, ray_head: str) -> None:
+    """Spot checks and new runs on one Ray connection; the checked runs repeat the pool's."""
+    pool = tmp_path / 'pool'
+    assert _sweep(str(SPEC), '--out', str(pool), '--workers', '2', '--seeds', '1').returncode == 0
+    made = subprocess.run(['bash', str(ROOT / 'scripts' / 'report'), str(pool)],
+                          capture_output=True, text=True, timeout=300)
+    assert made.returncode == 0, made.stderr
+    committed = tmp_path / 'committed'
+    committed.mkdir()
+    shutil.copy(pool / 'runs.jsonl', committed / 'runs.jsonl')
+    meta = json.loads((pool / 'sweep.json').read_text())
+    meta['source'] = '0123456789abcdef'                  # as if other code had run them
+    (committed / 'sweep.json').write_text(json.dumps(meta))
+    grown = _sweep(str(SPEC), '--out', str(committed), '--ray', ray_head, '--resume', '--seeds', '2')
+    assert grown.returncode == 0, grown.stderr
+    assert 're-running 2 of them' in grown.stderr and '(of them 2 re-run as a check)' in grown.stdout
+    meta = json.loads((committed / 'sweep.json').read_text())
+    assert len(meta['checked_runs']) == 2 and meta['transfer']['runs'] == 4
+    assert meta['earlier'][0]['source'] == '0123456789abcdef'
+    ray_runs = _results(committed)
+    assert len(ray_runs) == 4
+    assert all(ray_runs[k] == r for k, r in _results(pool).items())
+
 def test_killed_sweep_resumes_without_losing_or_repeating_runs(tmp_path: Path) -> None:
     spec = yaml.safe_load(SPEC.read_text())
     spec.update(base=str(ROOT / 'configs' / 'smoke.yaml'), chunk=1, seeds=4)
