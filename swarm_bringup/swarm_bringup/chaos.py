@@ -1016,26 +1016,19 @@ def _ready(log: Path, proc: subprocess.Popen, timeout: float = 180) -> bool:
                     timeout, 0.1)
 
 
-def _resume(ctx: Ctx, run: Run, tries: int = 3) -> bool:
+def _resume(ctx: Ctx, run: Run) -> bool:
     """The operator resumes the paused swarm (signed with the run's operator key, which
-    the launcher writes before it starts any process). A call that fails is tried again
-    after a pause: once, in CI, a signed resume was refused as unauthenticated, which is
-    what another bridge of the same domain (other keys) answers when it is the one the
-    client matched first; the tool now waits for a single server. What the tool said goes
-    to BASE/NAME.resume.log."""
+    the launcher writes before it starts any process). The tool waits for a single server
+    of the service (another run's bridge on the domain would answer with other keys);
+    what it said goes to BASE/NAME.resume.log."""
     keys = run.out / 'keys' / 'operator.keys'
     wait_for(keys.is_file, 60, 0.1)
     argv = [sys.executable, '-m', 'swarm_bringup.ros2cli', 'bridge', 'resume', '--timeout',
             '120'] + (['--keys', str(keys)] if keys.is_file() else [])
-    with open(run.out.parent / f'{run.out.name}.resume.log', 'a') as log:
-        for attempt in range(tries):
-            if attempt:
-                time.sleep(10)
-            res = subprocess.run(argv, env=ctx.env, capture_output=True, text=True, timeout=300)
-            log.write(f'exit {res.returncode}: {res.stdout}{res.stderr}\n')
-            if res.returncode == 0:
-                return True
-    return False
+    res = subprocess.run(argv, env=ctx.env, capture_output=True, text=True, timeout=300)
+    with open(run.out.parent / f'{run.out.name}.resume.log', 'a') as log:   # a session each
+        log.write(f'exit {res.returncode}: {res.stdout}{res.stderr}\n')
+    return res.returncode == 0
 
 
 def _summary(out: Path) -> dict[str, Any]:
