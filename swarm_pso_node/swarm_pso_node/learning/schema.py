@@ -199,6 +199,10 @@ PARAMETERS: dict[str, dict[str, Param]] = {
         'init_high': Param(20.0, 'upper bound of the initial positions and velocities', -1e6, 1e6),
         'neighbourhood': Param('ring', 'neighbourhood model', choices=NEIGHBOURHOODS),
         'pugh_rule': Param(False, "Pugh's modified neighbourhood-best rule"),
+        'own_particles_neighbours': Param(True, "pso family, neighbourhoods other than the ring: "
+                                          "a robot's own particles are in each other's "
+                                          "neighbourhood (false: a particle's neighbourhood is "
+                                          "itself and the particles heard from other robots)"),
         'reevaluations': Param(1, 'pso_nr: re-evaluations of the personal best', 0, 100),
         'rep_k': Param(3, 'pso_rep: samples averaged per evaluation', 1, 1000),
         'ocba_n0': Param(2, 'pso_ocba: initial samples per new position', 2, 1000),

@@ -50,6 +50,7 @@ class OptimiserConfig:
     init_high: float = key('optimiser.init_high')
     neighbourhood: str = key('optimiser.neighbourhood')
     pugh_rule: bool = key('optimiser.pugh_rule')     # neighbour best replaces own only if better
+    own_particles_neighbours: bool = key('optimiser.own_particles_neighbours')
     reevaluations: int = key('optimiser.reevaluations')   # pso_nr: per iteration
     rep_k: int = key('optimiser.rep_k')              # pso_rep: samples averaged per evaluation
     ocba_n0: int = key('optimiser.ocba_n0')          # pso_ocba: initial samples of a new position

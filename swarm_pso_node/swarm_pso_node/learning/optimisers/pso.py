@@ -21,7 +21,8 @@ the personal best if its estimate is higher than the aggregated mean. For
 Neighbourhood best: the driver delivers only neighbours' messages; in ``ring``
 mode the particle's social set is further restricted to its ring neighbours
 ``ring_particle_neighbours`` and itself, otherwise it is all own particles plus
-every particle heard from. Estimates are aggregated means; ties go to the lower
+every particle heard from (with ``own_particles_neighbours`` false: itself and every
+particle heard from other robots, none of its robot's other particles). Estimates are aggregated means; ties go to the lower
 particle index. With ``pugh_rule`` (Pugh & Martinoli 2006, Sec. 3.1) the
 particle's social attractor x*_i' is a memory that is only replaced by the best
 *other* particle of the neighbourhood when that one beats the particle's own
@@ -255,14 +256,22 @@ class PSOAgent(BookAgent):
             return sorted((c for q in particles for c in options[q]),
                           key=lambda c: (-means[c], c.particle, c.born))
         ring = self.config.neighbourhood == 'ring'
-        everyone = None if ring else ranked(sorted(available))   # shared by all own particles
+        apart = not ring and not self.config.own_particles_neighbours
+        # Shared by all own particles unless each has its own set.
+        everyone = None if ring or apart else ranked(sorted(available))
         out = np.empty_like(self.x)
         used = []
         thresholds = []
         chosen_ids: list[CandidateId | None] = []
         for j, p in enumerate(self.particles):
-            allowed = self._allowed(p, available) if ring else None
-            order = ranked(allowed) if ring else everyone
+            if ring:
+                allowed = self._allowed(p, available)
+            elif apart:
+                allowed = [q for q in sorted(available)
+                           if q == p or claimant(q, self.ppr) != self.robot_index]
+            else:
+                allowed = None
+            order = everyone if allowed is None else ranked(allowed)
             if self.config.pugh_rule:
                 cand = next((c for c in order if c.particle != p), None)
                 own_best = self.merged(self.pbest_id[j]).mean
@@ -278,7 +287,7 @@ class PSOAgent(BookAgent):
                 out[j] = self.book[chosen].position
                 thresholds.append(means[chosen])
             used.append({'particle': p, 'nbest': cid_to_list(chosen),
-                         'neighbourhood': allowed if ring else len(available)})
+                         'neighbourhood': allowed if ring else len(allowed if apart else available)})
             chosen_ids.append(chosen)
             if confirm:
                 used[-1]['nbest_by'] = self._evaluators(chosen)
