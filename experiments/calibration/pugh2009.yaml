@@ -4,8 +4,10 @@
 # re-placed at random between fitness tests), and that set-up with one choice changed:
 # arena size (crowding and walls), evaluation span (the final test keeps 30.72 s, except
 # at 15.36 s, where a re-placement must come between two tests), wheel slip, IR noise, no
-# re-placement, and Di Mario's 3 s of random-speed pose randomisation instead of
-# re-placement. Measured: the first iteration's population mean and best (random
+# re-placement, Di Mario's 3 s of random-speed pose randomisation instead of
+# re-placement, and the robot profile's top speed and IR range (profiles/: the packaged
+# e-puck with one value changed; paths relative to the repository, so run from its root).
+# Measured: the first iteration's population mean and best (random
 # controllers: first_mean, first_best), the final test (final_mean) and the convergence
 # speed (iterations_to_80pct). No claims: the paper prints none of these
 # levels (docs/reproduction/README.md, Calibration).
@@ -14,7 +16,7 @@ paper: Pugh & Martinoli 2009 set-up, one modelling choice at a time
 description: >-
   The homogeneous Pugh 2009 swarm (PSO, ring) as published and with one modelling choice
   changed: arena side, evaluation span, wheel slip, IR noise, re-placement, random-speed
-  randomisation.
+  randomisation, top speed, IR range.
 base: configs/pugh2009_heterogeneous.yaml
 set: [arena.heterogeneity=none, arena.heterogeneity_sigma=0.0]
 variants:
@@ -27,6 +29,9 @@ variants:
   no_ir_noise: [arena.sensor_noise=0.0]
   no_replacement: [arena.scatter_s=0.0]
   random_speed_3s: [learning.randomise_s=3.0, arena.scatter_s=0.0]     # instead of re-placement
+  half_speed: [arena.profile=experiments/calibration/profiles/epuck_half_speed.yaml]
+  ir_range_3cm: [arena.profile=experiments/calibration/profiles/epuck_ir_3cm.yaml]
+  ir_range_8cm: [arena.profile=experiments/calibration/profiles/epuck_ir_8cm.yaml]
 grid:
   optimiser.algorithm: [pso_nr]
 also: [first_mean, first_best, iterations_to_80pct]
