@@ -672,13 +672,12 @@ def sweep(spec: dict[str, Any], out: Path, *, workers: int, ray_address: str | N
         meta['checked_runs'] = [r['key'] for r in finished]
 
     # Phases run in order on one executor (one Ray session): the checks, then the rest.
-    phases = [(checks, verify_checks)] if checks else []
-    phases.append((todo, None))
+    phases = ([(checks, verify_checks)] if checks else []) + ([(todo, None)] if todo else [])
     if checks:
         log(f'sweep: {len(reused)} runs from {out / RUNS_FILE}; re-running {len(checks)} '
             'of them (one per configuration) to check that this code repeats them')
     try:
-        if on_ray:
+        if on_ray and phases:           # nothing left to run: no Ray session
             meta['transfer'] = _run_on_ray(work, phases, spec, ray_address, workers, account,
                                            counts, store_dir=store_dir, max_retries=max_retries)
             transfer = meta['transfer']
