@@ -63,6 +63,13 @@ def retest(k):
     return bytes(serialize_message(m))
 done = {k: bytes(serialize_message(LearnerStatus(robot=f'robot_{k}', phase='done')))
         for k in (0, 2)}
+# Sending starts once every reader has matched (on a loaded machine discovery can outlast a
+# short run): its own, each paused learner's two /swarm/pbest readers (the hot one and the
+# catch-up one), and the bridge's on each forged status topic.
+deadline = time.monotonic() + 120
+while time.monotonic() < deadline and (pbest.get_subscription_count() < 7 or
+                                       min(p.get_subscription_count() for p in status.values()) < 1):
+    rclpy.spin_once(node, timeout_sec=0.05)
 end = time.monotonic() + 600
 n = 0
 while time.monotonic() < end:
@@ -73,7 +80,8 @@ while time.monotonic() < end:
     pbest.publish(sign_pbest(retest(1), pb_far))        # itself, far ahead
     n += 1
     if n == 20:
-        print('insider: sending', file=sys.stderr, flush=True)
+        print(f'insider: sending ({pbest.get_subscription_count()} pbest readers)',
+              file=sys.stderr, flush=True)
     time.sleep(0.1)
 '''
 
