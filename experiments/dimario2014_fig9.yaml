@@ -7,9 +7,9 @@
 # numbers are the relative drops (17 %, 17 %, 14 %, 9 %): each row tests ours,
 # 1 - mean(limited) / mean(full_time), as equivalent to the published one within 5 points
 # (margin ours; delta-method standard error, two one-sided t-tests). The paper averages
-# 100 runs per bar; one full-time run is 1.5 M robot-seconds (about 2 min of a loaded
-# 2-core machine with the compiled batch engine), so the committed folder has fewer
-# (its report gives the count): --seeds 100 for the paper's.
+# 100 runs per bar, as does the committed folder; one full-time run is 1.5 M
+# robot-seconds (the 320 full-time runs of its last growth took 42.5 min on 2 workers of
+# a 2-core machine with the compiled batch engine).
 name: dimario2014_fig9
 paper: Di Mario & Martinoli 2014, Fig. 9 (section 4.7)
 description: >-
