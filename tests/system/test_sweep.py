@@ -90,7 +90,6 @@ def test_pool_and_ray_cluster_give_identical_results(tmp_path: Path, ray_head: s
     assert 'git_commit' in meta
 
 
-
 @pytest.mark.timeout(1300)     # three sweeps under heavy load
 def test_a_committed_folder_grows_on_ray_in_one_session(tmp_path: Path, ray_head: str) -> None:
     """Spot checks and new runs on one Ray connection; the checked runs repeat the pool's."""
@@ -114,6 +113,7 @@ def test_a_committed_folder_grows_on_ray_in_one_session(tmp_path: Path, ray_head
     ray_runs = _results(committed)
     assert len(ray_runs) == 4
     assert all(ray_runs[k] == r for k, r in _results(pool).items())
+
 
 def test_killed_sweep_resumes_without_losing_or_repeating_runs(tmp_path: Path) -> None:
     spec = yaml.safe_load(SPEC.read_text())

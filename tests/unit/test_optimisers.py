@@ -231,7 +231,6 @@ def test_ring_mode_restricts_to_ring_particles():
     assert nb[0] == (7, 0) and nb[3] != (6, 0) and all(v != (6, 0) for v in nb.values())
 
 
-
 @pytest.mark.parametrize('algorithm', ['pso', 'pso_nr'])
 def test_own_particles_are_neighbours_unless_kept_apart(algorithm):
     c = cfg(algorithm=algorithm, n_robots=2, population=8, neighbourhood='global')  # 0..3 own
@@ -243,13 +242,15 @@ def test_own_particles_are_neighbours_unless_kept_apart(algorithm):
             a.tell(a.next_task(), value)
         assert a.next_task() is None
         a.absorb([_msg(1, 0, heard)])
-        return {p['particle']: (tuple(p['nbest']), p['neighbourhood']) for p in a.record()['particles']}
+        return {p['particle']: (tuple(p['nbest']), p['neighbourhood'])
+                for p in a.record()['particles']}
 
     together = attractors(c)
     assert all(nb == ((0, 0), 5) for nb in together.values())      # 4 own + 1 heard
     apart = attractors(dataclasses.replace(c, own_particles_neighbours=False))
     assert apart[0] == ((0, 0), 2)                                  # itself beats the heard one
     assert all(apart[p] == ((5, 0), 2) for p in (1, 2, 3))         # itself and the heard one
+
 
 def test_ocba_budget_and_rounds_equal_for_all_robots():
     c = cfg(algorithm='pso_ocba', n_robots=3, population=6, neighbourhood='global',

@@ -1,4 +1,5 @@
-# Calibration profile (experiments/calibration/pugh2009.yaml): the packaged e-puck at half its top speed (6.4 cm/s);
+# Calibration profile (experiments/calibration/pugh2009.yaml):
+# the packaged e-puck at half its top speed (6.4 cm/s);
 # everything else as swarm_pso_node/profiles/epuck.yaml.
 name: epuck_half_speed
 description: GCtronic e-puck, 8 IR (Pugh & Martinoli 2009)

@@ -1,4 +1,5 @@
-# Calibration profile (experiments/calibration/pugh2009.yaml): the packaged e-puck with an IR range of 3 cm (published: 5 cm);
+# Calibration profile (experiments/calibration/pugh2009.yaml):
+# the packaged e-puck with an IR range of 3 cm (published: 5 cm);
 # everything else as swarm_pso_node/profiles/epuck.yaml.
 name: epuck_ir_3cm
 description: GCtronic e-puck, 8 IR (Pugh & Martinoli 2009)

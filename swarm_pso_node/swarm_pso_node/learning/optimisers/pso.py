@@ -22,8 +22,8 @@ Neighbourhood best: the driver delivers only neighbours' messages; in ``ring``
 mode the particle's social set is further restricted to its ring neighbours
 ``ring_particle_neighbours`` and itself, otherwise it is all own particles plus
 every particle heard from (with ``own_particles_neighbours`` false: itself and every
-particle heard from other robots, none of its robot's other particles). Estimates are aggregated means; ties go to the lower
-particle index. With ``pugh_rule`` (Pugh & Martinoli 2006, Sec. 3.1) the
+particle heard from other robots, none of its robot's other particles). Estimates are
+aggregated means; ties go to the lower particle index. With ``pugh_rule`` (Pugh & Martinoli 2006, Sec. 3.1) the
 particle's social attractor x*_i' is a memory that is only replaced by the best
 *other* particle of the neighbourhood when that one beats the particle's own
 personal best; its own personal best is thus never its neighbourhood best
@@ -286,8 +286,8 @@ class PSOAgent(BookAgent):
                 chosen = order[0]
                 out[j] = self.book[chosen].position
                 thresholds.append(means[chosen])
-            used.append({'particle': p, 'nbest': cid_to_list(chosen),
-                         'neighbourhood': allowed if ring else len(allowed if apart else available)})
+            used.append({'particle': p, 'nbest': cid_to_list(chosen), 'neighbourhood':
+                         allowed if ring else len(allowed if apart else available)})
             chosen_ids.append(chosen)
             if confirm:
                 used[-1]['nbest_by'] = self._evaluators(chosen)
