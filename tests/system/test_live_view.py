@@ -20,7 +20,7 @@ from typing import Any
 
 import pytest
 
-from test_run_swarm import _env, _finish, _kill_launchers, _launch  # noqa: F401 (fixture)
+from test_run_swarm import _Pause, _env, _finish, _kill_launchers, _launch  # noqa: F401 (fixture)
 
 import helpers
 
@@ -46,7 +46,7 @@ def decoder(channel: dict[str, Any]) -> Any:
 
 
 async def foxglove_client(url: str, want_scene: int, series: str, deadline: float,
-                          done: Any) -> dict[str, Any]:
+                          done: Any, on_subscribed: Any = lambda: None) -> dict[str, Any]:
     import websockets
     got: dict[str, Any] = {'info': None, 'channels': {}, 'scene': [], 'series': []}
     async with websockets.connect(url, subprotocols=['foxglove.sdk.v1'],
@@ -77,6 +77,7 @@ async def foxglove_client(url: str, want_scene: int, series: str, deadline: floa
                     {'id': 1, 'channelId': chans['/live/scene']['id']},
                     {'id': 2, 'channelId': chans[series]['id']}]}))
                 subscribed = True
+                on_subscribed()
             if len(got['scene']) >= want_scene and got['series'] and done():
                 break
     return got
@@ -93,9 +94,11 @@ def test_foxglove_client_sees_the_scene_of_a_smoke_run(tmp_path, ros_env, rclpy_
     from swarm_pso_node.ros import qos
     out = tmp_path / 'run'
     port = _free_port()
-    # Six smoke iterations step for ~2-3 wall seconds: 30 give the 10 Hz markers (and the
-    # 30 Hz scene of the topics) time to send 20 scenes after discovery.
-    run = _launch(out, ros_env, '--set', 'learning.iterations=30')
+    # Held paused until the client has subscribed (scenes come only from steps, and a quiet
+    # machine steps six smoke iterations in ~2-3 wall seconds): the 30 iterations then send
+    # far more than 20 scenes after it, however long discovery takes.
+    run = _launch(out, ros_env, '--set', 'learning.iterations=30',
+                  '--set', 'bridge.start_paused=true')
     assert _wait(lambda: (out / 'experiment.yaml').is_file(), 120)
     live = subprocess.Popen(helpers.python_argv('-m', 'swarm_bringup.live_node', str(out),
                                                 '--port', str(port), '--scene-hz', '30',
@@ -106,7 +109,7 @@ def test_foxglove_client_sees_the_scene_of_a_smoke_run(tmp_path, ros_env, rclpy_
     ex = SingleThreadedExecutor(context=rclpy_context)
     ex.add_node(node)
     tracked: dict[int, dict[str, tuple[float, float, float]]] = {}
-    node.create_subscription(
+    poses = node.create_subscription(
         TrackedPoses, qos.TRACKING, lambda m: tracked.__setitem__(
             m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
             {p.name: (p.x, p.y, p.theta) for p in m.poses}),
@@ -118,13 +121,19 @@ def test_foxglove_client_sees_the_scene_of_a_smoke_run(tmp_path, ros_env, rclpy_
     spinner = threading.Thread(target=lambda: [ex.spin_once(timeout_sec=0.05)
                                                for _ in iter(stop.is_set, True)], daemon=True)
     spinner.start()
+    pause = None
     try:
         assert _wait(lambda: _listening(port) or live.poll() is not None, 60) and live.poll() is None
-        assert _wait(lambda: bool(tracked), 120)       # the observer hears the poses first
+        # The observer hears every pose from the first step on.
+        assert _wait(lambda: poses.get_publisher_count() >= 1, 120), 'no /tracking/poses publisher'
+        pause = _Pause(rclpy_context, out)
         got = asyncio.run(foxglove_client(f'ws://127.0.0.1:{port}', 20, '/live/swarm',
                                           time.monotonic() + 240,
-                                          lambda: run.poll() is not None))
+                                          lambda: run.poll() is not None,
+                                          on_subscribed=lambda: pause(False)))
     finally:
+        if pause is not None:
+            pause.close()
         stop.set()
         spinner.join(timeout=10)
         ex.shutdown()
